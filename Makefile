@@ -1,0 +1,47 @@
+# skyaxis — `make help` lists every target.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+
+.DEFAULT_GOAL := help
+.PHONY: help venv test test-py test-mpy sim bench mpy clean
+
+help:  ## list the targets
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+
+$(BIN)/.installed: requirements-dev.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -r requirements-dev.txt
+	touch $@
+
+node_modules/.installed: package.json package-lock.json
+	npm ci --no-audit --no-fund
+	touch $@
+
+venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
+
+test: test-py test-mpy  ## run both test lanes: CPython (pytest) and MicroPython (WebAssembly port)
+
+test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest
+	$(PY) -m pytest --import-mode=importlib tests
+
+test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
+	node tests/mpy/run.mjs
+
+sim: $(BIN)/.installed  ## run the simulated board in real time and show live axis state (Ctrl-C stops)
+	$(PY) -m sim
+
+bench: $(BIN)/.installed  ## print benchmark figures (control tick cost, simulator speed)
+	$(PY) bench/tick_cost.py
+
+mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
+	@mkdir -p build/mpy
+	@cd firmware && find . -name '*.py' | while read f; do \
+	  mkdir -p ../build/mpy/$$(dirname $$f); \
+	  ../$(BIN)/mpy-cross -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
+	@echo "compiled firmware into build/mpy"
+
+clean:  ## remove .venv, node_modules and build output
+	rm -rf $(VENV) node_modules build .pytest_cache

@@ -1,0 +1,377 @@
+"""One telescope axis: counters, modes, positioning with braking, limits, calibration.
+
+Owns the machine coordinate X (the pulse engine's exact count plus the
+calibrated offset), the object counter X_t (an exact NCO at the object's
+rate), their distance X_d = X_t - X (seed 000 §4.1), and the control law run
+once per tick:
+
+  relative frame: the command is v = v_t + u, u an integer pulses/s, so that
+  once locked (u = 0) the output is exactly the object's rate, fraction and all.
+  zones by |X_d| (seed 000 §4.2 with the physically correct braking law of
+  seed 002 eqs 16-17; docs/motion.md):
+    |X_d| > K           u -> min(v_max, sqrt(2a(|X_d|-K) + v_min^2) - a*T)
+    K >= |X_d|          u -> min(v_min, |X_d| / (fine_ticks * T))   (capture)
+    tracking, |X_d| <= deadband   u -> 0
+  every change of u is limited to a*T per tick; the software limits cap the
+  speed so that the axis can always stop before them.
+
+Hardware arrives through one duck-typed ``hal`` object: set_rate(hz, frac,
+den), count(), limit_pos(), limit_neg(), abs_code(), drive_alarm(),
+torque_mnm().  The tick allocates nothing (tests/mpy checks it).
+"""
+
+from axis import codes as C
+from axis.calibration import Calibrator
+from axis.config import AxisConfig
+from axis.nco import Nco
+
+
+class Axis:
+    def __init__(self, profile, hal, name="axis"):
+        self.cfg = AxisConfig(profile, name)
+        self.hal = hal
+        self.name = name
+        self.obj = Nco()                 # object counter X_t (raw pulses + offset)
+        self.mode = C.MODE_UNCALIBRATED
+        self.reason = C.REASON_NONE
+        self.calibrated = False
+        self.x_offset = 0                # X = hal.count() + x_offset
+        self.x = 0
+        self.xd = 0
+        self.u_hz = 0                    # relative command, pulses/s
+        self.v_hz = 0                    # commanded rate = v_hz + v_frac/v_den
+        self.v_frac = 0
+        self.v_den = 1
+        self.after = C.MODE_IDLE         # mode entered when the current move settles
+        self.stop_goal_hz = 0
+        self.settled = 0
+        self.track_on = False
+        self.track_hz = self.cfg.track_hz
+        self.track_frac = 0
+        self.track_den = 1
+        self.calib = Calibrator(self.cfg)
+        self.park_x = (self.cfg.x_min + self.cfg.x_max) // 2
+        self.torque_mnm = 0
+        hal.set_rate(0, 0, 1)
+
+    # ---- commands (outside the tick; may allocate; return C.OK or C.ERR_*) ----
+
+    def _can_move(self):
+        if self.mode == C.MODE_FAULT:
+            return C.ERR_FAULT
+        if not self.calibrated:
+            return C.ERR_NOT_CALIBRATED
+        if self.mode == C.MODE_CALIBRATING:
+            return C.ERR_BUSY
+        if self.mode == C.MODE_PARKED:
+            return C.ERR_PARKED
+        return C.OK
+
+    def goto(self, x_target, hz, frac, den, after):
+        """Slew onto a target at X = x_target now, moving at hz + frac/den."""
+        err = self._can_move()
+        if err:
+            return err
+        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
+            return C.ERR_RANGE
+        if x_target < self.cfg.x_min or x_target > self.cfg.x_max:
+            return C.ERR_LIMIT
+        # after a limit switch, recovery only away from it
+        toward_pos = x_target > self.x
+        if (self.reason == C.REASON_SWITCH_POS and toward_pos) or \
+           (self.reason == C.REASON_SWITCH_NEG and not toward_pos):
+            return C.ERR_TOWARD_LIMIT
+        base_old = self.v_hz
+        self.obj.reset(x_target)
+        self.obj.set_rate(hz, frac, den)
+        self.u_hz = base_old - hz        # keep the commanded speed continuous
+        self.after = after
+        self.settled = 0
+        self.mode = C.MODE_SLEWING
+        if self.reason == C.REASON_SOFT_MAX or self.reason == C.REASON_SOFT_MIN \
+                or self.reason == C.REASON_COMM_TIMEOUT:
+            self.reason = C.REASON_NONE
+        return C.OK
+
+    def goto_tracking(self, x_target):
+        self.track_on = True
+        return self.goto(x_target, self.track_hz, self.track_frac, self.track_den, C.MODE_TRACKING)
+
+    def goto_fixed(self, x_target):
+        return self.goto(x_target, 0, 0, 1, C.MODE_IDLE)
+
+    def set_tracking(self, on):
+        """Tracking on: lock onto the sky at the current position; off: stop."""
+        err = self._can_move()
+        if err:
+            return err
+        if on:
+            self.track_on = True
+            if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_TRACKING):
+                return C.OK   # a slew in progress locks on when it ends
+            return self.goto(self.x, self.track_hz, self.track_frac, self.track_den, C.MODE_TRACKING)
+        self.track_on = False
+        if self.mode == C.MODE_TRACKING:
+            self._stop(0, C.MODE_IDLE)
+        return C.OK
+
+    def set_track_rate(self, hz, frac, den):
+        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
+            return C.ERR_RANGE
+        self.track_hz, self.track_frac, self.track_den = hz, frac, den
+        if self.mode == C.MODE_TRACKING:
+            self.u_hz += self.obj.hz - hz
+            self.obj.set_rate(hz, frac, den)
+        return C.OK
+
+    def abort(self):
+        """Stop any motion with normal braking; tracking off."""
+        self.track_on = False
+        if self.mode in (C.MODE_SLEWING, C.MODE_TRACKING, C.MODE_STOPPING, C.MODE_CALIBRATING):
+            if self.mode == C.MODE_CALIBRATING:
+                self.calib.phase = 0
+                self._stop(0, C.MODE_UNCALIBRATED)
+            else:
+                self._stop(0, C.MODE_IDLE)
+        return C.OK
+
+    def stop_slew(self, reason):
+        """Stop a slew but keep tracking (comm watchdog)."""
+        if self.mode == C.MODE_SLEWING:
+            self.reason = reason
+            if self.track_on:
+                self._stop(self.track_hz, C.MODE_TRACKING)
+            else:
+                self._stop(0, C.MODE_IDLE)
+        return C.OK
+
+    def park(self):
+        err = self._can_move()
+        if err:
+            return err
+        self.track_on = False
+        return self.goto(self.park_x, 0, 0, 1, C.MODE_PARKED)
+
+    def unpark(self):
+        if self.mode == C.MODE_PARKED:
+            self.mode = C.MODE_IDLE
+        return C.OK
+
+    def clear_fault(self):
+        if self.mode == C.MODE_FAULT and not self.hal.drive_alarm():
+            self.mode = C.MODE_IDLE if self.calibrated else C.MODE_UNCALIBRATED
+            self.reason = C.REASON_NONE
+            return C.OK
+        return C.ERR_FAULT if self.mode == C.MODE_FAULT else C.OK
+
+    def calibrate(self):
+        if self.mode == C.MODE_FAULT:
+            return C.ERR_FAULT
+        if self.mode not in (C.MODE_UNCALIBRATED, C.MODE_IDLE, C.MODE_LIMIT):
+            return C.ERR_BUSY
+        count = self.hal.count()
+        code = self.hal.abs_code()
+        self.x_offset = self.calib.estimate_offset(code, count)
+        x_est = count + self.x_offset
+        direction = 1
+        if x_est + 2 * self.calib.travel_pulses > self.cfg.x_max or self.hal.limit_pos():
+            direction = -1
+        self.calib.start(count, direction)
+        self.calibrated = False
+        self.mode = C.MODE_CALIBRATING
+        return C.OK
+
+    # ---- the control tick: no allocation, small ints only ----
+
+    def tick(self, dt_us):
+        hal = self.hal
+        self.obj.advance(dt_us)
+        count = hal.count()
+        x = count + self.x_offset
+        self.x = x
+        self.torque_mnm = hal.torque_mnm()
+        mode = self.mode
+        if hal.drive_alarm() and mode != C.MODE_FAULT:
+            self._latch_fault(C.REASON_DRIVE_ALARM)
+            return
+        if mode == C.MODE_FAULT:
+            return
+        reason = self.reason
+        if reason == C.REASON_SWITCH_POS and not hal.limit_pos() and self.v_hz <= 0:
+            self.reason = C.REASON_NONE      # moved off the switch: recovered
+        elif reason == C.REASON_SWITCH_NEG and not hal.limit_neg() and self.v_hz >= 0:
+            self.reason = C.REASON_NONE
+        if hal.limit_pos() and self.v_hz > 0 and self.reason != C.REASON_SWITCH_POS:
+            self.reason = C.REASON_SWITCH_POS
+            self._stop(0, C.MODE_LIMIT)
+        elif hal.limit_neg() and self.v_hz < 0 and self.reason != C.REASON_SWITCH_NEG:
+            self.reason = C.REASON_SWITCH_NEG
+            self._stop(0, C.MODE_LIMIT)
+        mode = self.mode
+        if mode == C.MODE_SLEWING or mode == C.MODE_TRACKING:
+            self._position(x)
+        elif mode == C.MODE_STOPPING:
+            self._ramp(x)
+        elif mode == C.MODE_CALIBRATING:
+            self._calibrate_tick(count)
+        else:
+            self._set_int(self._toward(0))
+        if self.calibrated:
+            self._cap_at_limits(x)
+        hal.set_rate(self.v_hz, self.v_frac, self.v_den)
+
+    def _latch_fault(self, reason):
+        self.mode = C.MODE_FAULT
+        self.reason = reason
+        self.track_on = False
+        self.v_hz, self.v_frac, self.v_den = 0, 0, 1
+        self.u_hz = 0
+        self.hal.set_rate(0, 0, 1)
+
+    def _toward(self, goal_hz):
+        dv = self.cfg.dv_tick_hz
+        v = self.v_hz
+        if goal_hz > v + dv:
+            return v + dv
+        if goal_hz < v - dv:
+            return v - dv
+        return goal_hz
+
+    def _set_int(self, v_hz):
+        self.v_hz = v_hz
+        self.v_frac = 0
+        self.v_den = 1
+
+    def _stop(self, goal_hz, after):
+        self._set_int(self.v_hz)
+        self.stop_goal_hz = goal_hz
+        self.after = after
+        self.mode = C.MODE_STOPPING
+
+    def _ramp(self, x):
+        v = self._toward(self.stop_goal_hz)
+        self._set_int(v)
+        if v == self.stop_goal_hz:
+            after = self.after
+            if after == C.MODE_TRACKING:
+                self.obj.reset(x)
+                self.obj.set_rate(self.track_hz, self.track_frac, self.track_den)
+                self.u_hz = v - self.track_hz
+                self.settled = 0
+                self.mode = C.MODE_TRACKING
+            else:
+                self.obj.reset(x)
+                self.obj.set_rate(0, 0, 1)
+                self.u_hz = 0
+                self.mode = after
+
+    def _position(self, x):
+        cfg = self.cfg
+        obj = self.obj
+        # a tracked target that reaches a software limit stops there (seed 000 §4.1)
+        if obj.count > cfg.x_max:
+            self._target_at_limit(cfg.x_max, C.REASON_SOFT_MAX)
+        elif obj.count < cfg.x_min:
+            self._target_at_limit(cfg.x_min, C.REASON_SOFT_MIN)
+        e = obj.count - x
+        self.xd = e
+        ae = e if e >= 0 else -e
+        if self.mode == C.MODE_TRACKING and ae <= cfg.deadband_pulses:
+            want = 0
+        elif ae <= cfg.fine_pulses:
+            want = ae * 1000 // cfg.fine_gain_den
+            if want > cfg.fine_hz:
+                want = cfg.fine_hz
+        else:
+            want = cfg.brake_speed(ae - cfg.fine_pulses)
+            if want < cfg.vrel_max_hz:
+                want -= cfg.dv_tick_hz      # one tick of command delay (seed 002 eq 17: tau*a)
+                if want < cfg.fine_hz:
+                    want = cfg.fine_hz
+        base = obj.hz
+        if e < 0:
+            want = -want
+            lo = -cfg.slew_hz - base
+            if want < lo:
+                want = lo
+        else:
+            hi = cfg.slew_hz - base
+            if want > hi:
+                want = hi
+        u = self.u_hz
+        dv = cfg.dv_tick_hz
+        if want > u + dv:
+            u += dv
+        elif want < u - dv:
+            u -= dv
+        else:
+            u = want
+        self.u_hz = u
+        self.v_hz = base + u
+        self.v_frac = obj.frac
+        self.v_den = obj.den
+        if self.mode == C.MODE_SLEWING:
+            if ae <= 1 and -dv <= u <= dv:
+                self.settled += 1
+                if self.settled >= cfg.settle_ticks:
+                    self._settle()
+            else:
+                self.settled = 0
+
+    def _settle(self):
+        after = self.after
+        if after == C.MODE_TRACKING or after == C.MODE_SLEWING:
+            self.mode = C.MODE_TRACKING
+        elif after == C.MODE_LIMIT:
+            self.mode = C.MODE_LIMIT
+        elif after == C.MODE_IDLE and self.track_on:
+            base = self.obj.hz
+            self.obj.set_rate(self.track_hz, self.track_frac, self.track_den)
+            self.u_hz += base - self.track_hz
+            self.mode = C.MODE_TRACKING
+        else:
+            self.mode = after
+
+    def _target_at_limit(self, x_lim, reason):
+        base = self.obj.hz
+        self.obj.reset(x_lim)
+        self.obj.set_rate(0, 0, 1)
+        self.u_hz += base
+        self.reason = reason
+        self.track_on = False
+        self.after = C.MODE_LIMIT
+        self.settled = 0
+        self.mode = C.MODE_SLEWING
+
+    def _cap_at_limits(self, x):
+        cfg = self.cfg
+        cap_pos = cfg.stop_speed(cfg.x_max - x)
+        cap_neg = cfg.stop_speed(x - cfg.x_min)
+        if self.v_hz >= cap_pos and self.v_hz > 0:
+            self._clip(cap_pos)
+        elif self.v_hz < -cap_neg:
+            self._clip(-cap_neg)
+
+    def _clip(self, v_hz):
+        if self.mode == C.MODE_SLEWING or self.mode == C.MODE_TRACKING:
+            self.u_hz = v_hz - self.obj.hz
+        self._set_int(v_hz)
+
+    def _calibrate_tick(self, count):
+        d = self.calib.sample(count, self.hal.abs_code())
+        if d == 0:
+            self._set_int(self._toward(0))
+            if self.v_hz == 0:
+                if self.calib.solve():
+                    self.x_offset = self.calib.offset_pulses
+                    self.calibrated = True
+                    x = count + self.x_offset
+                    self.x = x
+                    self.obj.reset(x)
+                    self.obj.set_rate(0, 0, 1)
+                    self.u_hz = 0
+                    self.mode = C.MODE_IDLE
+                else:
+                    self._latch_fault(C.REASON_CALIB_FAILED)
+            return
+        self._set_int(self._toward(d * self.cfg.calib_hz))

@@ -1,0 +1,73 @@
+"""Exact rate accumulator (numerically controlled oscillator) for pulse counts.
+
+Owns one signed rate ``hz + frac/den`` pulses per second and the whole-pulse
+count it has produced.  Every remainder is carried, so the count after any
+sequence of time steps is exactly floor(integral of the rate), with no
+rounding drift (seed 000 §4.1: the object counter must stay in step with the
+hardware pulse counter).
+
+Small-int budget (|x| < 2**30 on 32-bit MicroPython), checked by
+``tests/firmware/axis/test_nco.py``:
+  |hz| <= 65535, 1 <= den <= 65536, 0 <= frac < den, step <= 8191 us
+  hz * step  <= 65535 * 8191 = 5.37e8;   frac * step <= 65535 * 8191 = 5.37e8
+"""
+
+try:
+    from micropython import const
+except ImportError:  # CPython (simulator, tests)
+    def const(x):
+        return x
+
+HZ_MAX = const(65535)
+DEN_MAX = const(65536)
+_STEP_MAX_US = const(8191)
+_UPULSE_PER_PULSE = const(1000000)
+
+
+class Nco:
+    def __init__(self):
+        self.hz = 0
+        self.frac = 0
+        self.den = 1
+        self.count = 0          # whole pulses produced (signed)
+        self._acc_up = 0        # micro-pulses not yet a whole pulse, 0..999999
+        self._acc_frac = 0      # frac*us remainder below one micro-pulse, 0..den-1
+
+    def set_rate(self, hz, frac, den):
+        """Set the rate to hz + frac/den pulses/s; the phase is kept (NCO)."""
+        if den < 1 or den > DEN_MAX or frac < 0 or frac >= den or hz > HZ_MAX or hz < -HZ_MAX - 1:
+            return False
+        if den != self.den:
+            # the sub-micro-pulse remainder belongs to the old den; dropping
+            # it moves the phase by less than 1e-6 pulse and allocates nothing.
+            self._acc_frac = 0
+        self.hz = hz
+        self.frac = frac
+        self.den = den
+        return True
+
+    def copy_rate(self, other):
+        self.set_rate(other.hz, other.frac, other.den)
+
+    def advance(self, dt_us):
+        """Advance by dt_us microseconds (dt_us >= 0)."""
+        while dt_us > _STEP_MAX_US:
+            self._step(_STEP_MAX_US)
+            dt_us -= _STEP_MAX_US
+        if dt_us > 0:
+            self._step(dt_us)
+
+    def _step(self, dt_us):
+        b = self._acc_frac + self.frac * dt_us
+        c = b // self.den                      # whole micro-pulses from the fraction
+        self._acc_frac = b - c * self.den
+        m = self._acc_up + self.hz * dt_us + c
+        whole = m // _UPULSE_PER_PULSE          # floor, also for negative rates
+        self._acc_up = m - whole * _UPULSE_PER_PULSE
+        self.count += whole
+
+    def reset(self, count):
+        """Re-seat the count (e.g. the object counter onto the machine counter)."""
+        self.count = count
+        self._acc_up = 0
+        self._acc_frac = 0

@@ -1,0 +1,168 @@
+"""The mount: RA (hour-angle) and Dec axes, the sidereal clock, Sync and sky commands.
+
+Owns the sky <-> machine relation of seed 000 eq (12),
+    R_t*K_st + S_add = Ra + X/K_x,
+split as LST = S (sidereal.py) and HA(X) = ha_zero + X * 360deg / P_rev, where
+P_rev = K_x (pulses per revolution, an exact fraction: nominal from the
+gear train, replaceable by the eq (19) calibration) and ha_zero the constant
+that Sync solves (seed 000 P0-3).  Angles are milliarcseconds (mas): HA and RA
+in mas of arc (1 ms of time = 15 mas), so 24 h = 1 296 000 000 mas.
+
+Every command returns codes.OK or a codes.ERR_* value; a refused command
+changes nothing.  RA/Dec gotos check both axes before moving either.
+"""
+
+from axis import codes as C
+from axis.axis import Axis
+from axis.sidereal import SiderealClock
+
+REV_MAS = 1296000000
+_MAS_PER_MDEG = 3600
+
+
+class Mount:
+    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff):
+        self.ra = Axis(ra_profile, ra_hal, "ra")
+        self.dec = Axis(dec_profile, dec_hal, "dec")
+        self.clock = SiderealClock()
+        self.ticks_diff = ticks_diff
+        self.last_us = None
+        # HA of X = 0 and Dec-axis angle of X = 0, from the reference points
+        self.ha_zero_mas = ra_profile["ref_angle_mdeg"] * _MAS_PER_MDEG
+        self.dec_zero_mas = dec_profile["ref_angle_mdeg"] * _MAS_PER_MDEG
+
+    # ---- time ----
+
+    def set_ut1(self, day, ms, longitude_mas):
+        if day < -36525 or day > 73050 or ms < 0 or ms >= 86400000:
+            return C.ERR_RANGE
+        if longitude_mas <= -REV_MAS // 2 or longitude_mas > REV_MAS // 2:
+            return C.ERR_RANGE
+        self.clock.set_ut1(day, ms, longitude_mas)
+        return C.OK
+
+    def lst_mas(self):
+        return self.clock.lst_ms * 15
+
+    # ---- machine <-> sky (long ints allowed: commands only) ----
+
+    @staticmethod
+    def angle_to_x(axis, angle_mas, zero_mas):
+        cfg = axis.cfg
+        a = (angle_mas - zero_mas) % REV_MAS
+        return a * cfg.ppr_num // (REV_MAS * cfg.ppr_den)
+
+    @staticmethod
+    def x_to_angle(axis, x, zero_mas):
+        cfg = axis.cfg
+        return zero_mas + x * REV_MAS * cfg.ppr_den // cfg.ppr_num
+
+    def ha_to_x(self, ha_mas):
+        return self.angle_to_x(self.ra, ha_mas, self.ha_zero_mas)
+
+    def x_to_ha(self, x):
+        a = self.x_to_angle(self.ra, x, self.ha_zero_mas) % REV_MAS
+        return a - REV_MAS if a > REV_MAS // 2 else a
+
+    def dec_to_x(self, dec_mas):
+        return self.angle_to_x(self.dec, dec_mas, self.dec_zero_mas)
+
+    def x_to_dec(self, x):
+        return self.x_to_angle(self.dec, x, self.dec_zero_mas)
+
+    def set_kx(self, ppr_num, ppr_den):
+        """Replace K_x (pulses per RA-axis revolution) by a calibrated fraction (eq 19)."""
+        if ppr_num <= 0 or ppr_den <= 0 or ppr_num // ppr_den >= (1 << 30):
+            return C.ERR_RANGE
+        ha_mas = self.x_to_ha(self.ra.x)
+        self.ra.cfg.ppr_num = ppr_num
+        self.ra.cfg.ppr_den = ppr_den
+        # keep the current pointing: re-solve ha_zero for the same X
+        self.ha_zero_mas = ha_mas - self.ra.x * REV_MAS * ppr_den // ppr_num
+        return C.OK
+
+    # ---- commands ----
+
+    def goto_ha_dec(self, ha_mas, dec_axis_mas, track):
+        """Slew to a fixed hour angle (track=False) or to that HA now, then track."""
+        if ha_mas <= -REV_MAS or ha_mas >= REV_MAS:
+            return C.ERR_RANGE
+        xr = self.ha_to_x(ha_mas)
+        xd = self.dec_to_x(dec_axis_mas)
+        return self._goto(xr, xd, track)
+
+    def goto_ra_dec(self, ra_mas, dec_axis_mas):
+        """Slew onto the moving sky position (RA, Dec-axis angle) and track it."""
+        if not self.clock.time_set:
+            return C.ERR_NO_TIME
+        if ra_mas < 0 or ra_mas >= REV_MAS:
+            return C.ERR_RANGE
+        ha = self.lst_mas() - ra_mas
+        return self.goto_ha_dec(ha, dec_axis_mas, True)
+
+    def _goto(self, xr, xd, track):
+        ra, dec = self.ra, self.dec
+        for ax, x in ((ra, xr), (dec, xd)):
+            err = ax._can_move()
+            if err:
+                return err
+            if x < ax.cfg.x_min or x > ax.cfg.x_max:
+                return C.ERR_LIMIT
+        err = ra.goto_tracking(xr) if track else ra.goto_fixed(xr)
+        if err:
+            return err
+        return dec.goto_fixed(xd)
+
+    def sync_ra(self, ra_mas):
+        """Seed 000 P0-3 / eq (12): the current X now points at ra_mas."""
+        if not self.clock.time_set:
+            return C.ERR_NO_TIME
+        if ra_mas < 0 or ra_mas >= REV_MAS:
+            return C.ERR_RANGE
+        if not self.ra.calibrated:
+            return C.ERR_NOT_CALIBRATED
+        return self.sync_ha(self.lst_mas() - ra_mas)
+
+    def sync_ha(self, ha_mas):
+        cfg = self.ra.cfg
+        self.ha_zero_mas = ha_mas - self.ra.x * REV_MAS * cfg.ppr_den // cfg.ppr_num
+        return C.OK
+
+    def abort(self):
+        self.ra.abort()
+        self.dec.abort()
+        return C.OK
+
+    def set_tracking(self, on):
+        return self.ra.set_tracking(on)
+
+    def park(self):
+        err = self.ra.park()
+        if err:
+            return err
+        return self.dec.park()
+
+    def unpark(self):
+        self.ra.unpark()
+        self.dec.unpark()
+        return C.OK
+
+    def calibrate(self):
+        err = self.ra.calibrate()
+        if err:
+            return err
+        return self.dec.calibrate()
+
+    # ---- the control tick ----
+
+    def tick(self, now_us):
+        last = self.last_us
+        self.last_us = now_us
+        if last is None:
+            return
+        dt = self.ticks_diff(now_us, last)
+        if dt <= 0:
+            return
+        self.clock.tick(dt)
+        self.ra.tick(dt)
+        self.dec.tick(dt)

@@ -1,0 +1,145 @@
+"""A simulated board: the unchanged firmware Mount wired to simulated hardware.
+
+``Board`` owns the virtual clock, both axes' pulse engines, servo models,
+encoders and limit switches, and steps them with the firmware's control tick,
+as fast as the host allows.  Scenario helpers (calibrate, run_until, set the
+time) keep tests short.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import sim  # noqa: F401  (puts firmware/ on sys.path)
+import profile as fw_profile            # firmware/profile.py
+from axis import codes as C
+from mount import Mount
+
+from sim.clock import TICKS_PERIOD, VirtualClock
+from sim.hal import SimAxisHal
+from sim.pulse_engine import SimPulseEngine
+from sim.sensors import AbsoluteEncoder, LimitSwitches
+from sim.servo import Mechanics, ServoAxis
+
+J2000_DATE = _dt.datetime(2000, 1, 1, tzinfo=_dt.timezone.utc)
+
+
+@dataclass
+class AxisSim:
+    profile: dict
+    mech: Mechanics
+    switch_neg_deg: float
+    switch_pos_deg: float
+    edge_noise_counts: float = 0.25
+    encoder_zero_arcsec: float = 0.0
+
+
+def default_ra() -> AxisSim:
+    return AxisSim(dict(fw_profile.RA_DEFAULT), Mechanics(start_arcsec=90 * 3600.0), 5.0, 355.0)
+
+
+def default_dec() -> AxisSim:
+    return AxisSim(dict(fw_profile.DEC_DEFAULT),
+                   Mechanics(start_arcsec=145 * 3600.0, unbalance_worm_nm=0.2, pe=[]), 3.0, 357.0)
+
+
+@dataclass
+class SimAxisParts:
+    engine: SimPulseEngine
+    servo: ServoAxis
+    encoder: AbsoluteEncoder
+    switches: LimitSwitches
+    hal: SimAxisHal
+
+
+class Board:
+    def __init__(self, ra: Optional[AxisSim] = None, dec: Optional[AxisSim] = None,
+                 seed: int = 1, start_us: int = TICKS_PERIOD - 30_000_000):
+        self.ra_sim = ra or default_ra()
+        self.dec_sim = dec or default_dec()
+        self.clock = VirtualClock(start_us)
+        self.t0_us = start_us
+        self.parts = {}
+        for i, (name, a) in enumerate((("ra", self.ra_sim), ("dec", self.dec_sim))):
+            fw_profile.validate(a.profile, name)
+            engine = SimPulseEngine(self.clock, a.profile["pulse_max_hz"])
+            servo = ServoAxis(a.mech)
+            enc = AbsoluteEncoder(a.profile["abs_encoder_bits"], a.encoder_zero_arcsec,
+                                  a.edge_noise_counts, seed * 7919 + i)
+            sw = LimitSwitches(a.switch_neg_deg * 3600.0, a.switch_pos_deg * 3600.0)
+            self.parts[name] = SimAxisParts(engine, servo, enc, sw, SimAxisHal(engine, servo, enc, sw))
+        self.mount = Mount(self.ra_sim.profile, self.dec_sim.profile,
+                           self.parts["ra"].hal, self.parts["dec"].hal, VirtualClock.ticks_diff)
+        self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
+        self.ticks = 0
+        self.observers: list[Callable[["Board"], None]] = []
+        self.mount.tick(self.clock.ticks_us())
+        for p in self.parts.values():
+            p.servo.step(0.0, p.engine.position())
+
+    # ---- stepping ----
+
+    def step(self, n: int = 1, tick_us: Optional[int] = None) -> None:
+        dt = tick_us or self.tick_us
+        dt_s = dt / 1e6
+        for _ in range(n):
+            self.clock.advance(dt)
+            for p in self.parts.values():
+                p.servo.step(dt_s, p.engine.position())
+            self.mount.tick(self.clock.ticks_us())
+            self.ticks += 1
+            for cb in self.observers:
+                cb(self)
+
+    def run(self, seconds: float, tick_us: Optional[int] = None) -> None:
+        dt = tick_us or self.tick_us
+        self.step(int(round(seconds * 1e6 / dt)), dt)
+
+    def run_until(self, pred: Callable[["Board"], bool], timeout_s: float) -> float:
+        """Step until pred(board) holds; return the simulated seconds taken."""
+        t0 = self.clock.t_us
+        limit = t0 + int(timeout_s * 1e6)
+        while not pred(self):
+            if self.clock.t_us >= limit:
+                raise TimeoutError(f"condition not reached within {timeout_s} s simulated")
+            self.step()
+        return (self.clock.t_us - t0) / 1e6
+
+    # ---- scenario helpers ----
+
+    @property
+    def elapsed_s(self) -> float:
+        return (self.clock.t_us - self.t0_us) / 1e6
+
+    @property
+    def ra(self):
+        return self.mount.ra
+
+    @property
+    def dec(self):
+        return self.mount.dec
+
+    def calibrate(self, timeout_s: float = 600.0) -> float:
+        err = self.mount.calibrate()
+        if err:
+            raise RuntimeError(f"calibrate refused: {C.ERR_NAMES[err]}")
+        return self.run_until(lambda b: b.ra.mode != C.MODE_CALIBRATING
+                              and b.dec.mode != C.MODE_CALIBRATING
+                              and b.ra.mode != C.MODE_STOPPING and b.dec.mode != C.MODE_STOPPING,
+                              timeout_s)
+
+    def set_time(self, when: _dt.datetime, longitude_deg: float = 34.0160) -> int:
+        """Set the board's UT1 (DUT1 taken as 0) and site longitude (east +)."""
+        d = when.astimezone(_dt.timezone.utc) - J2000_DATE
+        day = d.days
+        ms = d.seconds * 1000 + d.microseconds // 1000
+        return self.mount.set_ut1(day, ms, int(round(longitude_deg * 3_600_000)))
+
+    def true_angle_arcsec(self, axis: str) -> float:
+        return self.parts[axis].servo.axis_arcsec
+
+    def machine_arcsec(self, axis: str) -> float:
+        ax = getattr(self.mount, axis)
+        return ax.x * 1_296_000.0 * ax.cfg.ppr_den / ax.cfg.ppr_num

@@ -1,0 +1,39 @@
+"""The firmware's per-axis HAL interface, implemented on simulated hardware."""
+
+from __future__ import annotations
+
+from sim.pulse_engine import SimPulseEngine
+from sim.sensors import AbsoluteEncoder, LimitSwitches
+from sim.servo import ServoAxis
+
+
+class SimAxisHal:
+    """Duck-typed like the board HAL: the firmware cannot tell the difference."""
+
+    def __init__(self, engine: SimPulseEngine, servo: ServoAxis,
+                 encoder: AbsoluteEncoder, switches: LimitSwitches):
+        self.engine = engine
+        self.servo = servo
+        self.encoder = encoder
+        self.switches = switches
+
+    def set_rate(self, hz: int, frac: int, den: int) -> None:
+        self.engine.set_rate(hz, frac, den)
+
+    def count(self) -> int:
+        return self.engine.count()
+
+    def limit_pos(self) -> bool:
+        return self.switches.pos(self.servo.axis_arcsec)
+
+    def limit_neg(self) -> bool:
+        return self.switches.neg(self.servo.axis_arcsec)
+
+    def abs_code(self) -> int:
+        return self.encoder.read(self.servo.axis_arcsec)
+
+    def drive_alarm(self) -> bool:
+        return self.servo.alarm
+
+    def torque_mnm(self) -> int:
+        return int(round(self.servo.torque_nm * 1000))

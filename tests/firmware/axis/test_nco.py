@@ -1,0 +1,68 @@
+"""NCO exactness: count == floor(integral of the rate), for random rates and steps.
+
+Runs under CPython (pytest) and MicroPython (tests/mpy/run.mjs).
+"""
+
+from axis.nco import Nco
+
+
+class Lcg:
+    """Tiny deterministic generator (MicroPython has no full `random`)."""
+
+    def __init__(self, seed):
+        self.s = seed
+
+    def below(self, n):
+        self.s = (self.s * 1103515245 + 12345) & 0x7FFFFFFF
+        return (self.s >> 8) % n
+
+
+def test_count_is_exact_floor_of_integral():
+    rng = Lcg(7)
+    for trial in range(30):
+        n = Nco()
+        den = 1 + rng.below(65536)
+        total = 0          # exact phase in 1 / (den * 1e6) pulses (long int is fine here)
+        for seg in range(20):
+            hz = rng.below(131071) - 65535
+            frac = rng.below(den)
+            assert n.set_rate(hz, frac, den)
+            for k in range(5):
+                dt = rng.below(30000)
+                n.advance(dt)
+                total += (hz * den + frac) * dt
+                assert n.count == total // (den * 1000000), (trial, seg, k)
+
+
+def test_same_rate_counters_agree_whatever_the_tick_split():
+    # 10 minutes of 10 ms ticks, split differently (the 24 h version runs
+    # against the simulator's independent engine in tests/sim/)
+    a = Nco()
+    b = Nco()
+    a.set_rate(100, 12345, 65536)
+    b.set_rate(100, 12345, 65536)
+    for i in range(60000):
+        a.advance(10000)
+        b.advance(3001)
+        b.advance(6999)
+    assert a.count == b.count
+    assert a.count == (100 * 65536 + 12345) * 600 // 65536
+
+
+def test_rate_change_keeps_phase():
+    n = Nco()
+    n.set_rate(0, 1, 2)          # 0.5 Hz
+    n.advance(1500000)           # 0.75 pulse
+    assert n.count == 0
+    n.set_rate(1, 0, 2)          # 1 Hz, same den: phase kept
+    n.advance(250000)
+    assert n.count == 1
+
+
+def test_refuses_out_of_budget_rates():
+    n = Nco()
+    assert not n.set_rate(65536, 0, 1)
+    assert not n.set_rate(0, 2, 2)
+    assert not n.set_rate(0, 0, 65537)
+    assert not n.set_rate(0, -1, 5)
+    assert n.set_rate(-65536, 0, 1)

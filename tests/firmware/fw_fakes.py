@@ -1,0 +1,93 @@
+"""Allocation-free test doubles for firmware tests (run under CPython and MicroPython).
+
+FakeClock gives MicroPython ticks semantics on a counter the test moves;
+FakeHal is an axis HAL whose pulse engine is an exact NCO driven by that
+clock (the firmware's own Nco stands in for the hardware here; the CPython
+simulator's engine is an independent implementation).
+"""
+
+from axis.nco import Nco
+
+# 2**30 itself is not a MicroPython small int: arithmetic uses MASK = 2**30 - 1
+MASK = (1 << 30) - 1
+HALF = 1 << 29
+
+
+def ticks_diff(a, b):
+    d = (a - b) & MASK
+    if d >= HALF:
+        d = d - MASK - 1
+    return d
+
+
+class FakeClock:
+    """ticks_us() of a board, wrapping at 2**30 like MicroPython's."""
+
+    def __init__(self, start_us=MASK - 5000000):
+        self.now = start_us
+
+    def advance(self, dt_us):
+        n = self.now - MASK + dt_us          # stays a small int near the wrap
+        if n > 0:
+            n = n - 1
+        else:
+            n = n + MASK
+        self.now = n
+
+
+class FakeHal:
+    def __init__(self, code=0):
+        self.nco = Nco()
+        self.code = code
+        self.pos = False
+        self.neg = False
+        self.alarm = False
+        self.torque = 90
+
+    def set_rate(self, hz, frac, den):
+        self.nco.set_rate(hz, frac, den)
+
+    def count(self):
+        return self.nco.count
+
+    def advance(self, dt_us):
+        self.nco.advance(dt_us)
+
+    def limit_pos(self):
+        return self.pos
+
+    def limit_neg(self):
+        return self.neg
+
+    def abs_code(self):
+        return self.code
+
+    def drive_alarm(self):
+        return self.alarm
+
+    def torque_mnm(self):
+        return self.torque
+
+
+def make_mount(calibrated=True):
+    """A Mount on fake hardware; optionally marked calibrated at X = 90 deg."""
+    import profile
+    from mount import Mount
+    ra_hal = FakeHal()
+    dec_hal = FakeHal()
+    m = Mount(profile.RA_DEFAULT, profile.DEC_DEFAULT, ra_hal, dec_hal, ticks_diff)
+    if calibrated:
+        for ax in (m.ra, m.dec):
+            ax.calibrated = True
+            ax.mode = 2          # codes.MODE_IDLE
+            ax.x_offset = ax.cfg.x_rev // 4
+            ax.x = ax.x_offset
+    return m, ra_hal, dec_hal
+
+
+def step(m, clock, hals, n, dt_us=10000):
+    for _ in range(n):
+        clock.advance(dt_us)
+        for h in hals:
+            h.advance(dt_us)
+        m.tick(clock.now)

@@ -1,0 +1,38 @@
+"""Steady tracking allocates nothing: 1000 control ticks, 0 bytes (MicroPython lane).
+
+Under CPython the same ticks run and the lock is checked; the heap check
+needs MicroPython's gc.mem_alloc / micropython.heap_lock.
+"""
+
+import gc
+
+from axis import codes as C
+from fw_fakes import FakeClock, make_mount, step
+
+
+def test_tracking_ticks_allocate_nothing():
+    m, ra_hal, dec_hal = make_mount()
+    clock = FakeClock()
+    m.tick(clock.now)
+    m.set_ut1(9843, 64800000, 122457600)
+    assert m.set_tracking(True) == C.OK
+    hals = (ra_hal, dec_hal)
+    step(m, clock, hals, 50)
+    assert m.ra.mode == C.MODE_TRACKING
+    if not hasattr(gc, "mem_alloc"):
+        step(m, clock, hals, 1000)
+        assert m.ra.mode == C.MODE_TRACKING and -1 <= m.ra.xd <= 1
+        return
+    import micropython
+    gc.collect()
+    before = gc.mem_alloc()
+    step(m, clock, hals, 1000)
+    grown = gc.mem_alloc() - before
+    assert grown == 0, "1000 tracking ticks allocated %d bytes" % grown
+    # and the hard check: with the heap locked any allocation raises
+    micropython.heap_lock()
+    try:
+        step(m, clock, hals, 1000)
+    finally:
+        micropython.heap_unlock()
+    assert m.ra.mode == C.MODE_TRACKING and -1 <= m.ra.xd <= 1
