@@ -45,8 +45,8 @@ class Mechanics:
     motor_encoder_bits: int = 17
     backlash_arcsec: float = 4.0
     pe: list = field(default_factory=default_pe)
-    unbalance_worm_nm: float = 0.8       # worm-shaft torque from RA unbalance, peak
-    balance_angle_arcsec: float = 0.0    # axis angle of zero unbalance torque
+    unbalance_worm_nm: float = 0.8       # worm-shaft torque from the unbalance, at 90 deg off balance
+    balance_angle_arcsec: float = 324000.0   # axis angle of zero unbalance torque (RA: HA 0h)
     coulomb_motor_nm: float = 0.085
     viscous_motor_nm_s: float = 8.5e-4   # per rad/s of motor speed
     inertia_motor_kgm2: float = 2.5e-5
