@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import sim  # noqa: F401  (puts firmware/ on sys.path)
-import profile as fw_profile            # firmware/profile.py
+import profiles as fw_profile  # firmware/profiles.py
 from axis import codes as C
 from mount import Mount
 

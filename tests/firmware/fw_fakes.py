@@ -71,7 +71,7 @@ class FakeHal:
 
 def make_mount(calibrated=True):
     """A Mount on fake hardware; optionally marked calibrated at X = 90 deg."""
-    import profile
+    import profiles as profile
     from mount import Mount
     ra_hal = FakeHal()
     dec_hal = FakeHal()

@@ -2,7 +2,7 @@
 
 from axis import brake
 from axis.config import AxisConfig
-import profile
+import profiles as profile
 
 
 def test_isqrt_exact():

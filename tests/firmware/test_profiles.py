@@ -1,6 +1,6 @@
 """Profile validation names the field and its range (runs in both lanes)."""
 
-import profile
+import profiles as profile
 from axis.config import AxisConfig
 
 

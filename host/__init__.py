@@ -1,0 +1,1 @@
+"""Host side (CPython): Modbus link, ASCOM Alpaca and LX200 bridges, tools."""

@@ -1,0 +1,69 @@
+"""Generate docs/profile.md from firmware/profiles.py (the single source of truth).
+
+`python -m host.tools.docgen` rewrites the file; `--check` exits 1 if it is stale.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "firmware"))
+
+import profiles as fw_profile  # firmware/profiles.py
+from axis.config import AxisConfig  # noqa: E402
+
+TARGET = os.path.join(ROOT, "docs", "profile.md")
+
+
+def render() -> str:
+    ra = AxisConfig(fw_profile.RA_DEFAULT, "ra")
+    lines = [
+        "# Mount profile",
+        "",
+        "Generated from `firmware/profiles.py` by `python -m host.tools.docgen`; a test fails when",
+        "this file is stale. One profile per axis; a value outside its range is refused at start",
+        "with the field's name and range.",
+        "",
+        "| field | RA default | Dec default | allowed | meaning |",
+        "|---|---:|---:|---|---|",
+    ]
+    for name, lo, hi, meaning in fw_profile.FIELDS:
+        lines.append(f"| `{name}` | {fw_profile.RA_DEFAULT[name]} | {fw_profile.DEC_DEFAULT[name]} "
+                     f"| {lo} … {hi} | {meaning} |")
+    lines += [
+        "",
+        "Derived on the RA default (`firmware/axis/config.py`):",
+        "",
+        f"- pulses per axis revolution: {ra.ppr_num}/{ra.ppr_den} = {ra.ppr_num / ra.ppr_den:.3f}"
+        f" ({1_296_000 * ra.ppr_den / ra.ppr_num:.4f}\" per pulse)",
+        f"- slew speed {ra.slew_hz} pulses/s, acceleration {ra.accel_hz_s} pulses/s², "
+        f"{ra.dv_tick_hz} pulses/s per {ra.tick_ms} ms tick",
+        f"- software limits X = {ra.x_min} … {ra.x_max} pulses; braking distance from slew speed "
+        f"{ra.brake_max_pulses} pulses",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--check", action="store_true", help="exit 1 if docs/profile.md is stale")
+    args = ap.parse_args(argv)
+    text = render()
+    if args.check:
+        with open(TARGET, encoding="utf-8") as f:
+            if f.read() != text:
+                print("docs/profile.md is stale: run python -m host.tools.docgen", file=sys.stderr)
+                return 1
+        return 0
+    with open(TARGET, "w", encoding="utf-8") as f:
+        f.write(text)
+    print(f"wrote {os.path.relpath(TARGET, ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

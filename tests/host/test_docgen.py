@@ -1,0 +1,15 @@
+"""docs/profile.md is generated from firmware/profiles.py and must not go stale."""
+
+from host.tools import docgen
+
+
+def test_profile_doc_is_current():
+    with open(docgen.TARGET, encoding="utf-8") as f:
+        assert f.read() == docgen.render(), "run: python -m host.tools.docgen"
+
+
+def test_every_field_is_documented():
+    import profiles as fw_profile
+    text = docgen.render()
+    for name, lo, hi, _ in fw_profile.FIELDS:
+        assert f"`{name}`" in text and f"{lo} … {hi}" in text
