@@ -23,6 +23,7 @@ FW = os.path.join(ROOT, "firmware")
 ALLOWED = {"time", "gc", "struct", "array", "micropython"}
 BOARD_ONLY = {"machine", "rp2"}
 BOARD_FILES = re.compile(r"(^main\.py$|^hal_rp2.*\.py$)")
+BOARD_HAL = {"hal_rp2"}           # the RP2040 HAL module (issue 9), imported by main.py only
 STAMP = re.compile(r"(^|_)(now|last|start|t0|stamp)(_us|_ms)?$")
 
 
@@ -76,6 +77,8 @@ def violations(rel, src):
                 if top in BOARD_ONLY:
                     if not BOARD_FILES.search(os.path.basename(rel)):
                         bad.append(f"{rel}:{line}: '{top}' imported outside the board HAL")
+                elif top in BOARD_HAL and os.path.basename(rel) == "main.py":
+                    pass
                 elif top == "math":
                     bad.append(f"{rel}:{line}: 'math' is not integer-only")
                 elif top not in ALLOWED and top not in own:

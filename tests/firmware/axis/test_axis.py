@@ -111,3 +111,18 @@ def test_sync_and_ha_conversion_round_trip():
         back = m.x_to_ha(x)
         # one pulse is 0.150": the round trip is within one pulse
         assert abs(back - ha_mas) <= 151, (ha_mas, back)
+
+
+def test_park_refuses_gotos_until_unparked():
+    m, ra_hal, dec_hal = make_mount()
+    clock = FakeClock()
+    m.tick(clock.now)
+    assert m.set_tracking(True) == C.OK
+    assert m.park() == C.OK
+    step(m, clock, (ra_hal, dec_hal), 12000)
+    assert m.ra.mode == C.MODE_PARKED and m.dec.mode == C.MODE_PARKED
+    assert m.ra.x == m.ra.park_x and m.ra.v_hz == 0 and not m.ra.track_on
+    assert m.goto_ha_dec(0, 0, True) == C.ERR_PARKED
+    assert m.set_tracking(True) == C.ERR_PARKED
+    assert m.unpark() == C.OK and m.ra.mode == C.MODE_IDLE
+    assert m.goto_ha_dec(0, 0, False) == C.OK

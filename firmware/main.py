@@ -1,0 +1,48 @@
+"""Board entry point: build the HAL, the mount and the link, then run the loop for ever.
+
+The only firmware file besides the board HAL that may import ``machine``/
+``rp2`` (through the HAL).  The RP2040 HAL (``hal_rp2``: PIO step/dir with
+exact pulse counting, UART, limit inputs, absolute encoder, watchdog) and the
+Modbus link are built by issues 9 and 3; until they are on the board this
+file stops with a message that says so.
+"""
+
+import time
+
+import micropython
+
+import profiles
+from mount import Mount
+from runloop import RunLoop
+from version import VERSION
+
+micropython.alloc_emergency_exception_buf(100)
+
+
+def banner(ra_profile, dec_profile):
+    print("skyaxis firmware", VERSION)
+    for name, p in (("RA", ra_profile), ("Dec", dec_profile)):
+        print("  %s: worm %d, gearbox %d, C %d, j/k %d/%d, track %d Hz, slew %d mdeg/s, tick %d ms"
+              % (name, p["worm_ratio"], p["gearbox_ratio"], p["egear_c"], p["egear_j"], p["egear_k"],
+                 p["track_hz"], p["slew_mdeg_s"], p["tick_ms"]))
+    print("  uncalibrated: no goto is accepted before power-on calibration")
+
+
+def main():
+    ra_p = profiles.validate(dict(profiles.RA_DEFAULT), "ra")
+    dec_p = profiles.validate(dict(profiles.DEC_DEFAULT), "dec")
+    banner(ra_p, dec_p)
+    try:
+        import hal_rp2
+    except ImportError:
+        print("no board HAL (hal_rp2) on this board yet: see issue 9; stopping")
+        return
+    ra_hal, dec_hal, services = hal_rp2.build(ra_p, dec_p)
+    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff)
+    loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
+                   services)
+    while True:
+        loop.poll()
+
+
+main()
