@@ -25,7 +25,7 @@ venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_module
 test: test-py test-mpy  ## run both test lanes: CPython (pytest) and MicroPython (WebAssembly port)
 
 test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest
-	$(PY) -m pytest --import-mode=importlib tests
+	$(PY) -m pytest tests
 
 test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
 	node tests/mpy/run.mjs

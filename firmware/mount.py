@@ -41,6 +41,19 @@ class Mount:
         self.clock.set_ut1(day, ms, longitude_mas)
         return C.OK
 
+    def set_utc(self, day, ms, dut1_ms, longitude_mas):
+        """Set the clock from UTC and DUT1 = UT1 - UTC (|DUT1| < 0.9 s, from IERS)."""
+        if dut1_ms < -1000 or dut1_ms > 1000 or ms < 0 or ms >= 86400000:
+            return C.ERR_RANGE
+        ms += dut1_ms
+        if ms < 0:
+            ms += 86400000
+            day -= 1
+        elif ms >= 86400000:
+            ms -= 86400000
+            day += 1
+        return self.set_ut1(day, ms, longitude_mas)
+
     def lst_mas(self):
         return self.clock.lst_ms * 15
 

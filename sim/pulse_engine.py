@@ -25,6 +25,7 @@ class SimPulseEngine:
         self._acc = 0                  # phase since then, in 1 / (_den * 1e6) pulses
         self._t = clock.t_us
         self.max_abs_hz_seen = 0.0
+        self.max_step_hz = 0.0         # largest change between consecutive commands
         self.rate_changes = 0
 
     def _sync(self) -> None:
@@ -42,8 +43,9 @@ class SimPulseEngine:
             self._base += Fraction(self._acc, self._den * 1_000_000)
             self._acc = 0
             self._den = den
-        if num != self._num:
+        if num * self._den != self._num * den:
             self.rate_changes += 1
+            self.max_step_hz = max(self.max_step_hz, abs(num / den - self._num / self._den))
         self._num = num
         self.max_abs_hz_seen = max(self.max_abs_hz_seen, abs(num) / den)
 

@@ -35,6 +35,7 @@ def test_90deg_slew_onto_sidereal_target(sim_board, direction, start):
     target = ra.x + direction * cfg.mdeg_to_pulses(90000)
     u0 = 0 if start == "tracking" else -cfg.track_hz        # relative speed at the start
     t0 = b.clock.t_us
+    b.parts["ra"].engine.max_step_hz = 0.0
     assert ra.goto_tracking(target) == C.OK
     worst_overshoot = 0
     lock_t = None
@@ -61,4 +62,6 @@ def test_90deg_slew_onto_sidereal_target(sim_board, direction, start):
     assert worst_overshoot <= 1
     assert locked_dev <= 1
     assert lock_t <= 1.05 * t_opt
-    assert b.parts["ra"].engine.max_abs_hz_seen <= cfg.slew_hz + 1
+    eng = b.parts["ra"].engine
+    assert eng.max_abs_hz_seen <= cfg.slew_hz + 1           # output frequency enforced
+    assert eng.max_step_hz <= cfg.dv_tick_hz + 1            # acceleration enforced, every tick

@@ -126,3 +126,13 @@ def test_park_refuses_gotos_until_unparked():
     assert m.set_tracking(True) == C.ERR_PARKED
     assert m.unpark() == C.OK and m.ra.mode == C.MODE_IDLE
     assert m.goto_ha_dec(0, 0, False) == C.OK
+
+
+def test_set_utc_applies_dut1_across_midnight():
+    m, ra_hal, dec_hal = make_mount()
+    assert m.set_utc(9843, 86399800, 500, 0) == C.OK      # 23:59:59.8 UTC + 0.5 s = next day UT1
+    assert m.clock.day == 9844 and m.clock.ms == 300
+    assert m.set_utc(9843, 100, -400, 0) == C.OK
+    assert m.clock.day == 9842 and m.clock.ms == 86399700
+    assert m.set_utc(9843, 0, 1500, 0) == C.ERR_RANGE     # |DUT1| < 0.9 s by definition
+    assert m.set_utc(9843, 86400000, 0, 0) == C.ERR_RANGE
