@@ -28,8 +28,21 @@ class Mount:
         self.ticks_diff = ticks_diff
         self.last_us = None
         # HA of X = 0 and Dec-axis angle of X = 0, from the reference points
-        self.ha_zero_mas = ra_profile["ref_angle_mdeg"] * _MAS_PER_MDEG
+        self.ha_zero_mas = self._wrap(ra_profile["ref_angle_mdeg"] * _MAS_PER_MDEG)
         self.dec_zero_mas = dec_profile["ref_angle_mdeg"] * _MAS_PER_MDEG
+        self.ticks = 0                   # control ticks run, mod 65536
+        # Dec guide rate: the same angular rate as RA's default (0.5x sidereal)
+        ra_c, dec_c = self.ra.cfg, self.dec.cfg
+        num = ra_c.track_hz * dec_c.ppr_num * ra_c.ppr_den
+        den = 2 * ra_c.ppr_num * dec_c.ppr_den
+        hz = num // den
+        self.dec.guide.set_rate(hz, (num - hz * den) * 65536 // den, 65536)
+
+    @staticmethod
+    def _wrap(ha_mas):
+        """Hour angle into (-12h, +12h]: keeps it a small int."""
+        a = ha_mas % REV_MAS
+        return a - REV_MAS if a > REV_MAS // 2 else a
 
     # ---- time ----
 
@@ -91,7 +104,7 @@ class Mount:
         self.ra.cfg.ppr_num = ppr_num
         self.ra.cfg.ppr_den = ppr_den
         # keep the current pointing: re-solve ha_zero for the same X
-        self.ha_zero_mas = ha_mas - self.ra.x * REV_MAS * ppr_den // ppr_num
+        self.ha_zero_mas = self._wrap(ha_mas - self.ra.x * REV_MAS * ppr_den // ppr_num)
         return C.OK
 
     # ---- commands ----
@@ -113,6 +126,10 @@ class Mount:
         ha = self.lst_mas() - ra_mas
         return self.goto_ha_dec(ha, dec_axis_mas, True)
 
+    def goto_axes(self, xr, xd, track):
+        """Slew to machine coordinates (pulses); track=True follows the sky from there."""
+        return self._goto(xr, xd, track)
+
     def _goto(self, xr, xd, track):
         ra, dec = self.ra, self.dec
         for ax, x in ((ra, xr), (dec, xd)):
@@ -124,7 +141,8 @@ class Mount:
         err = ra.goto_tracking(xr) if track else ra.goto_fixed(xr)
         if err:
             return err
-        return dec.goto_fixed(xd)
+        # tracking: Dec holds its position in a closed loop (guide pulses act on it)
+        return dec.goto_tracking(xd) if track else dec.goto_fixed(xd)
 
     def sync_ra(self, ra_mas):
         """Seed 000 P0-3 / eq (12): the current X now points at ra_mas."""
@@ -138,8 +156,20 @@ class Mount:
 
     def sync_ha(self, ha_mas):
         cfg = self.ra.cfg
-        self.ha_zero_mas = ha_mas - self.ra.x * REV_MAS * cfg.ppr_den // cfg.ppr_num
+        self.ha_zero_mas = self._wrap(ha_mas - self.ra.x * REV_MAS * cfg.ppr_den // cfg.ppr_num)
         return C.OK
+
+    def pulse_guide(self, direction, duration_ms):
+        """regmap.GUIDE_*: 0 N (+Dec axis), 1 S, 2 E (-RA axis), 3 W (+RA axis)."""
+        if direction == 0:
+            return self.dec.pulse_guide(1, duration_ms)
+        if direction == 1:
+            return self.dec.pulse_guide(-1, duration_ms)
+        if direction == 2:
+            return self.ra.pulse_guide(-1, duration_ms)
+        if direction == 3:
+            return self.ra.pulse_guide(1, duration_ms)
+        return C.ERR_RANGE
 
     def abort(self):
         self.ra.abort()
@@ -147,7 +177,10 @@ class Mount:
         return C.OK
 
     def set_tracking(self, on):
-        return self.ra.set_tracking(on)
+        err = self.ra.set_tracking(on)
+        if err:
+            return err
+        return self.dec.set_tracking(on)
 
     def park(self):
         err = self.ra.park()
@@ -176,6 +209,7 @@ class Mount:
         dt = self.ticks_diff(now_us, last)
         if dt <= 0:
             return
+        self.ticks = (self.ticks + 1) & 0xFFFF
         self.clock.tick(dt)
         self.ra.tick(dt)
         self.dec.tick(dt)

@@ -24,6 +24,7 @@ from axis import codes as C
 from axis.calibration import Calibrator
 from axis.config import AxisConfig
 from axis.nco import Nco
+from guide.pulse import GuideEngine
 
 
 class Axis:
@@ -52,6 +53,10 @@ class Axis:
         self.calib = Calibrator(self.cfg)
         self.park_x = (self.cfg.x_min + self.cfg.x_max) // 2
         self.torque_mnm = 0
+        self.calib_sigma_mas = 0
+        # default guide rate: half the tracking rate (0.5x sidereal on the RA axis)
+        th = self.cfg.track_hz
+        self.guide = GuideEngine(th >> 1, th & 1, 2)
         hal.set_rate(0, 0, 1)
 
     # ---- commands (outside the tick; may allocate; return C.OK or C.ERR_*) ----
@@ -124,6 +129,16 @@ class Axis:
             self.obj.set_rate(hz, frac, den)
         return C.OK
 
+    def pulse_guide(self, direction, duration_ms):
+        """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1)."""
+        if self.mode == C.MODE_FAULT:
+            return C.ERR_FAULT
+        if self.mode != C.MODE_TRACKING:
+            return C.ERR_BUSY if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) else C.ERR_NOT_TRACKING
+        if not self.guide.start(direction, duration_ms):
+            return C.ERR_RANGE
+        return C.OK
+
     def abort(self):
         """Stop any motion with normal braking; tracking off."""
         self.track_on = False
@@ -186,6 +201,11 @@ class Axis:
     def tick(self, dt_us):
         hal = self.hal
         self.obj.advance(dt_us)
+        if self.guide.remaining_us > 0:
+            if self.mode == C.MODE_TRACKING:
+                self.obj.count += self.guide.advance(dt_us)
+            else:
+                self.guide.stop()
         count = hal.count()
         x = count + self.x_offset
         self.x = x
@@ -365,6 +385,8 @@ class Axis:
                 if self.calib.solve():
                     self.x_offset = self.calib.offset_pulses
                     self.calibrated = True
+                    cfg = self.cfg
+                    self.calib_sigma_mas = self.calib.sigma_pulses * 1296000000 * cfg.ppr_den // cfg.ppr_num
                     x = count + self.x_offset
                     self.x = x
                     self.obj.reset(x)

@@ -33,6 +33,9 @@ ERR_FAULT = const(5)           # a latched fault: clear it first
 ERR_BUSY = const(6)            # e.g. calibrating
 ERR_TOWARD_LIMIT = const(7)    # after a limit switch, only motion away is allowed
 ERR_NO_TIME = const(8)         # RA command before the host set UTC
+ERR_NOT_TRACKING = const(9)    # guide pulses need the axis tracking (position loop closed)
+ERR_LOCKED = const(10)         # configuration writes need the unlock sequence
+ERR_UNKNOWN_CMD = const(11)    # no such command code
 
 # reasons of a latched fault or limit state
 REASON_NONE = const(0)
@@ -49,7 +52,8 @@ MODE_NAMES = ("uncalibrated", "calibrating", "idle", "slewing", "tracking",
               "parked", "stopping", "fault", "limit")
 ERR_NAMES = ("ok", "value out of range", "target outside the software limits",
              "not calibrated", "parked", "fault latched", "busy",
-             "motion toward the tripped limit", "UTC not set")
+             "motion toward the tripped limit", "UTC not set", "axis not tracking",
+             "configuration locked", "unknown command")
 REASON_NAMES = ("none", "positive limit switch", "negative limit switch",
                 "upper software limit", "lower software limit", "drive alarm",
                 "calibration failed", "encoder fault", "host silent during slew")

@@ -78,7 +78,10 @@ class SiderealClock:
         self._us = us - dms * 1000
         if dms == 0:
             return
-        self.rt_ms += dms
+        rt = self.rt_ms + dms
+        if rt >= 0x3FFFFFFF:          # wraps after 12.4 days: stays a small int
+            rt -= 0x3FFFFFFF
+        self.rt_ms = rt
         ms = self.ms + dms
         if ms >= MS_PER_DAY:
             ms -= MS_PER_DAY

@@ -91,3 +91,61 @@ def step(m, clock, hals, n, dt_us=10000):
         for h in hals:
             h.advance(dt_us)
         m.tick(clock.now)
+
+
+class FakeUart:
+    """Bytes the host sends go in with feed(); what the board writes collects in sent."""
+
+    def __init__(self):
+        self.inbox = bytearray()
+        self.sent = []
+
+    def feed(self, data):
+        self.inbox.extend(data)
+
+    def any(self):
+        return len(self.inbox)
+
+    def readinto(self, buf):
+        k = min(len(buf), len(self.inbox))
+        for i in range(k):
+            buf[i] = self.inbox[i]
+        self.inbox = self.inbox[k:]
+        return k
+
+    def write(self, buf):
+        self.sent.append(bytes(buf))
+        return len(buf)
+
+
+class MemFs:
+    """In-memory flash for config_store; fail_after cuts a write short (power cut)."""
+
+    def __init__(self):
+        self.files = {}
+        self.fail_after = None
+
+    def read(self, name):
+        return self.files.get(name)
+
+    def write(self, name, data):
+        if self.fail_after is not None:
+            self.files[name] = bytes(data[:self.fail_after])
+            self.fail_after = None
+            raise OSError(5)          # power lost mid-write
+        self.files[name] = bytes(data)
+
+
+def make_link(unit_id=1, baud=115200):
+    """Mount + Link on fake hardware and a fake UART; returns (mount, link, uart, clock, hals)."""
+    import profiles
+    from config_store import ConfigStore
+    from link import Link
+    m, ra_hal, dec_hal = make_mount()
+    clock = FakeClock()
+    uart = FakeUart()
+    store = ConfigStore(MemFs())
+    link = Link(m, uart, store, profiles.RA_DEFAULT, profiles.DEC_DEFAULT, unit_id, baud,
+                lambda: clock.now, ticks_diff)
+    m.tick(clock.now)
+    return m, link, uart, clock, (ra_hal, dec_hal)

@@ -1,0 +1,343 @@
+"""Register bank: the Modbus face of the mount (status image, commands, configuration).
+
+Owns the holding-register array, the status image and the mapping of both
+onto the mount, as laid out in regmap.py.  Reading registers and writing
+plain registers allocate nothing; a command runs the mount's command code,
+which may allocate (long-int angle conversions), outside the control tick.
+Command results map onto Modbus exceptions: ERR_RANGE and ERR_LIMIT -> 03
+(illegal data value), every other refusal -> 04 (server device failure);
+the exact code is in the last-result input register either way.
+"""
+
+from array import array
+
+import regmap as R
+import profiles
+from axis import codes as C
+from axis.config import AxisConfig
+
+_NFIELDS = len(profiles.FIELDS)
+
+
+def _s16(v):
+    return v - 0x10000 if v & 0x8000 else v
+
+
+class RegisterBank:
+    def __init__(self, mount, store, ra_profile, dec_profile, unit_id, ticks_us, ticks_diff):
+        self.m = mount
+        self.store = store
+        self.ticks_us = ticks_us
+        self.ticks_diff = ticks_diff
+        self.hold = array("H", [0] * R.HOLDING_END)
+        self.status = array("H", [0] * R.STATUS_COUNT)
+        self.hold[R.HR_WATCHDOG_MS] = 5000
+        self.hold[R.HR_UNIT_ID] = unit_id
+        self.last_cmd = 0
+        self.last_result = 0
+        self.cmd_seq = 0
+        self.frames_ok = 0
+        self.config_pending = False
+        self.comm_timeout = False
+        self.unlock_state = 0          # 0 locked, 1 first key seen, 2 unlocked
+        self.unlock_us = 0
+        self.ppr_words = array("H", [0] * 12)    # RA num(4) den(2), Dec num(4) den(2)
+        self.active = (ra_profile, dec_profile)
+        self._stage(ra_profile, dec_profile)
+        self._cache_ppr()
+
+    # ---- helpers ----
+
+    def _stage(self, ra, dec):
+        h = self.hold
+        for base, p in ((R.HR_CONFIG_RA, ra), (R.HR_CONFIG_DEC, dec)):
+            for i in range(_NFIELDS):
+                v = p[profiles.FIELDS[i][0]] & 0xFFFFFFFF
+                h[base + 2 * i] = v >> 16
+                h[base + 2 * i + 1] = v & 0xFFFF
+
+    def _staged(self, base):
+        h = self.hold
+        p = {}
+        for i in range(_NFIELDS):
+            v = (h[base + 2 * i] << 16) | h[base + 2 * i + 1]
+            if v & 0x80000000:
+                v -= 0x100000000
+            p[profiles.FIELDS[i][0]] = v
+        return p
+
+    def _cache_ppr(self):
+        w = self.ppr_words
+        for k, ax in ((0, self.m.ra), (6, self.m.dec)):
+            num = ax.cfg.ppr_num
+            den = ax.cfg.ppr_den
+            for j in range(4):
+                w[k + j] = (num >> (16 * (3 - j))) & 0xFFFF
+            w[k + 4] = (den >> 16) & 0xFFFF
+            w[k + 5] = den & 0xFFFF
+
+    def _u32(self, reg):
+        h = self.hold
+        return (h[reg] << 16) | h[reg + 1]
+
+    def _s32(self, reg):
+        v = self._u32(reg)
+        return v - 0x100000000 if v & 0x80000000 else v
+
+    # ---- status image (no allocation) ----
+
+    def _put32(self, reg, v):
+        s = self.status
+        s[reg] = (v >> 16) & 0xFFFF
+        s[reg + 1] = v & 0xFFFF
+
+    def _fill_axis(self, base, ax, zero_mas, ppr_off):
+        s = self.status
+        hal = ax.hal
+        s[base + R.AX_MODE] = ax.mode
+        s[base + R.AX_REASON] = ax.reason
+        f = 0
+        if ax.calibrated:
+            f |= R.AXF_CALIBRATED
+        if ax.track_on:
+            f |= R.AXF_TRACKING
+        if hal.limit_pos():
+            f |= R.AXF_LIMIT_POS
+        if hal.limit_neg():
+            f |= R.AXF_LIMIT_NEG
+        if hal.drive_alarm():
+            f |= R.AXF_DRIVE_ALARM
+        if ax.guide.remaining_us > 0:
+            f |= R.AXF_GUIDING
+        s[base + R.AX_FLAGS] = f
+        s[base + R.AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
+        self._put32(base + R.AX_X, ax.x)
+        self._put32(base + R.AX_XT, ax.obj.count)
+        self._put32(base + R.AX_XD, ax.obj.count - ax.x)
+        self._put32(base + R.AX_RATE_HZ, ax.v_hz)
+        s[base + R.AX_RATE_FRAC] = ax.v_frac
+        s[base + R.AX_RATE_DEN_M1] = ax.v_den - 1
+        self._put32(base + R.AX_OBJ_HZ, ax.obj.hz)
+        s[base + R.AX_OBJ_FRAC] = ax.obj.frac
+        s[base + R.AX_OBJ_DEN_M1] = ax.obj.den - 1
+        self._put32(base + R.AX_ZERO_MAS, zero_mas)
+        self._put32(base + R.AX_CALIB_SIGMA_MAS, ax.calib_sigma_mas)
+        g = ax.guide
+        s[base + R.AX_GUIDE_MS] = (g.remaining_us + 999) // 1000
+        s[base + R.AX_GUIDE_DIR] = g.direction & 0xFFFF
+        w = self.ppr_words
+        for j in range(6):
+            s[base + R.AX_PPR_NUM + j] = w[ppr_off + j]
+
+    def _fill_status(self):
+        s = self.status
+        m = self.m
+        clock = m.clock
+        s[R.IN_PROTOCOL] = R.PROTOCOL_VERSION
+        s[R.IN_FIRMWARE] = self.firmware_code
+        s[R.IN_TICK_SEQ] = m.ticks
+        f = 0
+        if clock.time_set:
+            f |= R.FLAG_TIME_SET
+        if self.config_pending:
+            f |= R.FLAG_CONFIG_PENDING
+        if self.unlock_state == 2:
+            f |= R.FLAG_CONFIG_UNLOCKED
+        if self.store is not None and self.store.defaults:
+            f |= R.FLAG_CONFIG_DEFAULTS
+        if self.comm_timeout:
+            f |= R.FLAG_COMM_TIMEOUT
+        s[R.IN_FLAGS] = f
+        s[R.IN_LAST_CMD] = self.last_cmd
+        s[R.IN_LAST_RESULT] = self.last_result
+        self._put32(R.IN_UT1_DAY, clock.day)
+        self._put32(R.IN_UT1_MS, clock.ms)
+        self._put32(R.IN_LST_MS, clock.lst_ms)
+        self._put32(R.IN_RT_MS, clock.rt_ms)
+        s[R.IN_CMD_SEQ] = self.cmd_seq
+        s[R.IN_FRAMES_OK] = self.frames_ok & 0xFFFF
+        self._fill_axis(R.IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
+        self._fill_axis(R.IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
+
+    firmware_code = 0
+
+    # ---- the Modbus interface (modbus/rtu.py) ----
+
+    def read_regs(self, is_input, addr, qty, tx, off):
+        end = addr + qty
+        if is_input:
+            if end > R.STATUS_COUNT:
+                return 2
+            self._fill_status()
+            src = self.status
+        else:
+            if not self._mapped(addr, end):
+                return 2
+            src = self.hold
+        for i in range(qty):
+            v = src[addr + i]
+            tx[off] = v >> 8
+            tx[off + 1] = v & 0xFF
+            off += 2
+        if is_input and addr <= R.IN_FLAGS < end:
+            self.comm_timeout = False      # reported once: the host has seen it
+        return 0
+
+    @staticmethod
+    def _mapped(addr, end):
+        if addr >= R.HR_CMD and end <= R.HR_ARG0 + R.HR_ARGS:
+            return True
+        if addr >= R.HR_WATCHDOG_MS and end <= R.HR_UNIT_ID + 1:
+            return True
+        if addr >= R.HR_UNLOCK and end <= R.HR_CONFIG_CMD + 1:
+            return True
+        return addr >= R.HR_CONFIG_RA and end <= R.HOLDING_END
+
+    def write_regs(self, addr, qty, buf, off):
+        end = addr + qty
+        if not self._mapped(addr, end) or (addr <= R.HR_UNIT_ID < end):
+            return 2
+        if addr < R.HOLDING_END and end > R.HR_CONFIG_RA:
+            if not self._unlocked():
+                self.last_result = C.ERR_LOCKED
+                return 4
+            self.unlock_us = self.ticks_us()     # each config write extends the window
+        h = self.hold
+        for i in range(qty):
+            v = (buf[off] << 8) | buf[off + 1]
+            off += 2
+            reg = addr + i
+            if reg == R.HR_UNLOCK:
+                self._unlock_key(v)
+            h[reg] = v
+        if addr <= R.HR_CONFIG_CMD < end:
+            err = self._config_cmd(h[R.HR_CONFIG_CMD])
+            h[R.HR_CONFIG_CMD] = 0
+            return self._exc(err)
+        if addr <= R.HR_CMD < end:
+            err = self.execute(h[R.HR_CMD])
+            return self._exc(err)
+        return 0
+
+    @staticmethod
+    def _exc(err):
+        if err == C.OK:
+            return 0
+        if err == C.ERR_RANGE or err == C.ERR_LIMIT or err == C.ERR_UNKNOWN_CMD:
+            return 3
+        return 4
+
+    # ---- configuration: unlock, commit ----
+
+    def _unlocked(self):
+        if self.unlock_state != 2:
+            return False
+        if self.ticks_diff(self.ticks_us(), self.unlock_us) > 30000000:
+            self.unlock_state = 0
+            return False
+        return True
+
+    def _unlock_key(self, v):
+        now = self.ticks_us()
+        if v == R.UNLOCK_1:
+            self.unlock_state = 1
+            self.unlock_us = now
+        elif v == R.UNLOCK_2 and self.unlock_state == 1 \
+                and self.ticks_diff(now, self.unlock_us) <= 2000000:
+            self.unlock_state = 2
+            self.unlock_us = now
+        else:
+            self.unlock_state = 0
+
+    def _config_cmd(self, code):
+        self.last_cmd = 0x8000 | code
+        if code == R.CFG_REVERT:
+            self._stage(*self.active)
+            self.last_result = C.OK
+            return C.OK
+        if code != R.CFG_COMMIT:
+            self.last_result = C.ERR_RANGE
+            return C.ERR_RANGE
+        if not self._unlocked():
+            self.last_result = C.ERR_LOCKED
+            return C.ERR_LOCKED
+        ra = self._staged(R.HR_CONFIG_RA)
+        dec = self._staged(R.HR_CONFIG_DEC)
+        try:
+            for p, name in ((ra, "ra"), (dec, "dec")):
+                profiles.validate(p, name)
+                AxisConfig(p, name)
+        except ValueError:
+            self.last_result = C.ERR_RANGE
+            return C.ERR_RANGE
+        self.store.save(ra, dec)
+        self.config_pending = True
+        self.unlock_state = 0
+        self.last_result = C.OK
+        return C.OK
+
+    # ---- commands ----
+
+    def execute(self, cmd):
+        m = self.m
+        a = R.HR_ARG0
+        h = self.hold
+        if cmd == R.CMD_GOTO_RADEC:
+            err = m.goto_ra_dec(self._u32(a), self._s32(a + 2))
+        elif cmd == R.CMD_GOTO_HADEC:
+            err = m.goto_ha_dec(self._s32(a), self._s32(a + 2), h[a + 4] != 0)
+        elif cmd == R.CMD_SYNC_RA:
+            err = m.sync_ra(self._u32(a))
+        elif cmd == R.CMD_SYNC_HA:
+            err = m.sync_ha(self._s32(a)) if m.ra.calibrated else C.ERR_NOT_CALIBRATED
+        elif cmd == R.CMD_ABORT:
+            err = m.abort()
+        elif cmd == R.CMD_TRACKING:
+            err = m.set_tracking(h[a] != 0)
+        elif cmd == R.CMD_TRACK_RATE:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.set_track_rate(self._s32(a + 1), h[a + 3], h[a + 4] + 1)
+        elif cmd == R.CMD_PULSE_GUIDE:
+            err = m.pulse_guide(h[a], h[a + 1])
+        elif cmd == R.CMD_PARK:
+            err = m.park()
+        elif cmd == R.CMD_UNPARK:
+            err = m.unpark()
+        elif cmd == R.CMD_CALIBRATE:
+            err = m.calibrate()
+        elif cmd == R.CMD_SET_UTC:
+            err = m.set_utc(self._s32(a), self._u32(a + 2), _s16(h[a + 4]), self._s32(a + 5))
+        elif cmd == R.CMD_CLEAR_FAULT:
+            e1 = m.ra.clear_fault()
+            e2 = m.dec.clear_fault()
+            err = e1 or e2
+        elif cmd == R.CMD_SET_KX:
+            num = (self._u32(a) << 32) | self._u32(a + 2)
+            err = m.set_kx(num, self._u32(a + 4))
+            self._cache_ppr()
+        elif cmd == R.CMD_STOP_SLEW:
+            m.ra.stop_slew(C.REASON_NONE)
+            m.dec.stop_slew(C.REASON_NONE)
+            err = C.OK
+        elif cmd == R.CMD_GUIDE_RATE:
+            ax = self._axis(h[a])
+            ok = ax is not None and ax.guide.set_rate(h[a + 1], h[a + 2], h[a + 3] + 1)
+            err = C.OK if ok else C.ERR_RANGE
+        elif cmd == R.CMD_GOTO_AXES:
+            err = m.goto_axes(self._s32(a), self._s32(a + 2), h[a + 4] != 0)
+        elif cmd == R.CMD_NONE:
+            err = C.OK
+        else:
+            err = C.ERR_UNKNOWN_CMD
+        self.last_cmd = cmd
+        self.last_result = err
+        self.cmd_seq = (self.cmd_seq + 1) & 0xFFFF
+        h[R.HR_CMD] = 0
+        return err
+
+    def _axis(self, i):
+        if i == 0:
+            return self.m.ra
+        if i == 1:
+            return self.m.dec
+        return None

@@ -1,0 +1,192 @@
+"""Modbus register map: the single source of truth for the board and the host.
+
+Imported by the firmware (registers.py) and by the host link (host/link);
+docs/registers.md is generated from ``INPUTS``, ``HOLDINGS`` and ``COMMANDS``
+(`python -m host.tools.docgen`), and a test fails when the document is stale.
+
+Conventions (documented in docs/registers.md):
+  - addresses are PDU addresses (0-based), as pymodbus takes them;
+  - 32-bit values occupy two registers, high word first ("big-endian word order"),
+    s32/s16 are two's complement;
+  - rates are exact fractions: hz (s32) + frac (u16) / (den_m1 + 1) pulses/s;
+  - angles are milliarcseconds (mas) of arc: 24 h of HA or RA = 1 296 000 000 mas.
+"""
+
+try:
+    from micropython import const
+except ImportError:
+    def const(x):
+        return x
+
+PROTOCOL_VERSION = const(1)
+
+# ---- input registers (FC 04): the status block, readable in one request ----
+IN_PROTOCOL = const(0)        # u16
+IN_FIRMWARE = const(1)        # u16 major*10000+minor*100+patch
+IN_TICK_SEQ = const(2)        # u16 control ticks, wraps
+IN_FLAGS = const(3)           # u16 board flags (FLAG_*)
+IN_LAST_CMD = const(4)        # u16 last command code
+IN_LAST_RESULT = const(5)     # u16 its result (codes.ERR_*)
+IN_UT1_DAY = const(6)         # s32 days since 2000-01-01 (UT1)
+IN_UT1_MS = const(8)          # u32 ms of day
+IN_LST_MS = const(10)         # u32 local sidereal time, ms
+IN_RT_MS = const(12)          # u32 R_t: ms since the time was set (seed 000 eq 10)
+IN_CMD_SEQ = const(14)        # u16 commands executed, wraps
+IN_FRAMES_OK = const(15)      # u16 valid frames addressed to this unit, wraps
+IN_AXIS_RA = const(16)        # first register of the RA axis block
+IN_AXIS_DEC = const(48)       # first register of the Dec axis block
+AXIS_BLOCK = const(32)
+STATUS_COUNT = const(80)      # registers 0..79: the whole status in one read
+
+# offsets inside an axis block
+AX_MODE = const(0)            # u16 codes.MODE_*
+AX_REASON = const(1)          # u16 codes.REASON_*
+AX_FLAGS = const(2)           # u16 AXF_*
+AX_TORQUE_MNM = const(3)      # s16 motor torque, mN*m
+AX_X = const(4)               # s32 machine coordinate X, pulses
+AX_XT = const(6)              # s32 object counter X_t, pulses
+AX_XD = const(8)              # s32 X_d = X_t - X, pulses
+AX_RATE_HZ = const(10)        # s32 commanded rate, whole pulses/s
+AX_RATE_FRAC = const(12)      # u16 ... + frac/(den_m1+1)
+AX_RATE_DEN_M1 = const(13)    # u16
+AX_OBJ_HZ = const(14)         # s32 object rate, whole pulses/s
+AX_OBJ_FRAC = const(16)       # u16
+AX_OBJ_DEN_M1 = const(17)     # u16
+AX_ZERO_MAS = const(18)       # s32 axis angle of X = 0 (RA: hour angle, set by Sync), mas
+AX_CALIB_SIGMA_MAS = const(20)  # u32 calibration uncertainty, mas
+AX_GUIDE_MS = const(22)       # u16 guide pulse time remaining, ms
+AX_GUIDE_DIR = const(23)      # s16 +1/-1 while a guide pulse runs
+AX_PPR_NUM = const(24)        # u64 pulses per axis revolution (K_x) = ppr_num / ppr_den
+AX_PPR_DEN = const(28)        # u32
+
+FLAG_TIME_SET = const(1)
+FLAG_CONFIG_PENDING = const(2)    # a new configuration is stored, active after restart
+FLAG_CONFIG_UNLOCKED = const(4)
+FLAG_CONFIG_DEFAULTS = const(8)   # no valid stored configuration: defaults in use
+FLAG_COMM_TIMEOUT = const(16)     # the watchdog stopped a slew since the last status read
+
+AXF_CALIBRATED = const(1)
+AXF_TRACKING = const(2)
+AXF_LIMIT_POS = const(4)
+AXF_LIMIT_NEG = const(8)
+AXF_DRIVE_ALARM = const(16)
+AXF_GUIDING = const(32)
+
+# ---- holding registers (FC 03, 06, 16, 23) ----
+HR_CMD = const(256)           # u16 command code; written last (or in the same FC16 as its args)
+HR_ARG0 = const(257)          # arguments, layout per command (COMMANDS)
+HR_ARGS = const(16)
+HR_WATCHDOG_MS = const(384)   # u16 host silence that stops a slew, ms (0 = off); default 5000
+HR_UNIT_ID = const(385)       # u16 read-only here: this board's unit id
+HR_UNLOCK = const(512)        # u16 write UNLOCK_1 then UNLOCK_2 within 2 s to unlock config writes
+HR_CONFIG_CMD = const(513)    # u16 CFG_COMMIT / CFG_REVERT
+HR_CONFIG_RA = const(528)     # s32 per profile field, in profiles.FIELDS order
+HR_CONFIG_DEC = const(592)
+CONFIG_BLOCK = const(64)
+HOLDING_END = const(656)      # one past the last holding register
+
+UNLOCK_1 = const(0x5AFE)
+UNLOCK_2 = const(0xC0DE)
+CFG_COMMIT = const(1)
+CFG_REVERT = const(2)
+
+# ---- commands (HR_CMD), arguments from HR_ARG0 ----
+CMD_NONE = const(0)
+CMD_GOTO_RADEC = const(1)     # ra_mas u32, dec_mas s32
+CMD_GOTO_HADEC = const(2)     # ha_mas s32, dec_mas s32, track u16
+CMD_SYNC_RA = const(3)        # ra_mas u32
+CMD_SYNC_HA = const(4)        # ha_mas s32
+CMD_ABORT = const(5)
+CMD_TRACKING = const(6)       # on u16
+CMD_TRACK_RATE = const(7)     # axis u16 (0 RA, 1 Dec), hz s32, frac u16, den_m1 u16
+CMD_PULSE_GUIDE = const(8)    # direction u16 (GUIDE_*), duration_ms u16
+CMD_PARK = const(9)
+CMD_UNPARK = const(10)
+CMD_CALIBRATE = const(11)
+CMD_SET_UTC = const(12)       # day s32, ms u32, dut1_ms s16, longitude_mas s32
+CMD_CLEAR_FAULT = const(13)
+CMD_SET_KX = const(14)        # ppr_num u64 (4 registers), ppr_den u32
+CMD_STOP_SLEW = const(15)     # stop a slew, keep tracking
+CMD_GUIDE_RATE = const(16)    # axis u16, hz u16, frac u16, den_m1 u16
+CMD_GOTO_AXES = const(17)     # x_ra s32, x_dec s32, track u16: machine coordinates
+
+GUIDE_NORTH = const(0)        # + Dec axis
+GUIDE_SOUTH = const(1)        # - Dec axis
+GUIDE_EAST = const(2)         # - RA axis (hour angle decreases)
+GUIDE_WEST = const(3)         # + RA axis (hour angle increases)
+
+# argument layouts: (name, type) with types u16 s16 u32 s32 u64
+COMMANDS = (
+    (CMD_GOTO_RADEC, "goto_radec", (("ra_mas", "u32"), ("dec_mas", "s32")),
+     "slew onto RA/Dec-axis angle now and track (RA from the board's LST)"),
+    (CMD_GOTO_HADEC, "goto_hadec", (("ha_mas", "s32"), ("dec_mas", "s32"), ("track", "u16")),
+     "slew to hour angle/Dec-axis angle; track=1 follows the sky from there"),
+    (CMD_SYNC_RA, "sync_ra", (("ra_mas", "u32"),), "seed 000 eq (12): the current X now points at RA"),
+    (CMD_SYNC_HA, "sync_ha", (("ha_mas", "s32"),), "the current X now points at this hour angle"),
+    (CMD_ABORT, "abort", (), "brake both axes to rest; tracking off"),
+    (CMD_TRACKING, "tracking", (("on", "u16"),), "sidereal tracking on (1) or off (0)"),
+    (CMD_TRACK_RATE, "track_rate", (("axis", "u16"), ("hz", "s32"), ("frac", "u16"), ("den_m1", "u16")),
+     "object rate of an axis while tracking, pulses/s = hz + frac/(den_m1+1)"),
+    (CMD_PULSE_GUIDE, "pulse_guide", (("direction", "u16"), ("duration_ms", "u16")),
+     "guide pulse: 0 N (+Dec axis), 1 S, 2 E (-RA axis), 3 W (+RA axis); 1..65535 ms"),
+    (CMD_PARK, "park", (), "slew to the park position and stop"),
+    (CMD_UNPARK, "unpark", (), "leave park"),
+    (CMD_CALIBRATE, "calibrate", (), "power-on calibration from the absolute encoders (seed 000 P0-2)"),
+    (CMD_SET_UTC, "set_utc", (("day", "s32"), ("ms", "u32"), ("dut1_ms", "s16"), ("longitude_mas", "s32")),
+     "UTC (days since 2000-01-01, ms of day), DUT1 = UT1-UTC, site longitude east +"),
+    (CMD_CLEAR_FAULT, "clear_fault", (), "clear a latched fault once its cause is gone"),
+    (CMD_SET_KX, "set_kx", (("ppr_num", "u64"), ("ppr_den", "u32")),
+     "K_x: RA pulses per revolution as ppr_num/ppr_den (seed 000 eq 19)"),
+    (CMD_STOP_SLEW, "stop_slew", (), "stop a slew with normal braking, keep tracking"),
+    (CMD_GUIDE_RATE, "guide_rate", (("axis", "u16"), ("hz", "u16"), ("frac", "u16"), ("den_m1", "u16")),
+     "guide rate of an axis, pulses/s"),
+    (CMD_GOTO_AXES, "goto_axes", (("x_ra", "s32"), ("x_dec", "s32"), ("track", "u16")),
+     "slew to machine coordinates (pulses)"),
+)
+
+# documented inputs: (name, address, type, unit, meaning)
+INPUTS = (
+    ("protocol", IN_PROTOCOL, "u16", "", "protocol version (1)"),
+    ("firmware", IN_FIRMWARE, "u16", "", "firmware version, major*10000+minor*100+patch"),
+    ("tick_seq", IN_TICK_SEQ, "u16", "ticks", "control ticks run, wraps at 65536"),
+    ("flags", IN_FLAGS, "u16", "bits", "1 time set, 2 config pending, 4 config unlocked, 8 defaults in use, 16 comm timeout"),
+    ("last_cmd", IN_LAST_CMD, "u16", "", "last command code"),
+    ("last_result", IN_LAST_RESULT, "u16", "", "its result: codes.ERR_* (0 ok)"),
+    ("ut1_day", IN_UT1_DAY, "s32", "day", "UT1 days since 2000-01-01"),
+    ("ut1_ms", IN_UT1_MS, "u32", "ms", "UT1 ms of day"),
+    ("lst_ms", IN_LST_MS, "u32", "ms", "local mean sidereal time (eq 10)"),
+    ("rt_ms", IN_RT_MS, "u32", "ms", "R_t, ms since the time was set"),
+    ("cmd_seq", IN_CMD_SEQ, "u16", "", "commands executed, wraps"),
+    ("frames_ok", IN_FRAMES_OK, "u16", "", "valid frames to this unit, wraps"),
+)
+AXIS_INPUTS = (
+    ("mode", AX_MODE, "u16", "", "codes.MODE_*"),
+    ("reason", AX_REASON, "u16", "", "codes.REASON_* of a latched fault/limit/stop"),
+    ("flags", AX_FLAGS, "u16", "bits", "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, 32 guiding"),
+    ("torque", AX_TORQUE_MNM, "s16", "mN*m", "motor torque reported by the drive"),
+    ("x", AX_X, "s32", "pulses", "machine coordinate X"),
+    ("xt", AX_XT, "s32", "pulses", "object counter X_t"),
+    ("xd", AX_XD, "s32", "pulses", "X_d = X_t - X"),
+    ("rate_hz", AX_RATE_HZ, "s32", "pulses/s", "commanded rate, whole part"),
+    ("rate_frac", AX_RATE_FRAC, "u16", "", "commanded rate, fraction numerator"),
+    ("rate_den_m1", AX_RATE_DEN_M1, "u16", "", "fraction denominator - 1"),
+    ("obj_hz", AX_OBJ_HZ, "s32", "pulses/s", "object rate, whole part"),
+    ("obj_frac", AX_OBJ_FRAC, "u16", "", "object rate, fraction numerator"),
+    ("obj_den_m1", AX_OBJ_DEN_M1, "u16", "", "fraction denominator - 1"),
+    ("zero_mas", AX_ZERO_MAS, "s32", "mas", "axis angle at X = 0: angle = zero + X * 1296000000 * ppr_den / ppr_num"),
+    ("calib_sigma_mas", AX_CALIB_SIGMA_MAS, "u32", "mas", "power-on calibration uncertainty"),
+    ("guide_ms", AX_GUIDE_MS, "u16", "ms", "guide pulse time remaining"),
+    ("guide_dir", AX_GUIDE_DIR, "s16", "", "+1/-1 while a guide pulse runs"),
+    ("ppr_num", AX_PPR_NUM, "u64", "pulses", "pulses per axis revolution (K_x), numerator"),
+    ("ppr_den", AX_PPR_DEN, "u32", "", "pulses per axis revolution, denominator"),
+)
+HOLDINGS = (
+    ("cmd", HR_CMD, "u16", "", "command code (COMMANDS); executes when written"),
+    ("args", HR_ARG0, "16 x u16", "", "command arguments, from register 257"),
+    ("watchdog_ms", HR_WATCHDOG_MS, "u16", "ms", "host silence that stops a slew (0 off; default 5000)"),
+    ("unit_id", HR_UNIT_ID, "u16", "", "this board's unit id (read only)"),
+    ("unlock", HR_UNLOCK, "u16", "", "write 0x5AFE then 0xC0DE within 2 s: config writes unlocked for 30 s"),
+    ("config_cmd", HR_CONFIG_CMD, "u16", "", "1 commit staged config (validated, stored atomically), 2 revert"),
+    ("config_ra", HR_CONFIG_RA, "25 x s32", "", "RA profile fields in profiles.FIELDS order (staged)"),
+    ("config_dec", HR_CONFIG_DEC, "25 x s32", "", "Dec profile fields (staged)"),
+)

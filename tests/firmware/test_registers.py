@@ -1,0 +1,93 @@
+"""Commands, configuration unlock/commit and the comms watchdog through the register bank (both lanes)."""
+
+import regmap as R
+from axis import codes as C
+from fw_fakes import make_link, step
+
+
+def words(*vals):
+    b = bytearray()
+    for v in vals:
+        b.append((v >> 8) & 0xFF)
+        b.append(v & 0xFF)
+    return b
+
+
+def cmd(link, code, *args):
+    bank = link.bank
+    exc = bank.write_regs(R.HR_ARG0, len(args), words(*args), 0) if args else 0
+    assert exc == 0
+    return bank.write_regs(R.HR_CMD, 1, words(code), 0), bank.last_result
+
+
+def test_pulse_guide_moves_the_target_by_rate_times_duration():
+    m, link, uart, clock, hals = make_link()
+    assert cmd(link, R.CMD_TRACKING, 1) == (0, C.OK)
+    step(m, clock, hals, 50)
+    x0 = m.ra.obj.count
+    assert cmd(link, R.CMD_PULSE_GUIDE, R.GUIDE_WEST, 1234) == (0, C.OK)
+    step(m, clock, hals, 300)
+    # 3 s of sidereal (100 Hz) plus 1.234 s of +50 Hz guide rate = 300 + 61.7 pulses
+    moved = m.ra.obj.count - x0
+    assert moved in (361, 362), moved
+    assert -1 <= m.ra.xd <= 1
+    d0 = m.dec.obj.count
+    assert cmd(link, R.CMD_PULSE_GUIDE, R.GUIDE_SOUTH, 1000) == (0, C.OK)
+    step(m, clock, hals, 200)
+    assert m.dec.obj.count - d0 == -50
+    assert cmd(link, R.CMD_PULSE_GUIDE, 7, 100) == (3, C.ERR_RANGE)
+
+
+def unlock(bank, k1=R.UNLOCK_1, k2=R.UNLOCK_2):
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(k1), 0) == 0
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(k2), 0) == 0
+
+
+def test_config_needs_unlock_and_commit_validates():
+    m, link, uart, clock, hals = make_link()
+    bank = link.bank
+    i = [f[0] for f in __import__("profiles").FIELDS].index("track_hz")
+    reg = R.HR_CONFIG_RA + 2 * i
+    assert bank.write_regs(reg, 2, words(0, 150), 0) == 4 and bank.last_result == C.ERR_LOCKED
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(R.UNLOCK_1), 0) == 0
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(R.UNLOCK_2), 0) == 0
+    assert bank.write_regs(reg, 2, words(0, 150), 0) == 0
+    assert bank.write_regs(R.HR_CONFIG_CMD, 1, words(R.CFG_COMMIT), 0) == 0
+    assert bank.config_pending and bank.store.seq == 1
+    # a bad value: refused at commit, nothing stored
+    unlock(bank)
+    assert bank.write_regs(reg, 2, words(0, 0), 0) == 0
+    assert bank.write_regs(R.HR_CONFIG_CMD, 1, words(R.CFG_COMMIT), 0) == 3
+    assert bank.last_result == C.ERR_RANGE and bank.store.seq == 1
+    assert bank.write_regs(R.HR_CONFIG_CMD, 1, words(R.CFG_REVERT), 0) == 0
+    assert bank.hold[reg + 1] == 100               # staged values back to the active ones
+    # wrong key order stays locked
+    unlock(bank, R.UNLOCK_2, R.UNLOCK_1)
+    assert bank.write_regs(reg, 2, words(0, 120), 0) == 4
+
+
+def test_unlock_expires():
+    m, link, uart, clock, hals = make_link()
+    bank = link.bank
+    unlock(bank)
+    clock.advance(31000000)
+    assert bank.write_regs(R.HR_CONFIG_RA, 2, words(0, 338), 0) == 4
+
+
+def test_silent_host_stops_a_slew_but_keeps_tracking():
+    m, link, uart, clock, hals = make_link()
+    bank = link.bank
+    bank.hold[R.HR_WATCHDOG_MS] = 2000
+    assert cmd(link, R.CMD_GOTO_AXES, 0x0040, 0, 0x0030, 0, 1) == (0, C.OK)   # X = 4 194 304, 3 145 728
+    link.slave.last_valid_us = clock.now
+    for i in range(150):                        # 1.5 s: still slewing, watchdog quiet
+        step(m, clock, hals, 1)
+        link.poll()
+    assert m.ra.mode == C.MODE_SLEWING
+    for i in range(700):                        # host silent past 2 s
+        step(m, clock, hals, 1)
+        link.poll()
+    assert link.watchdog_trips >= 1
+    assert m.ra.mode == C.MODE_TRACKING and m.ra.reason == C.REASON_COMM_TIMEOUT
+    assert m.ra.v_hz == m.ra.cfg.track_hz
+    assert bank.comm_timeout
