@@ -1,8 +1,8 @@
 """The host link service: Modbus RTU slave, register bank and the communications watchdog.
 
 Owns the watchdog rule (issue: a silent host stops a slew but not tracking):
-when no valid frame has arrived for ``watchdog_ms`` (holding register,
-default 5000 ms, 0 = off) while an axis slews, both axes stop their slew with
+when a host has been heard but no valid frame has arrived for
+``watchdog_ms`` (holding register, default 5000 ms, 0 = off) while an axis slews, both axes stop their slew with
 normal braking and keep tracking; the axis reason says "host silent during
 slew" and a status flag stays set until the host has read the status.
 ``poll()`` is a main-loop service (runloop.py).
@@ -34,8 +34,8 @@ class Link:
         if slave.frames_ok != seen:
             bank.frames_ok = slave.frames_ok
         timeout_ms = bank.hold[R.HR_WATCHDOG_MS]
-        if timeout_ms == 0:
-            return
+        if timeout_ms == 0 or not slave.valid_seen:
+            return          # no host has spoken yet: nothing to lose contact with
         m = self.m
         if m.ra.mode != C.MODE_SLEWING and m.dec.mode != C.MODE_SLEWING:
             return

@@ -1,9 +1,13 @@
-"""`python -m sim`: run the simulated board in real time and show live axis state.
+"""`python -m sim`: the virtual board. Runs the unchanged firmware on simulated
+hardware in real time (or faster), serves its Modbus RTU link on a
+pseudo-terminal (the path is printed: open it as you would /dev/ttyUSB0) and,
+with --tcp, as RTU frames over TCP on 127.0.0.1, and shows live axis state.
 
-The unchanged firmware runs on simulated servos, encoders and limit switches.
-At start it calibrates (seed 000 P0-2, run faster than real time), sets the
-board's UT1 from this computer's clock, and starts sidereal tracking; with
---goto it then slews to the given hour angle and Dec.  The status line shows
+Unless --cold is given it first does what a host would do at power-on:
+calibrates (seed 000 P0-2, faster than real time), sets the board's UT1 from
+this computer's clock and starts sidereal tracking; with --goto it then slews
+to the given hour angle and Dec.  With --cold the board starts as a real one
+does, uncalibrated and without time, and waits for its host.  The status line shows
 each axis's mode, machine counter X, object counter X_t, their distance X_d
 (pulses; 1 pulse = 0.150" on the default MTM-500 profile), the pulse rate
 (pulses/s), the axis angle, the motor torque and the true pointing error the
@@ -18,6 +22,7 @@ import sys
 import time
 
 from sim.board import Board
+from sim.serve import VirtualBoardServer
 from axis import codes as C
 
 
@@ -55,59 +60,80 @@ def main(argv=None) -> int:
                     help="simulated seconds per wall-clock second (default 1: real time)")
     ap.add_argument("--seconds", type=float, default=0.0,
                     help="stop after this many simulated seconds (default: run until Ctrl-C)")
+    ap.add_argument("--tcp", type=int, metavar="PORT",
+                    help="also serve Modbus RTU frames over TCP on 127.0.0.1:PORT (0: any free port)")
+    ap.add_argument("--no-pty", action="store_true", help="do not open a pseudo-terminal")
+    ap.add_argument("--unit", type=int, default=1, help="Modbus unit id of the board, 1..247 (default 1)")
+    ap.add_argument("--baud", type=int, default=115200, help="simulated line speed, baud (default 115200)")
+    ap.add_argument("--config-dir", help="directory holding the board's stored configuration "
+                                         "(default: in memory, lost at exit)")
+    ap.add_argument("--cold", action="store_true",
+                    help="start uncalibrated and without time, as a real board at power-on")
     ap.add_argument("--goto", nargs=2, type=float, metavar=("HA_HOURS", "DEC_DEG"),
                     help="after start-up, slew to this hour angle (hours, -12..12) and "
                          "declination (degrees) and track")
     ap.add_argument("--longitude", type=float, default=34.016,
                     help="site longitude, degrees east (default 34.016: Crimean Astrophysical Observatory)")
     ap.add_argument("--every", type=float, default=1.0,
-                    help="status line interval, simulated seconds (default 1)")
+                    help="status line interval, simulated seconds (default 1; 0: no status lines)")
     args = ap.parse_args(argv)
     if args.speed <= 0:
         ap.error("--speed must be positive")
+    if not 1 <= args.unit <= 247:
+        ap.error("--unit must be 1..247")
     if args.goto and not (-12 <= args.goto[0] <= 12 and -90 <= args.goto[1] <= 90):
         ap.error("--goto: hour angle must be within -12..12 h and Dec within -90..90 deg")
+    if args.goto and args.cold:
+        ap.error("--goto needs the start-up sequence: leave out --cold")
 
-    b = Board()
-    print("skyaxis simulated board: MTM-500 RA axis profile (seed 000), firmware unchanged", flush=True)
-    print("calibrating from the 12-bit absolute encoders (simulated, faster than real time)...", flush=True)
-    t_cal = b.calibrate()
-    for name in ("ra", "dec"):
-        ax = getattr(b.mount, name)
-        sig = ax.calib.sigma_pulses * 1_296_000 * ax.cfg.ppr_den / ax.cfg.ppr_num
-        err = b.machine_arcsec(name) - b.true_angle_arcsec(name)
-        print(f"  {name}: {ax.calib.edges_used} encoder edges, estimated uncertainty {sig:.1f}\", "
-              f"true error {err:+.1f}\" ({t_cal:.1f} s simulated)", flush=True)
-    now = dt.datetime.now(dt.timezone.utc)
-    b.set_time(now, args.longitude)
-    print(f"board UT1 set to {now:%Y-%m-%d %H:%M:%S} UTC (DUT1 taken as 0), longitude {args.longitude} E",
-          flush=True)
-    b.mount.set_tracking(True)
-    goto_pending = args.goto
-    wall0 = time.monotonic()
-    sim0 = b.clock.t_us
-    next_print = 0.0
+    b = Board(link=True, unit_id=args.unit, baud=args.baud, config_dir=args.config_dir)
+    print("skyaxis virtual board: MTM-500 RA axis profile (seed 000), firmware unchanged", flush=True)
+    if not args.cold:
+        print("calibrating from the 12-bit absolute encoders (simulated, faster than real time)...",
+              flush=True)
+        t_cal = b.calibrate()
+        for name in ("ra", "dec"):
+            ax = getattr(b.mount, name)
+            err = b.machine_arcsec(name) - b.true_angle_arcsec(name)
+            print(f"  {name}: {ax.calib.edges_used} encoder edges, estimated uncertainty "
+                  f"{ax.calib_sigma_mas / 1000:.1f}\", true error {err:+.1f}\" ({t_cal:.1f} s simulated)",
+                  flush=True)
+        now = dt.datetime.now(dt.timezone.utc)
+        b.set_time(now, args.longitude)
+        print(f"board UT1 set to {now:%Y-%m-%d %H:%M:%S} UTC (DUT1 taken as 0), "
+              f"longitude {args.longitude} E; tracking", flush=True)
+        b.mount.set_tracking(True)
     try:
-        while True:
-            elapsed_sim = (b.clock.t_us - sim0) / 1e6
-            if args.seconds and elapsed_sim >= args.seconds:
-                break
-            if goto_pending and elapsed_sim >= 3:
-                ha_mas = int(goto_pending[0] * 54_000_000)
-                dec_mas = int(goto_pending[1] * 3_600_000)
-                err = b.mount.goto_ha_dec(ha_mas, dec_mas, True)
-                print(f"goto HA {goto_pending[0]} h Dec {goto_pending[1]} deg: {C.ERR_NAMES[err]}", flush=True)
-                goto_pending = None
-            target_sim = (time.monotonic() - wall0) * args.speed
-            while elapsed_sim < target_sim:
-                b.step()
-                elapsed_sim = (b.clock.t_us - sim0) / 1e6
-            if elapsed_sim >= next_print:
-                print(status(b), flush=True)
-                next_print += args.every
-            time.sleep(0.01)
+        srv = VirtualBoardServer(b, pty=not args.no_pty, tcp_port=args.tcp, speed=args.speed)
+    except OSError as e:
+        print(f"cannot serve the link: {e}", file=sys.stderr)
+        return 2
+    if srv.pty_path:
+        print(f"Modbus RTU (unit {args.unit}, {args.baud} baud) on pseudo-terminal {srv.pty_path}",
+              flush=True)
+    if srv.tcp_port is not None:
+        print(f"Modbus RTU frames over TCP on 127.0.0.1:{srv.tcp_port}", flush=True)
+    state = {"next": 0.0, "goto": args.goto}
+    sim0 = b.clock.t_us
+
+    def each_second(bd: Board) -> None:
+        elapsed = (bd.clock.t_us - sim0) / 1e6
+        if state["goto"] and elapsed >= 3:
+            ha, dec = state["goto"]
+            err = bd.mount.goto_ha_dec(int(ha * 54_000_000), int(dec * 3_600_000), True)
+            print(f"goto HA {ha} h Dec {dec} deg: {C.ERR_NAMES[err]}", flush=True)
+            state["goto"] = None
+        if args.every and elapsed >= state["next"]:
+            print(status(bd), flush=True)
+            state["next"] += args.every
+
+    srv.on_second = each_second
+    try:
+        srv.run(seconds=args.seconds or None)
     except KeyboardInterrupt:
         print("\nstopped", flush=True)
+    finally:
+        srv.stop()
     return 0
 
 

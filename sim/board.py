@@ -19,6 +19,7 @@ from mount import Mount
 
 from sim.clock import TICKS_PERIOD, VirtualClock
 from sim.hal import SimAxisHal
+from sim.uart import SimUart
 from sim.pulse_engine import SimPulseEngine
 from sim.sensors import AbsoluteEncoder, LimitSwitches
 from sim.servo import Mechanics, ServoAxis
@@ -56,7 +57,9 @@ class SimAxisParts:
 
 class Board:
     def __init__(self, ra: Optional[AxisSim] = None, dec: Optional[AxisSim] = None,
-                 seed: int = 1, start_us: int = TICKS_PERIOD - 30_000_000):
+                 seed: int = 1, start_us: int = TICKS_PERIOD - 30_000_000,
+                 link: bool = False, unit_id: int = 1, baud: int = 115200,
+                 config_dir: Optional[str] = None, flash=None):
         self.ra_sim = ra or default_ra()
         self.dec_sim = dec or default_dec()
         self.clock = VirtualClock(start_us)
@@ -75,23 +78,77 @@ class Board:
         self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
         self.ticks = 0
         self.observers: list[Callable[["Board"], None]] = []
+        self.link = None
+        self.uart: Optional[SimUart] = None
+        self.link_poll_us = 500          # the board's main loop polls the UART this often
+        if link:
+            self._build_link(unit_id, baud, config_dir, flash)
         self.mount.tick(self.clock.ticks_us())
+        self._last_tick_us = self.clock.t_us
         for p in self.parts.values():
             p.servo.step(0.0, p.engine.position())
+
+    def _build_link(self, unit_id: int, baud: int, config_dir: Optional[str], flash) -> None:
+        from config_store import ConfigStore, FileFs
+        from link import Link
+        from sim.flash import SimFlash
+        self.uart = SimUart(self.clock, baud)
+        if flash is not None:
+            fs = flash
+        elif config_dir:
+            fs = FileFs(config_dir.rstrip("/") + "/")
+        else:
+            fs = SimFlash()
+        self.flash = fs
+        self.store = ConfigStore(fs)
+        ra_p, dec_p = self.store.load()
+        ticks_us = self.clock.ticks_us
+        self.link = Link(self.mount, self.uart, self.store, ra_p, dec_p, unit_id, baud,
+                         ticks_us, VirtualClock.ticks_diff)
 
     # ---- stepping ----
 
     def step(self, n: int = 1, tick_us: Optional[int] = None) -> None:
+        """Run n control ticks of tick_us (default: the profile's tick)."""
         dt = tick_us or self.tick_us
-        dt_s = dt / 1e6
         for _ in range(n):
+            self._tick_after(dt)
+
+    def _tick_after(self, dt: int) -> None:
+        """Advance dt us (polling the link on the way, as the board's loop does), then tick."""
+        link = self.link
+        if link is not None:
+            sub = self.link_poll_us
+            done = 0
+            while done + sub < dt:
+                self.clock.advance(sub)
+                done += sub
+                link.poll()
+            self.clock.advance(dt - done)
+        else:
             self.clock.advance(dt)
-            for p in self.parts.values():
-                p.servo.step(dt_s, p.engine.position())
-            self.mount.tick(self.clock.ticks_us())
-            self.ticks += 1
-            for cb in self.observers:
-                cb(self)
+        dt_s = (self.clock.t_us - self._last_tick_us) / 1e6    # physics since the last tick
+        for p in self.parts.values():
+            p.servo.step(dt_s, p.engine.position())
+        self.mount.tick(self.clock.ticks_us())
+        if link is not None:
+            link.poll()
+        self.ticks += 1
+        self._last_tick_us = self.clock.t_us
+        for cb in self.observers:
+            cb(self)
+
+    def advance_to(self, t_us: int) -> None:
+        """Real-time pacing: run every tick due by t_us, and poll the link up to t_us."""
+        while self.clock.t_us < t_us:
+            due = self._last_tick_us + self.tick_us
+            if due <= t_us:
+                self._tick_after(due - self.clock.t_us)
+            else:
+                step = min(self.link_poll_us, t_us - self.clock.t_us)
+                self.clock.advance(step)
+                if self.link is not None:
+                    self.link.poll()
 
     def run(self, seconds: float, tick_us: Optional[int] = None) -> None:
         dt = tick_us or self.tick_us

@@ -1,6 +1,8 @@
-"""Generate docs/profile.md from firmware/profiles.py (the single source of truth).
+"""Generate docs/profile.md and docs/registers.md from the firmware's own tables.
 
-`python -m host.tools.docgen` rewrites the file; `--check` exits 1 if it is stale.
+Sources of truth: firmware/profiles.py (profile fields) and firmware/regmap.py
+(the Modbus register map).  `python -m host.tools.docgen` rewrites both
+files; `--check` exits 1 if either is stale.
 """
 
 from __future__ import annotations
@@ -12,10 +14,13 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "firmware"))
 
-import profiles as fw_profile  # firmware/profiles.py
+import profiles as fw_profile  # noqa: E402  (firmware/profiles.py)
 from axis.config import AxisConfig  # noqa: E402
 
+from host.tools.regdoc import render_registers  # noqa: E402
+
 TARGET = os.path.join(ROOT, "docs", "profile.md")
+REG_TARGET = os.path.join(ROOT, "docs", "registers.md")
 
 
 def render() -> str:
@@ -52,17 +57,23 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--check", action="store_true", help="exit 1 if docs/profile.md is stale")
     args = ap.parse_args(argv)
-    text = render()
-    if args.check:
-        with open(TARGET, encoding="utf-8") as f:
-            if f.read() != text:
-                print("docs/profile.md is stale: run python -m host.tools.docgen", file=sys.stderr)
-                return 1
-        return 0
-    with open(TARGET, "w", encoding="utf-8") as f:
-        f.write(text)
-    print(f"wrote {os.path.relpath(TARGET, ROOT)}")
-    return 0
+    stale = 0
+    for target, text in ((TARGET, render()), (REG_TARGET, render_registers())):
+        rel = os.path.relpath(target, ROOT)
+        if args.check:
+            try:
+                with open(target, encoding="utf-8") as f:
+                    current = f.read()
+            except FileNotFoundError:
+                current = None
+            if current != text:
+                print(f"{rel} is stale: run python -m host.tools.docgen", file=sys.stderr)
+                stale = 1
+            continue
+        with open(target, "w", encoding="utf-8") as f:
+            f.write(text)
+        print(f"wrote {rel}")
+    return stale
 
 
 if __name__ == "__main__":

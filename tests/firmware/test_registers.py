@@ -80,6 +80,7 @@ def test_silent_host_stops_a_slew_but_keeps_tracking():
     bank.hold[R.HR_WATCHDOG_MS] = 2000
     assert cmd(link, R.CMD_GOTO_AXES, 0x0040, 0, 0x0030, 0, 1) == (0, C.OK)   # X = 4 194 304, 3 145 728
     link.slave.last_valid_us = clock.now
+    link.slave.valid_seen = True                # as after the host's first frame
     for i in range(150):                        # 1.5 s: still slewing, watchdog quiet
         step(m, clock, hals, 1)
         link.poll()

@@ -13,3 +13,17 @@ def test_every_field_is_documented():
     text = docgen.render()
     for name, lo, hi, _ in fw_profile.FIELDS:
         assert f"`{name}`" in text and f"{lo} … {hi}" in text
+
+
+def test_register_doc_is_current():
+    with open(docgen.REG_TARGET, encoding="utf-8") as f:
+        assert f.read() == docgen.render_registers(), "run: python -m host.tools.docgen"
+
+
+def test_every_register_and_command_is_documented():
+    import regmap as R
+    text = docgen.render_registers()
+    for name, *_ in R.INPUTS + R.HOLDINGS:
+        assert f"`{name}`" in text
+    for code, name, layout, _ in R.COMMANDS:
+        assert f"| {code} | `{name}` |" in text

@@ -1,0 +1,375 @@
+"""Typed host client for a skyaxis board over Modbus RTU (pymodbus, pyserial).
+
+``BoardClient`` speaks RTU on a serial port (a real board, or the virtual
+board's pseudo-terminal) or RTU framing over TCP (the virtual board's
+``--tcp`` port).  It owns timeouts, bounded retries and reconnection: when
+the port disappears (cable pulled, board reset, virtual board restarted) a
+call closes it, reopens it and retries, and raises ``LinkDown`` only when the
+board stays silent.  Every Modbus exception becomes an error naming the
+registers, and every refused command one naming the board's reason.
+
+Units are the board's (regmap.py): angles in mas, rates in pulses/s as exact
+fractions, time as UT1 day/ms.  Astronomy lives above this layer.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import logging
+import os
+import sys
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Optional, Sequence
+
+from pymodbus.client import ModbusSerialClient, ModbusTcpClient
+from pymodbus.exceptions import ModbusException
+from pymodbus.framer import FramerType
+from pymodbus.pdu import ExceptionResponse
+
+_FW = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "firmware")
+if _FW not in sys.path:
+    sys.path.insert(0, _FW)
+
+import regmap as R  # noqa: E402  (firmware/regmap.py: the one register map)
+from axis import codes as C  # noqa: E402
+
+from host.link.errors import CommandRefused, LinkDown, ModbusExceptionError  # noqa: E402
+
+log = logging.getLogger("skyaxis.link")
+REV_MAS = 1_296_000_000
+J2000 = dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
+_CMD_BY_CODE = {c[0]: c for c in R.COMMANDS}
+
+
+def _u32(w: Sequence[int], i: int) -> int:
+    return (w[i] << 16) | w[i + 1]
+
+
+def _s32(w: Sequence[int], i: int) -> int:
+    v = _u32(w, i)
+    return v - (1 << 32) if v & 0x80000000 else v
+
+
+def _s16(v: int) -> int:
+    return v - 0x10000 if v & 0x8000 else v
+
+
+@dataclass(frozen=True)
+class AxisStatus:
+    mode: int
+    reason: int
+    flags: int
+    torque_mnm: int
+    x: int
+    xt: int
+    xd: int
+    rate_hz: Fraction
+    obj_rate_hz: Fraction
+    zero_mas: int
+    calib_sigma_mas: int
+    guide_ms: int
+    guide_dir: int
+    ppr: Fraction
+
+    @property
+    def mode_name(self) -> str:
+        return C.MODE_NAMES[self.mode] if self.mode < len(C.MODE_NAMES) else f"mode {self.mode}"
+
+    @property
+    def reason_name(self) -> str:
+        return C.REASON_NAMES[self.reason] if self.reason < len(C.REASON_NAMES) else f"reason {self.reason}"
+
+    calibrated = property(lambda s: bool(s.flags & R.AXF_CALIBRATED))
+    tracking = property(lambda s: bool(s.flags & R.AXF_TRACKING))
+    limit_pos = property(lambda s: bool(s.flags & R.AXF_LIMIT_POS))
+    limit_neg = property(lambda s: bool(s.flags & R.AXF_LIMIT_NEG))
+    drive_alarm = property(lambda s: bool(s.flags & R.AXF_DRIVE_ALARM))
+    guiding = property(lambda s: bool(s.flags & R.AXF_GUIDING))
+
+    def angle_mas(self, x: Optional[int] = None) -> Fraction:
+        """Axis angle of machine coordinate x (default: X now), exact: zero + x * 360 deg / ppr."""
+        return self.zero_mas + Fraction(self.x if x is None else x) * REV_MAS / self.ppr
+
+    @classmethod
+    def decode(cls, w: Sequence[int], b: int) -> "AxisStatus":
+        return cls(
+            mode=w[b + R.AX_MODE], reason=w[b + R.AX_REASON], flags=w[b + R.AX_FLAGS],
+            torque_mnm=_s16(w[b + R.AX_TORQUE_MNM]),
+            x=_s32(w, b + R.AX_X), xt=_s32(w, b + R.AX_XT), xd=_s32(w, b + R.AX_XD),
+            rate_hz=_s32(w, b + R.AX_RATE_HZ) + Fraction(w[b + R.AX_RATE_FRAC], w[b + R.AX_RATE_DEN_M1] + 1),
+            obj_rate_hz=_s32(w, b + R.AX_OBJ_HZ) + Fraction(w[b + R.AX_OBJ_FRAC], w[b + R.AX_OBJ_DEN_M1] + 1),
+            zero_mas=_s32(w, b + R.AX_ZERO_MAS), calib_sigma_mas=_u32(w, b + R.AX_CALIB_SIGMA_MAS),
+            guide_ms=w[b + R.AX_GUIDE_MS], guide_dir=_s16(w[b + R.AX_GUIDE_DIR]),
+            ppr=Fraction((_u32(w, b + R.AX_PPR_NUM) << 32) | _u32(w, b + R.AX_PPR_NUM + 2),
+                         max(1, _u32(w, b + R.AX_PPR_DEN))),
+        )
+
+
+@dataclass(frozen=True)
+class Status:
+    protocol: int
+    firmware: int
+    tick_seq: int
+    flags: int
+    last_cmd: int
+    last_result: int
+    ut1_day: int
+    ut1_ms: int
+    lst_ms: int
+    rt_ms: int
+    cmd_seq: int
+    frames_ok: int
+    ra: AxisStatus
+    dec: AxisStatus
+
+    time_set = property(lambda s: bool(s.flags & R.FLAG_TIME_SET))
+    config_pending = property(lambda s: bool(s.flags & R.FLAG_CONFIG_PENDING))
+    config_defaults = property(lambda s: bool(s.flags & R.FLAG_CONFIG_DEFAULTS))
+    comm_timeout = property(lambda s: bool(s.flags & R.FLAG_COMM_TIMEOUT))
+
+    @classmethod
+    def decode(cls, w: Sequence[int]) -> "Status":
+        if len(w) < R.STATUS_COUNT:
+            raise ValueError(f"status needs {R.STATUS_COUNT} registers, got {len(w)}")
+        return cls(
+            protocol=w[R.IN_PROTOCOL], firmware=w[R.IN_FIRMWARE], tick_seq=w[R.IN_TICK_SEQ],
+            flags=w[R.IN_FLAGS], last_cmd=w[R.IN_LAST_CMD], last_result=w[R.IN_LAST_RESULT],
+            ut1_day=_s32(w, R.IN_UT1_DAY), ut1_ms=_u32(w, R.IN_UT1_MS), lst_ms=_u32(w, R.IN_LST_MS),
+            rt_ms=_u32(w, R.IN_RT_MS), cmd_seq=w[R.IN_CMD_SEQ], frames_ok=w[R.IN_FRAMES_OK],
+            ra=AxisStatus.decode(w, R.IN_AXIS_RA), dec=AxisStatus.decode(w, R.IN_AXIS_DEC),
+        )
+
+
+def _check_range(name: str, value: int, lo: int, hi: int, unit: str) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer number of {unit}, got {value!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} = {value} {unit} out of range {lo}..{hi} {unit}")
+    return value
+
+
+def _words(kind: str, v: int) -> list[int]:
+    if kind == "u16" or kind == "s16":
+        return [v & 0xFFFF]
+    if kind == "u32" or kind == "s32":
+        v &= 0xFFFFFFFF
+        return [v >> 16, v & 0xFFFF]
+    if kind == "u64":
+        return [(v >> s) & 0xFFFF for s in (48, 32, 16, 0)]
+    raise ValueError(kind)
+
+
+class BoardClient:
+    """One board on one serial line (or RTU-over-TCP), addressed by its unit id."""
+
+    def __init__(self, port: Optional[str] = None, *, tcp: Optional[tuple[str, int]] = None,
+                 unit_id: int = 1, baudrate: int = 115200, timeout_s: float = 0.5,
+                 retries: int = 2, reconnect_s: float = 5.0):
+        if (port is None) == (tcp is None):
+            raise ValueError("give exactly one of port (serial device) or tcp=(host, port)")
+        _check_range("unit_id", unit_id, 1, 247, "")
+        self.port = port
+        self.tcp = tcp
+        self.unit_id = unit_id
+        self.baudrate = baudrate
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.reconnect_s = reconnect_s
+        self.reconnects = 0
+        self._client = None
+
+    # ---- connection ----
+
+    def _make(self):
+        if self.port is not None:
+            return ModbusSerialClient(self.port, framer=FramerType.RTU, baudrate=self.baudrate,
+                                      timeout=self.timeout_s, retries=0)
+        host, port = self.tcp
+        return ModbusTcpClient(host, port=port, framer=FramerType.RTU, timeout=self.timeout_s, retries=0)
+
+    def connect(self) -> "BoardClient":
+        if self._client is None:
+            self._client = self._make()
+        if not self._client.connect():
+            self._client = None
+            raise LinkDown(f"cannot open {self._where()}")
+        return self
+
+    def close(self) -> None:
+        if self._client is not None:
+            try:
+                self._client.close()
+            finally:
+                self._client = None
+
+    def __enter__(self) -> "BoardClient":
+        return self.connect()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _where(self) -> str:
+        return self.port if self.port is not None else f"tcp://{self.tcp[0]}:{self.tcp[1]}"
+
+    def _call(self, what: str, method: str, **kw):
+        """Run one pymodbus request with retries and reconnection; return the response."""
+        deadline = time.monotonic() + self.reconnect_s
+        attempt = 0
+        last: Exception | None = None
+        while True:
+            try:
+                if self._client is None:
+                    self.connect()
+                    self.reconnects += 1
+                rr = getattr(self._client, method)(device_id=self.unit_id, **kw)
+            except (ModbusException, OSError, LinkDown) as e:
+                rr = None
+                last = e
+            if rr is not None and isinstance(rr, ExceptionResponse):
+                raise ModbusExceptionError(rr.exception_code, what)
+            if rr is not None and not rr.isError():
+                return rr
+            attempt += 1
+            if attempt > self.retries:
+                # reopen the port: it may have gone and come back
+                self.close()
+                if time.monotonic() > deadline:
+                    raise LinkDown(f"board {self.unit_id} on {self._where()} silent: {what}"
+                                   + (f" ({last})" if last else ""))
+                time.sleep(0.05)
+
+    # ---- registers ----
+
+    def read_input(self, address: int, count: int) -> list[int]:
+        rr = self._call(f"reading input registers {address}..{address + count - 1}",
+                        "read_input_registers", address=address, count=count)
+        return list(rr.registers)
+
+    def read_holding(self, address: int, count: int) -> list[int]:
+        rr = self._call(f"reading holding registers {address}..{address + count - 1}",
+                        "read_holding_registers", address=address, count=count)
+        return list(rr.registers)
+
+    def write_holding(self, address: int, values: Sequence[int]) -> None:
+        what = f"writing holding registers {address}..{address + len(values) - 1}"
+        if len(values) == 1:
+            self._call(what, "write_register", address=address, value=values[0])
+        else:
+            self._call(what, "write_registers", address=address, values=list(values))
+
+    def read_status(self) -> Status:
+        return Status.decode(self.read_input(0, R.STATUS_COUNT))
+
+    # ---- commands ----
+
+    def command(self, code: int, *args: int) -> None:
+        """Write the command and its arguments in one request; raise CommandRefused on refusal."""
+        spec = _CMD_BY_CODE.get(code)
+        if spec is None:
+            raise ValueError(f"unknown command code {code}")
+        _, name, layout, _ = spec
+        if len(args) != len(layout):
+            raise TypeError(f"{name} takes {len(layout)} arguments ({', '.join(a for a, _ in layout)})")
+        words = [code]
+        for (arg, kind), v in zip(layout, args):
+            words += _words(kind, v)
+        try:
+            self.write_holding(R.HR_CMD, words)
+        except ModbusExceptionError as e:
+            if e.code not in (3, 4):
+                raise
+            err = self.read_input(R.IN_LAST_RESULT, 1)[0]
+            reason = C.ERR_NAMES[err] if err < len(C.ERR_NAMES) else f"error {err}"
+            raise CommandRefused(name, err, reason, f"Modbus exception {e.code:02d}") from None
+
+    def goto_radec(self, ra_mas: int, dec_mas: int) -> None:
+        _check_range("ra_mas", ra_mas, 0, REV_MAS - 1, "mas")
+        _check_range("dec_mas", dec_mas, -REV_MAS // 2, REV_MAS // 2, "mas")
+        self.command(R.CMD_GOTO_RADEC, ra_mas, dec_mas)
+
+    def goto_hadec(self, ha_mas: int, dec_mas: int, track: bool = True) -> None:
+        _check_range("ha_mas", ha_mas, -REV_MAS + 1, REV_MAS - 1, "mas")
+        _check_range("dec_mas", dec_mas, -REV_MAS // 2, REV_MAS // 2, "mas")
+        self.command(R.CMD_GOTO_HADEC, ha_mas, dec_mas, int(bool(track)))
+
+    def goto_axes(self, x_ra: int, x_dec: int, track: bool = False) -> None:
+        _check_range("x_ra", x_ra, -(1 << 31), (1 << 31) - 1, "pulses")
+        _check_range("x_dec", x_dec, -(1 << 31), (1 << 31) - 1, "pulses")
+        self.command(R.CMD_GOTO_AXES, x_ra, x_dec, int(bool(track)))
+
+    def sync_ra(self, ra_mas: int) -> None:
+        _check_range("ra_mas", ra_mas, 0, REV_MAS - 1, "mas")
+        self.command(R.CMD_SYNC_RA, ra_mas)
+
+    def sync_ha(self, ha_mas: int) -> None:
+        _check_range("ha_mas", ha_mas, -REV_MAS // 2, REV_MAS // 2, "mas")
+        self.command(R.CMD_SYNC_HA, ha_mas)
+
+    def abort(self) -> None:
+        self.command(R.CMD_ABORT)
+
+    def stop_slew(self) -> None:
+        self.command(R.CMD_STOP_SLEW)
+
+    def set_tracking(self, on: bool) -> None:
+        self.command(R.CMD_TRACKING, int(bool(on)))
+
+    def set_track_rate(self, axis: int, rate_hz: Fraction) -> None:
+        hz, frac, den = self._rate_words("rate_hz", rate_hz, -65536, 65535)
+        self.command(R.CMD_TRACK_RATE, _check_range("axis", axis, 0, 1, ""), hz, frac, den - 1)
+
+    def set_guide_rate(self, axis: int, rate_hz: Fraction) -> None:
+        hz, frac, den = self._rate_words("guide rate", rate_hz, 0, 65535)
+        self.command(R.CMD_GUIDE_RATE, _check_range("axis", axis, 0, 1, ""), hz, frac, den - 1)
+
+    @staticmethod
+    def _rate_words(name: str, rate: Fraction, lo: int, hi: int) -> tuple[int, int, int]:
+        r = Fraction(rate).limit_denominator(65536)
+        hz = r.numerator // r.denominator
+        if not lo <= hz <= hi:
+            raise ValueError(f"{name} = {float(rate):.6f} pulses/s out of range {lo}..{hi} pulses/s")
+        return hz, r.numerator - hz * r.denominator, r.denominator
+
+    def pulse_guide(self, direction: int, duration_ms: int) -> None:
+        _check_range("direction", direction, 0, 3, "(0 N, 1 S, 2 E, 3 W)")
+        _check_range("duration_ms", duration_ms, 1, 65535, "ms")
+        self.command(R.CMD_PULSE_GUIDE, direction, duration_ms)
+
+    def park(self) -> None:
+        self.command(R.CMD_PARK)
+
+    def unpark(self) -> None:
+        self.command(R.CMD_UNPARK)
+
+    def calibrate(self) -> None:
+        self.command(R.CMD_CALIBRATE)
+
+    def clear_fault(self) -> None:
+        self.command(R.CMD_CLEAR_FAULT)
+
+    def set_kx(self, ppr: Fraction) -> None:
+        f = Fraction(ppr)
+        if f <= 0 or f.denominator >= (1 << 32) or f.numerator >= (1 << 64):
+            raise ValueError(f"pulses per revolution {ppr} must be a positive fraction with a 64-bit "
+                             "numerator and a 32-bit denominator")
+        self.command(R.CMD_SET_KX, f.numerator, f.denominator)
+
+    def set_utc(self, when: dt.datetime, dut1_s: float = 0.0, longitude_deg: float = 0.0) -> None:
+        """Set the board clock from a timezone-aware UTC instant, DUT1 (s) and longitude (deg E)."""
+        if when.tzinfo is None:
+            raise ValueError("set_utc needs a timezone-aware datetime (UTC)")
+        if not -0.9 <= dut1_s <= 0.9:
+            raise ValueError(f"dut1_s = {dut1_s} s out of range -0.9..0.9 s")
+        if not -180.0 < longitude_deg <= 180.0:
+            raise ValueError(f"longitude_deg = {longitude_deg} out of range -180..180 deg (east +)")
+        d = when.astimezone(dt.timezone.utc) - J2000
+        ms = d.seconds * 1000 + d.microseconds // 1000
+        self.command(R.CMD_SET_UTC, d.days, ms, int(round(dut1_s * 1000)),
+                     int(round(longitude_deg * 3_600_000)))
+
+    def watchdog_ms(self, ms: Optional[int] = None) -> int:
+        if ms is not None:
+            self.write_holding(R.HR_WATCHDOG_MS, [_check_range("watchdog_ms", ms, 0, 65535, "ms")])
+        return self.read_holding(R.HR_WATCHDOG_MS, 1)[0]

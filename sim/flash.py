@@ -1,0 +1,34 @@
+"""Simulated board flash for the configuration store, with power-cut injection."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+
+class PowerCut(Exception):
+    """The simulated supply failed in the middle of a flash write."""
+
+
+class SimFlash:
+    """The ``fs`` interface of firmware/config_store.py: read(name), write(name, data).
+
+    ``cut_after_bytes``: the next write stops after that many bytes and raises
+    PowerCut (what survives is what a real flash page would hold: the prefix).
+    """
+
+    def __init__(self) -> None:
+        self.files: dict[str, bytes] = {}
+        self.cut_after_bytes: Optional[int] = None
+        self.writes = 0
+
+    def read(self, name: str) -> Optional[bytes]:
+        return self.files.get(name)
+
+    def write(self, name: str, data: bytes) -> None:
+        self.writes += 1
+        if self.cut_after_bytes is not None:
+            n = self.cut_after_bytes
+            self.cut_after_bytes = None
+            self.files[name] = bytes(data[:n])
+            raise PowerCut(f"power cut after {n} of {len(data)} bytes of {name}")
+        self.files[name] = bytes(data)

@@ -1,0 +1,149 @@
+"""Serve a simulated board's Modbus RTU link on a pseudo-terminal and/or a TCP port.
+
+``VirtualBoardServer`` paces the board against the wall clock (``speed``
+simulated seconds per second) and moves bytes between the host's transports
+and the simulated UART: a pseudo-terminal (a host opens its path exactly as
+it would open /dev/ttyUSB0) and, optionally, TCP on 127.0.0.1 carrying the same
+RTU frames.  Replies go back to the transport the last request came from.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import threading
+import time
+import tty
+from typing import Optional
+
+from sim.board import Board
+
+
+class VirtualBoardServer:
+    def __init__(self, board: Board, pty: bool = True, tcp_port: Optional[int] = None,
+                 tcp_host: str = "127.0.0.1", speed: float = 1.0):
+        if board.link is None:
+            raise ValueError("the board has no link: build it with Board(link=True)")
+        if speed <= 0:
+            raise ValueError("speed must be positive")
+        self.board = board
+        self.speed = speed
+        self.master_fd: Optional[int] = None
+        self.slave_fd: Optional[int] = None
+        self.pty_path: Optional[str] = None
+        if pty:
+            self.master_fd, self.slave_fd = os.openpty()
+            tty.setraw(self.slave_fd)
+            tty.setraw(self.master_fd)
+            os.set_blocking(self.master_fd, False)
+            self.pty_path = os.ttyname(self.slave_fd)
+        self.listener: Optional[socket.socket] = None
+        self.tcp_port: Optional[int] = None
+        if tcp_port is not None:
+            self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.listener.bind((tcp_host, tcp_port))
+            self.listener.listen(4)
+            self.listener.setblocking(False)
+            self.tcp_port = self.listener.getsockname()[1]
+        self.clients: list[socket.socket] = []
+        self._reply_to = None            # "pty" or a client socket
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+        self.lock = threading.Lock()     # held while the board steps: tests may inspect it
+        board.uart.on_tx = self._send
+        self.on_second = None            # optional callback(board), once per simulated second
+
+    # ---- transports ----
+
+    def _send(self, data: bytes) -> None:
+        dest = self._reply_to
+        try:
+            if dest == "pty" and self.master_fd is not None:
+                os.write(self.master_fd, data)
+            elif isinstance(dest, socket.socket):
+                dest.sendall(data)
+        except OSError:
+            pass                          # the host went away: like a cable pulled
+
+    def _pump(self, timeout_s: float) -> None:
+        fds = []
+        if self.master_fd is not None:
+            fds.append(self.master_fd)
+        if self.listener is not None:
+            fds.append(self.listener)
+        fds.extend(self.clients)
+        try:
+            readable, _, _ = select.select(fds, [], [], timeout_s)
+        except (OSError, ValueError):
+            return
+        for r in readable:
+            if r is self.listener:
+                try:
+                    c, _ = self.listener.accept()
+                    c.setblocking(False)
+                    c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                    self.clients.append(c)
+                except OSError:
+                    pass
+            elif r == self.master_fd:
+                try:
+                    data = os.read(self.master_fd, 4096)
+                except (BlockingIOError, OSError):
+                    data = b""
+                if data:
+                    self._reply_to = "pty"
+                    self.board.uart.feed(data)
+            else:
+                try:
+                    data = r.recv(4096)
+                except (BlockingIOError, OSError):
+                    data = b""
+                if data:
+                    self._reply_to = r
+                    self.board.uart.feed(data)
+                else:
+                    self.clients.remove(r)
+                    r.close()
+
+    # ---- pacing ----
+
+    def run(self, seconds: Optional[float] = None) -> None:
+        b = self.board
+        wall0 = time.monotonic()
+        sim0 = b.clock.t_us
+        next_second = 1.0
+        while not self._stop.is_set():
+            self._pump(0.0005)
+            target_us = sim0 + int((time.monotonic() - wall0) * self.speed * 1e6)
+            with self.lock:
+                while b.clock.t_us < target_us:
+                    b.advance_to(min(target_us, b.clock.t_us + b.tick_us))
+                    self._pump(0)
+            elapsed = (b.clock.t_us - sim0) / 1e6
+            if self.on_second is not None and elapsed >= next_second:
+                next_second += 1.0
+                self.on_second(b)
+            if seconds is not None and elapsed >= seconds:
+                break
+
+    def start(self) -> "VirtualBoardServer":
+        self._thread = threading.Thread(target=self.run, name="virtual-board", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+        for c in self.clients:
+            c.close()
+        if self.listener is not None:
+            self.listener.close()
+        for fd in (self.master_fd, self.slave_fd):
+            if fd is not None:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass

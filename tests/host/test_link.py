@@ -1,0 +1,122 @@
+"""The pymodbus host client against the unchanged firmware slave through a real pseudo-terminal."""
+
+import os
+import time
+from fractions import Fraction
+
+import pytest
+
+import regmap as R
+from axis import codes as C
+from host.link import BoardClient, CommandRefused, ModbusExceptionError
+from host.link.errors import LinkDown
+
+
+def wait(pred, timeout_s):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_status_decodes_the_boards_state(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        s = c.read_status()
+        assert s.protocol == R.PROTOCOL_VERSION and s.time_set
+        with srv.lock:
+            x_ra, ppr = b.ra.x, Fraction(b.ra.cfg.ppr_num, b.ra.cfg.ppr_den)
+        assert abs(s.ra.x - x_ra) <= 2          # the board tracks on between the two looks
+        assert s.ra.ppr == ppr and s.ra.calibrated and s.ra.mode_name == "idle"
+        assert s.ra.calib_sigma_mas > 0
+
+
+def test_commands_move_the_mount_and_refusals_are_named(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        c.set_tracking(True)
+        assert wait(lambda: c.read_status().ra.mode_name == "tracking", 3)
+        s0 = c.read_status()
+        c.pulse_guide(R.GUIDE_WEST, 500)
+        assert wait(lambda: not c.read_status().ra.guiding, 3)
+        time.sleep(0.1)
+        s1 = c.read_status()
+        # sidereal 100 Hz for the elapsed time, plus 0.5 s of the 50 Hz guide rate = 25 pulses
+        assert s1.ra.obj_rate_hz == 100
+        with pytest.raises(CommandRefused) as e:
+            c.goto_hadec(-324_000_000, 0)       # hour angle 18h: the reference point
+        assert e.value.err == C.ERR_LIMIT and "software limits" in str(e.value)
+        with pytest.raises(ValueError, match=r"duration_ms = 0 ms out of range 1..65535"):
+            c.pulse_guide(R.GUIDE_WEST, 0)
+        with pytest.raises(ValueError, match="ra_mas"):
+            c.goto_radec(-1, 0)
+        c.goto_hadec(-3_600_000 * 15, 10 * 3_600_000, track=True)    # HA -1h, Dec-axis +10 deg
+        assert wait(lambda: c.read_status().ra.mode_name == "slewing", 2)
+        c.abort()
+        assert wait(lambda: c.read_status().ra.mode_name == "idle", 5)
+        assert s1.ra.xt - s0.ra.xt >= 25
+
+
+def test_modbus_exceptions_name_the_registers(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        with pytest.raises(ModbusExceptionError) as e:
+            c.read_input(70, 20)
+        assert e.value.code == 2 and "input registers 70..89" in str(e.value)
+        with pytest.raises(ModbusExceptionError) as e:
+            c.write_holding(R.HR_UNIT_ID, [3])
+        assert e.value.code == 2 and "illegal data address" in str(e.value)
+        with pytest.raises(ModbusExceptionError) as e:
+            c.write_holding(R.HR_CONFIG_RA, [0, 338])   # configuration locked
+        assert e.value.code == 4
+        assert c.read_input(R.IN_LAST_RESULT, 1)[0] == C.ERR_LOCKED
+
+
+def test_tcp_transport_carries_the_same_frames(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(tcp=("127.0.0.1", srv.tcp_port)) as c:
+        s = c.read_status()
+        assert s.protocol == R.PROTOCOL_VERSION
+        assert c.watchdog_ms(2500) == 2500
+
+
+def test_reconnects_when_the_port_goes_and_comes_back(virtual_board, tmp_path):
+    b, srv = virtual_board
+    link = tmp_path / "ttySKY0"
+    os.symlink(srv.pty_path, link)
+    c = BoardClient(str(link), timeout_s=0.2, reconnect_s=1.0).connect()
+    assert c.read_status().protocol == R.PROTOCOL_VERSION
+    c.close()                                   # the host closes its port mid-session
+    assert c.read_status().protocol == R.PROTOCOL_VERSION     # and reopens it on the next call
+    os.unlink(link)                             # the port disappears (USB adapter pulled)
+    c._client.close()
+    with pytest.raises(LinkDown):
+        c.read_status()
+    os.symlink(srv.pty_path, link)              # and comes back
+    assert c.read_status().protocol == R.PROTOCOL_VERSION
+    assert c.reconnects >= 2
+    c.close()
+
+
+def test_silent_host_stops_slew_keeps_tracking_then_carries_on(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        c.watchdog_ms(1000)
+        c.set_tracking(True)
+        assert wait(lambda: c.read_status().ra.mode_name == "tracking", 3)
+        c.goto_hadec(3 * 54_000_000, 20 * 3_600_000, track=True)     # 3 h away: ~45 s of slewing
+        assert wait(lambda: c.read_status().ra.mode_name == "slewing", 2)
+    time.sleep(2.5)                              # the host is silent (crashed, cable pulled)
+    with srv.lock:
+        assert b.ra.mode == C.MODE_TRACKING and b.ra.reason == C.REASON_COMM_TIMEOUT
+        assert b.ra.v_hz == b.ra.cfg.track_hz
+    with BoardClient(srv.pty_path) as c:        # the host comes back and carries on
+        s = c.read_status()
+        assert s.comm_timeout and s.ra.reason_name == "host silent during slew"
+        assert not c.read_status().comm_timeout # reported once
+        c.goto_hadec(0, 20 * 3_600_000, track=True)
+        assert wait(lambda: c.read_status().ra.mode_name == "slewing", 2)
+        assert c.read_status().ra.reason == C.REASON_NONE
+        c.abort()
