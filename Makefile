@@ -33,8 +33,9 @@ test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests
 sim: $(BIN)/.installed  ## run the simulated board in real time and show live axis state (Ctrl-C stops)
 	$(PY) -m sim
 
-bench: $(BIN)/.installed  ## print benchmark figures (control tick cost, simulator speed)
+bench: $(BIN)/.installed  ## print benchmark figures (control tick cost, simulator speed, Modbus round trips)
 	$(PY) bench/tick_cost.py
+	$(PY) bench/modbus_rtt.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy

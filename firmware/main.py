@@ -11,10 +11,14 @@ import time
 
 import micropython
 
-import profiles
+from config_store import ConfigStore, FileFs
+from link import Link
 from mount import Mount
 from runloop import RunLoop
 from version import VERSION
+
+UNIT_ID = 1          # Modbus unit id of this board (1..247)
+BAUD = 115200
 
 micropython.alloc_emergency_exception_buf(100)
 
@@ -29,18 +33,21 @@ def banner(ra_profile, dec_profile):
 
 
 def main():
-    ra_p = profiles.validate(dict(profiles.RA_DEFAULT), "ra")
-    dec_p = profiles.validate(dict(profiles.DEC_DEFAULT), "dec")
+    store = ConfigStore(FileFs())
+    ra_p, dec_p = store.load()          # the stored configuration, else the validated defaults
     banner(ra_p, dec_p)
+    if store.defaults:
+        print("  no valid stored configuration: defaults in use")
     try:
         import hal_rp2
     except ImportError:
         print("no board HAL (hal_rp2) on this board yet: see issue 9; stopping")
         return
-    ra_hal, dec_hal, services = hal_rp2.build(ra_p, dec_p)
+    ra_hal, dec_hal, uart, services = hal_rp2.build(ra_p, dec_p, BAUD)
     mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff)
+    link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff)
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
-                   services)
+                   (link,) + tuple(services))
     while True:
         loop.poll()
 

@@ -64,6 +64,12 @@ class Board:
         self.dec_sim = dec or default_dec()
         self.clock = VirtualClock(start_us)
         self.t0_us = start_us
+        self.store = None
+        self.flash = None
+        if link:
+            # as on the board: the stored configuration (if valid) decides the profiles
+            self._open_store(config_dir, flash)
+            self.ra_sim.profile, self.dec_sim.profile = self.store.load()
         self.parts = {}
         for i, (name, a) in enumerate((("ra", self.ra_sim), ("dec", self.dec_sim))):
             fw_profile.validate(a.profile, name)
@@ -82,17 +88,15 @@ class Board:
         self.uart: Optional[SimUart] = None
         self.link_poll_us = 500          # the board's main loop polls the UART this often
         if link:
-            self._build_link(unit_id, baud, config_dir, flash)
+            self._build_link(unit_id, baud)
         self.mount.tick(self.clock.ticks_us())
         self._last_tick_us = self.clock.t_us
         for p in self.parts.values():
             p.servo.step(0.0, p.engine.position())
 
-    def _build_link(self, unit_id: int, baud: int, config_dir: Optional[str], flash) -> None:
+    def _open_store(self, config_dir: Optional[str], flash) -> None:
         from config_store import ConfigStore, FileFs
-        from link import Link
         from sim.flash import SimFlash
-        self.uart = SimUart(self.clock, baud)
         if flash is not None:
             fs = flash
         elif config_dir:
@@ -101,10 +105,12 @@ class Board:
             fs = SimFlash()
         self.flash = fs
         self.store = ConfigStore(fs)
-        ra_p, dec_p = self.store.load()
-        ticks_us = self.clock.ticks_us
-        self.link = Link(self.mount, self.uart, self.store, ra_p, dec_p, unit_id, baud,
-                         ticks_us, VirtualClock.ticks_diff)
+
+    def _build_link(self, unit_id: int, baud: int) -> None:
+        from link import Link
+        self.uart = SimUart(self.clock, baud)
+        self.link = Link(self.mount, self.uart, self.store, self.ra_sim.profile, self.dec_sim.profile,
+                         unit_id, baud, self.clock.ticks_us, VirtualClock.ticks_diff)
 
     # ---- stepping ----
 

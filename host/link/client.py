@@ -369,6 +369,41 @@ class BoardClient:
         self.command(R.CMD_SET_UTC, d.days, ms, int(round(dut1_s * 1000)),
                      int(round(longitude_deg * 3_600_000)))
 
+    # ---- configuration (profile values, behind the unlock sequence) ----
+
+    def read_config(self) -> tuple[dict, dict]:
+        """The staged (normally: active) profiles of both axes."""
+        import profiles
+        n = len(profiles.FIELDS)
+        out = []
+        for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC):
+            w = self.read_holding(base, 2 * n)
+            out.append({f[0]: _s32(w, 2 * i) for i, f in enumerate(profiles.FIELDS)})
+        return out[0], out[1]
+
+    def write_config(self, ra: dict, dec: dict) -> None:
+        """Validate on the host (same rules as the board), unlock, stage and commit.
+
+        The board stores the profiles atomically; they take effect at its next start.
+        """
+        import profiles
+        from axis.config import AxisConfig
+        for p, name in ((ra, "ra"), (dec, "dec")):
+            profiles.validate(dict(p), name)       # ValueError naming the field and range
+            AxisConfig(p, name)
+        self.write_holding(R.HR_UNLOCK, [R.UNLOCK_1])
+        self.write_holding(R.HR_UNLOCK, [R.UNLOCK_2])
+        for base, p in ((R.HR_CONFIG_RA, ra), (R.HR_CONFIG_DEC, dec)):
+            words: list[int] = []
+            for f in profiles.FIELDS:
+                words += _words("s32", p[f[0]])
+            self.write_holding(base, words)
+        try:
+            self.write_holding(R.HR_CONFIG_CMD, [R.CFG_COMMIT])
+        except ModbusExceptionError as e:
+            err = self.read_input(R.IN_LAST_RESULT, 1)[0]
+            raise CommandRefused("config commit", err, C.ERR_NAMES[err], f"Modbus exception {e.code:02d}") from None
+
     def watchdog_ms(self, ms: Optional[int] = None) -> int:
         if ms is not None:
             self.write_holding(R.HR_WATCHDOG_MS, [_check_range("watchdog_ms", ms, 0, 65535, "ms")])

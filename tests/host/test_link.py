@@ -120,3 +120,19 @@ def test_silent_host_stops_slew_keeps_tracking_then_carries_on(virtual_board):
         assert wait(lambda: c.read_status().ra.mode_name == "slewing", 2)
         assert c.read_status().ra.reason == C.REASON_NONE
         c.abort()
+
+
+def test_configuration_round_trip_over_the_link(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        ra, dec = c.read_config()
+        assert ra["worm_ratio"] == 338 and dec["ref_angle_mdeg"] == -100000
+        bad = dict(ra, tick_ms=0)
+        with pytest.raises(ValueError, match=r"ra.tick_ms = 0 out of range 1..100"):
+            c.write_config(bad, dec)
+        c.write_config(dict(ra, accel_mdeg_s2=600), dec)
+        s = c.read_status()
+        assert s.config_pending
+        assert c.read_config()[0]["accel_mdeg_s2"] == 600
+    with srv.lock:
+        assert b.store.seq == 1
