@@ -39,6 +39,7 @@ class RegisterBank:
         self.frames_ok = 0
         self.config_pending = False
         self.comm_timeout = False
+        self.internal_errors = 0
         self.unlock_state = 0          # 0 locked, 1 first key seen, 2 unlocked
         self.unlock_us = 0
         self.ppr_words = array("H", [0] * 12)    # RA num(4) den(2), Dec num(4) den(2)
@@ -211,13 +212,24 @@ class RegisterBank:
                 self._unlock_key(v)
             h[reg] = v
         if addr <= R.HR_CONFIG_CMD < end:
-            err = self._config_cmd(h[R.HR_CONFIG_CMD])
+            code = h[R.HR_CONFIG_CMD]
             h[R.HR_CONFIG_CMD] = 0
-            return self._exc(err)
+            return self._exc(self._guarded(self._config_cmd, code))
         if addr <= R.HR_CMD < end:
-            err = self.execute(h[R.HR_CMD])
-            return self._exc(err)
+            return self._exc(self._guarded(self.execute, h[R.HR_CMD]))
         return 0
+
+    def _guarded(self, fn, code):
+        """A command that raises must not take the link (and the tick) down with it:
+        the error is counted and reported as ERR_INTERNAL, never swallowed silently."""
+        try:
+            return fn(code)
+        except Exception:
+            self.internal_errors += 1
+            self.last_cmd = code
+            self.last_result = C.ERR_INTERNAL
+            self.hold[R.HR_CMD] = 0
+            return C.ERR_INTERNAL
 
     @staticmethod
     def _exc(err):

@@ -92,3 +92,15 @@ def test_silent_host_stops_a_slew_but_keeps_tracking():
     assert m.ra.mode == C.MODE_TRACKING and m.ra.reason == C.REASON_COMM_TIMEOUT
     assert m.ra.v_hz == m.ra.cfg.track_hz
     assert bank.comm_timeout
+
+
+def test_a_command_that_raises_is_reported_not_fatal():
+    m, link, uart, clock, hals = make_link()
+
+    def broken(*a):
+        raise ZeroDivisionError("bug")
+
+    m.abort = broken
+    assert cmd(link, R.CMD_ABORT) == (4, C.ERR_INTERNAL)
+    assert link.bank.internal_errors == 1
+    assert cmd(link, R.CMD_TRACKING, 1) == (0, C.OK)      # the board goes on
