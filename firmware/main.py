@@ -44,7 +44,7 @@ def main():
         print("no board HAL (hal_rp2) on this board yet: see issue 9; stopping")
         return
     ra_hal, dec_hal, uart, services = hal_rp2.build(ra_p, dec_p, BAUD)
-    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff)
+    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us)
     link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff)
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
                    (link,) + tuple(services))

@@ -21,11 +21,12 @@ _MAS_PER_MDEG = 3600
 
 
 class Mount:
-    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff):
+    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff, ticks_us=None):
         self.ra = Axis(ra_profile, ra_hal, "ra")
         self.dec = Axis(dec_profile, dec_hal, "dec")
         self.clock = SiderealClock()
         self.ticks_diff = ticks_diff
+        self.ticks_us = ticks_us           # lets a clock setting between ticks be exact
         self.last_us = None
         # HA of X = 0 and Dec-axis angle of X = 0, from the reference points
         self.ha_zero_mas = self._wrap(ra_profile["ref_angle_mdeg"] * _MAS_PER_MDEG)
@@ -51,7 +52,12 @@ class Mount:
             return C.ERR_RANGE
         if longitude_mas <= -REV_MAS // 2 or longitude_mas > REV_MAS // 2:
             return C.ERR_RANGE
-        self.clock.set_ut1(day, ms, longitude_mas)
+        since = 0
+        if self.ticks_us is not None and self.last_us is not None:
+            since = self.ticks_diff(self.ticks_us(), self.last_us)
+            if since < 0 or since > 1000000:
+                since = 0
+        self.clock.set_ut1(day, ms, longitude_mas, since)
         return C.OK
 
     def set_utc(self, day, ms, dut1_ms, longitude_mas):
@@ -157,6 +163,22 @@ class Mount:
     def sync_ha(self, ha_mas):
         cfg = self.ra.cfg
         self.ha_zero_mas = self._wrap(ha_mas - self.ra.x * REV_MAS * cfg.ppr_den // cfg.ppr_num)
+        return C.OK
+
+    def sync_dec(self, dec_axis_mas):
+        """The Dec axis's current X now points at this axis angle."""
+        if dec_axis_mas <= -REV_MAS // 2 or dec_axis_mas > REV_MAS // 2:
+            return C.ERR_RANGE
+        cfg = self.dec.cfg
+        self.dec_zero_mas = dec_axis_mas - self.dec.x * REV_MAS * cfg.ppr_den // cfg.ppr_num
+        return C.OK
+
+    def set_park(self, xr, xd):
+        for ax, x in ((self.ra, xr), (self.dec, xd)):
+            if x < ax.cfg.x_min or x > ax.cfg.x_max:
+                return C.ERR_LIMIT
+        self.ra.park_x = xr
+        self.dec.park_x = xd
         return C.OK
 
     def pulse_guide(self, direction, duration_ms):

@@ -151,8 +151,16 @@ class RegisterBank:
         s[R.IN_FLAGS] = f
         s[R.IN_LAST_CMD] = self.last_cmd
         s[R.IN_LAST_RESULT] = self.last_result
-        self._put32(R.IN_UT1_DAY, clock.day)
-        self._put32(R.IN_UT1_MS, clock.ms)
+        # board time at this read, not at the last tick: + the time since the tick
+        ms = clock.ms
+        day = clock.day
+        if m.last_us is not None:
+            ms += self.ticks_diff(self.ticks_us(), m.last_us) // 1000
+            if ms >= 86400000:
+                ms -= 86400000
+                day += 1
+        self._put32(R.IN_UT1_DAY, day)
+        self._put32(R.IN_UT1_MS, ms)
         self._put32(R.IN_LST_MS, clock.lst_ms)
         self._put32(R.IN_RT_MS, clock.rt_ms)
         s[R.IN_CMD_SEQ] = self.cmd_seq
@@ -337,6 +345,13 @@ class RegisterBank:
             err = C.OK if ok else C.ERR_RANGE
         elif cmd == R.CMD_GOTO_AXES:
             err = m.goto_axes(self._s32(a), self._s32(a + 2), h[a + 4] != 0)
+        elif cmd == R.CMD_SYNC_DEC:
+            err = m.sync_dec(self._s32(a)) if m.dec.calibrated else C.ERR_NOT_CALIBRATED
+        elif cmd == R.CMD_SET_PARK:
+            err = m.set_park(self._s32(a), self._s32(a + 2))
+        elif cmd == R.CMD_MOVE_AXIS:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.move(self._s32(a + 1), h[a + 3], h[a + 4] + 1)
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

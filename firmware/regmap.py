@@ -109,6 +109,9 @@ CMD_SET_KX = const(14)        # ppr_num u64 (4 registers), ppr_den u32
 CMD_STOP_SLEW = const(15)     # stop a slew, keep tracking
 CMD_GUIDE_RATE = const(16)    # axis u16, hz u16, frac u16, den_m1 u16
 CMD_GOTO_AXES = const(17)     # x_ra s32, x_dec s32, track u16: machine coordinates
+CMD_SYNC_DEC = const(18)      # dec_mas s32: the Dec axis now points at this axis angle
+CMD_SET_PARK = const(19)      # x_ra s32, x_dec s32: park position, machine coordinates
+CMD_MOVE_AXIS = const(20)     # axis u16, hz s32, frac u16, den_m1 u16: lock on here and move at this rate
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -142,6 +145,10 @@ COMMANDS = (
      "guide rate of an axis, pulses/s"),
     (CMD_GOTO_AXES, "goto_axes", (("x_ra", "s32"), ("x_dec", "s32"), ("track", "u16")),
      "slew to machine coordinates (pulses)"),
+    (CMD_SYNC_DEC, "sync_dec", (("dec_mas", "s32"),), "the current Dec-axis X now points at this axis angle"),
+    (CMD_SET_PARK, "set_park", (("x_ra", "s32"), ("x_dec", "s32")), "park position (machine coordinates, within the limits)"),
+    (CMD_MOVE_AXIS, "move_axis", (("axis", "u16"), ("hz", "s32"), ("frac", "u16"), ("den_m1", "u16")),
+     "lock the axis on its position and move it at this rate (pulses/s); ends with another command"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)
@@ -153,7 +160,7 @@ INPUTS = (
     ("last_cmd", IN_LAST_CMD, "u16", "", "last command code"),
     ("last_result", IN_LAST_RESULT, "u16", "", "its result: codes.ERR_* (0 ok)"),
     ("ut1_day", IN_UT1_DAY, "s32", "day", "UT1 days since 2000-01-01"),
-    ("ut1_ms", IN_UT1_MS, "u32", "ms", "UT1 ms of day"),
+    ("ut1_ms", IN_UT1_MS, "u32", "ms", "UT1 ms of day, at the moment of the read"),
     ("lst_ms", IN_LST_MS, "u32", "ms", "local mean sidereal time (eq 10)"),
     ("rt_ms", IN_RT_MS, "u32", "ms", "R_t, ms since the time was set"),
     ("cmd_seq", IN_CMD_SEQ, "u16", "", "commands executed, wraps"),

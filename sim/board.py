@@ -80,7 +80,8 @@ class Board:
             sw = LimitSwitches(a.switch_neg_deg * 3600.0, a.switch_pos_deg * 3600.0)
             self.parts[name] = SimAxisParts(engine, servo, enc, sw, SimAxisHal(engine, servo, enc, sw))
         self.mount = Mount(self.ra_sim.profile, self.dec_sim.profile,
-                           self.parts["ra"].hal, self.parts["dec"].hal, VirtualClock.ticks_diff)
+                           self.parts["ra"].hal, self.parts["dec"].hal, VirtualClock.ticks_diff,
+                           self.clock.ticks_us)
         self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
         self.ticks = 0
         self.observers: list[Callable[["Board"], None]] = []
@@ -130,6 +131,7 @@ class Board:
                 self.clock.advance(sub)
                 done += sub
                 link.poll()
+                self.uart.flush_due()
             self.clock.advance(dt - done)
         else:
             self.clock.advance(dt)
@@ -139,6 +141,7 @@ class Board:
         self.mount.tick(self.clock.ticks_us())
         if link is not None:
             link.poll()
+            self.uart.flush_due()
         self.ticks += 1
         self._last_tick_us = self.clock.t_us
         for cb in self.observers:
@@ -155,6 +158,7 @@ class Board:
                 self.clock.advance(step)
                 if self.link is not None:
                     self.link.poll()
+                    self.uart.flush_due()
 
     def run(self, seconds: float, tick_us: Optional[int] = None) -> None:
         dt = tick_us or self.tick_us

@@ -5,8 +5,12 @@ from __future__ import annotations
 from typing import Optional
 
 
-class PowerCut(Exception):
-    """The simulated supply failed in the middle of a flash write."""
+class PowerCut(BaseException):
+    """The simulated supply failed in the middle of a flash write.
+
+    A BaseException, like SystemExit: the firmware's guards (``except Exception``)
+    must not be able to "handle" a power cut; it ends the simulated board.
+    """
 
 
 class SimFlash:

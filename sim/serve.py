@@ -50,9 +50,12 @@ class VirtualBoardServer:
         self.clients: list[socket.socket] = []
         self._reply_to = None            # "pty" or a client socket
         self._stop = threading.Event()
+        self._wall0 = time.monotonic()
+        self._sim0 = board.clock.t_us
         self._thread: Optional[threading.Thread] = None
         self.lock = threading.Lock()     # held while the board steps: tests may inspect it
         board.uart.on_tx = self._send
+        board.link_poll_us = 200          # the board's loop polls its UART this often
         self.on_second = None            # optional callback(board), once per simulated second
 
     # ---- transports ----
@@ -94,7 +97,7 @@ class VirtualBoardServer:
                     data = b""
                 if data:
                     self._reply_to = "pty"
-                    self.board.uart.feed(data)
+                    self._arrive(data)
             else:
                 try:
                     data = r.recv(4096)
@@ -102,25 +105,36 @@ class VirtualBoardServer:
                     data = b""
                 if data:
                     self._reply_to = r
-                    self.board.uart.feed(data)
+                    self._arrive(data)
                 else:
                     self.clients.remove(r)
                     r.close()
 
+    def _arrive(self, data: bytes) -> None:
+        """Bytes from the host: bring the board's clock up to now first, so they arrive at now."""
+        self._catch_up()
+        self.board.uart.feed(data)
+
     # ---- pacing ----
+
+    def _target_us(self) -> int:
+        return self._sim0 + int((time.monotonic() - self._wall0) * self.speed * 1e6)
+
+    def _catch_up(self) -> None:
+        b = self.board
+        target_us = self._target_us()
+        with self.lock:
+            while b.clock.t_us < target_us:
+                b.advance_to(min(target_us, b.clock.t_us + b.tick_us))
 
     def run(self, seconds: Optional[float] = None) -> None:
         b = self.board
-        wall0 = time.monotonic()
-        sim0 = b.clock.t_us
+        self._wall0 = time.monotonic()
+        self._sim0 = sim0 = b.clock.t_us
         next_second = 1.0
         while not self._stop.is_set():
-            self._pump(0.0005)
-            target_us = sim0 + int((time.monotonic() - wall0) * self.speed * 1e6)
-            with self.lock:
-                while b.clock.t_us < target_us:
-                    b.advance_to(min(target_us, b.clock.t_us + b.tick_us))
-                    self._pump(0)
+            self._pump(0.0002)
+            self._catch_up()
             elapsed = (b.clock.t_us - sim0) / 1e6
             if self.on_second is not None and elapsed >= next_second:
                 next_second += 1.0

@@ -23,6 +23,8 @@ class SimUart:
         self.char_us = 11_000_000 / baud
         self._queue: deque[tuple[float, int]] = deque()    # (release time us, byte)
         self._next_free_us = 0.0
+        self._tx_free_us = 0.0
+        self._outbox: deque[tuple[float, bytes]] = deque()   # (time the last byte is on the wire, data)
         self.on_tx = on_tx
         self.bytes_in = 0
         self.bytes_out = 0
@@ -57,8 +59,19 @@ class SimUart:
         return k
 
     def write(self, buf) -> int:
+        """The board transmits: the bytes reach the host after their wire time."""
         data = bytes(buf)
         self.bytes_out += len(data)
-        if self.on_tx is not None:
-            self.on_tx(data)
+        t = max(float(self.clock.t_us), self._tx_free_us) + len(data) * self.char_us
+        self._tx_free_us = t
+        self._outbox.append((t, data))
+        self.flush_due()
         return len(data)
+
+    def flush_due(self) -> None:
+        """Hand the host every transmission whose last byte has left the wire by now."""
+        now = self.clock.t_us
+        while self._outbox and self._outbox[0][0] <= now:
+            _, data = self._outbox.popleft()
+            if self.on_tx is not None:
+                self.on_tx(data)

@@ -129,6 +129,12 @@ class Axis:
             self.obj.set_rate(hz, frac, den)
         return C.OK
 
+    def move(self, hz, frac, den):
+        """Lock onto the current position and move at hz + frac/den (ASCOM MoveAxis)."""
+        if self.mode == C.MODE_SLEWING and self.after != C.MODE_TRACKING:
+            return C.ERR_BUSY
+        return self.goto(self.x, hz, frac, den, C.MODE_TRACKING)
+
     def pulse_guide(self, direction, duration_ms):
         """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1)."""
         if self.mode == C.MODE_FAULT:

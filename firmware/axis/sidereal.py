@@ -60,15 +60,20 @@ class SiderealClock:
         self._us = 0              # sub-ms carry of the tick clock
         self._s_acc = 0           # K_st remainder, 0..K_ST_DEN-1
 
-    def set_ut1(self, day, ms, longitude_mas):
-        """Set UT1 (day, ms of day) and the site longitude; computes S_ad."""
+    def set_ut1(self, day, ms, longitude_mas, since_tick_us=0):
+        """Set UT1 (day, ms of day) and the site longitude; computes S_ad.
+
+        since_tick_us: how long ago the last tick ran.  The next tick adds the
+        whole interval since that tick, so that part is subtracted in advance
+        (otherwise a setting between ticks would run up to one tick ahead).
+        """
         self.day = day
         self.ms = ms
         self.longitude_mas = longitude_mas
         s = lmst_u(day, ms, longitude_mas)
         self.lst_ms = s // _U
         self._s_acc = (s % _U) * K_ST_DEN // _U    # keep the sub-ms phase
-        self._us = 0
+        self._us = -since_tick_us
         self.rt_ms = 0
         self.time_set = True
 

@@ -1,0 +1,96 @@
+"""`python -m host.ascom_bridge`: the ASCOM Alpaca telescope bridge for a skyaxis board.
+
+Connects to a board over Modbus RTU (a serial port, or the virtual board's
+pseudo-terminal or TCP port) and serves it as an Alpaca Telescope device
+(ITelescopeV4) with the Management API and UDP discovery.  It listens on
+127.0.0.1 only unless --lan is given: an exposed Alpaca port lets anyone on
+the network slew, park and guide the telescope.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+import threading
+
+from host.ascom_bridge.alpaca import DISCOVERY_PORT, AlpacaServer
+from host.ascom_bridge.astro import Site
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+
+
+def build(args) -> tuple[MountModel, AlpacaServer]:
+    site = Site(latitude_deg=args.lat, longitude_deg=args.lon, elevation_m=args.elevation,
+                pressure_hpa=args.pressure, temperature_c=args.temperature, humidity=args.humidity,
+                dut1_s=args.dut1)
+    site.validate()
+    tcp = None
+    if args.tcp:
+        host, _, port = args.tcp.rpartition(":")
+        tcp = (host or "127.0.0.1", int(port))
+    mount = MountModel(port=args.port, tcp=tcp, unit_id=args.unit, site=site, state_path=args.state,
+                       auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt)
+    host = "0.0.0.0" if args.lan else args.host
+    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
+                          discovery_port=None if args.no_discovery else args.discovery_port)
+    return mount, server
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("board link")
+    g.add_argument("--port", help="serial device of the board (e.g. /dev/ttyUSB0 or the virtual board's pty)")
+    g.add_argument("--tcp", metavar="HOST:PORT", help="the virtual board's RTU-over-TCP port instead")
+    g.add_argument("--unit", type=int, default=1, help="Modbus unit id, 1..247 (default 1)")
+    g.add_argument("--no-auto-calibrate", action="store_true",
+                   help="do not run the power-on calibration when the board reports it uncalibrated")
+    g = ap.add_argument_group("Alpaca")
+    g.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this computer only)")
+    g.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
+    g.add_argument("--discovery-port", type=int, default=DISCOVERY_PORT, help="UDP discovery port (default 32227)")
+    g.add_argument("--no-discovery", action="store_true", help="do not answer Alpaca discovery")
+    g.add_argument("--lan", action="store_true",
+                   help="listen on every network interface: anyone on the LAN can then move the telescope")
+    g = ap.add_argument_group("site and air (refraction)")
+    g.add_argument("--lat", type=float, default=44.7277, help="site latitude, degrees north (default CrAO)")
+    g.add_argument("--lon", type=float, default=34.0160, help="site longitude, degrees east (default CrAO)")
+    g.add_argument("--elevation", type=float, default=600.0, help="site elevation, m (default 600)")
+    g.add_argument("--pressure", type=float, default=950.0, help="air pressure, hPa (0: no refraction)")
+    g.add_argument("--temperature", type=float, default=5.0, help="air temperature, deg C")
+    g.add_argument("--humidity", type=float, default=0.6, help="relative humidity, 0..1")
+    g.add_argument("--dut1", type=float, default=0.0, help="UT1 - UTC, s (IERS Bulletin A; |DUT1| < 0.9)")
+    g.add_argument("--min-alt", type=float, default=0.0, help="lowest altitude a slew may target, degrees")
+    g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
+                   help="file keeping the park position and site between runs")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m host.ascom_bridge", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(ap)
+    args = ap.parse_args(argv)
+    if (args.port is None) == (args.tcp is None):
+        ap.error("give the board's link: --port DEVICE or --tcp HOST:PORT")
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    try:
+        mount, server = build(args)
+    except (ValueError, OSError) as e:
+        print(f"cannot start: {e}", file=sys.stderr)
+        return 2
+    server.start()
+    where = "ALL interfaces (LAN exposed)" if args.lan else server.host
+    print(f"Alpaca telescope on http://{where}:{server.port}/api/v1/telescope/0 "
+          f"(discovery {'off' if server.udp is None else f'UDP {server.discovery_port}'})", flush=True)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *a: stop.set())
+    signal.signal(signal.SIGTERM, lambda *a: stop.set())
+    stop.wait()
+    server.stop()
+    mount.disconnect()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,612 @@
+"""The mount model shared by the Alpaca and LX200 faces: sky <-> axes, pier side, rates, guiding, time.
+
+Owns the connection to the board (host/link), a status poller, and every
+decision that needs astronomy or state: which pier side a slew uses, the
+observed (refracted) place the axes must point at, Sync as the firmware's
+eq (12) constants, tracking-rate fractions, guide-pulse direction mapping,
+park persistence and the board clock.  Both protocol faces call only this.
+
+Axis geometry (German equatorial on the MTM-500's 360-degree RA axis):
+  normal   (ASCOM pierEast, looking west): axis HA = HA,       Dec axis = Dec
+  flipped  (ASCOM pierWest, looking east): axis HA = HA + 12h, Dec axis = 180 deg - Dec
+A slew to a target east of the meridian uses the flipped state and one to the
+west the normal state (the usual GEM convention, so the camera's orientation
+is what users expect after a meridian flip); if that side is outside the
+limits the other side is used.  Tracking never flips by itself.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import logging
+import math
+import os
+import threading
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Optional
+
+import regmap as R
+from axis import codes as C
+
+from host.ascom_bridge import errors as E
+from host.ascom_bridge.astro import Astrometry, Site
+from host.link import BoardClient, CommandRefused, LinkError
+from host.link.client import Status
+
+log = logging.getLogger("skyaxis.mount")
+MAS_PER_RAD = 1_296_000_000 / (2 * math.pi)
+REV_MAS = 1_296_000_000
+SIDEREAL_ARCSEC_S = 15.041067178669   # 360 deg per sidereal day, in arcsec per SI second
+# ASCOM DriveRates: sidereal, lunar, solar, King (arcsec per SI second)
+DRIVE_RATES = {0: SIDEREAL_ARCSEC_S, 1: 14.685, 2: 15.0, 3: 15.0369}
+DRIVE_NAMES = {0: "sidereal", 1: "lunar", 2: "solar", 3: "King"}
+PIER_EAST, PIER_WEST, PIER_UNKNOWN = 0, 1, -1
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass
+class BridgeState:
+    """What the bridge keeps across restarts (a JSON file, replaced atomically)."""
+    park_ha_axis_mas: Optional[int] = None
+    park_dec_axis_mas: Optional[int] = None
+    site: dict = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, path: Optional[str]) -> "BridgeState":
+        if not path or not os.path.exists(path):
+            return cls()
+        try:
+            with open(path, encoding="utf-8") as f:
+                d = json.load(f)
+            return cls(d.get("park_ha_axis_mas"), d.get("park_dec_axis_mas"), d.get("site", {}))
+        except (OSError, ValueError) as e:
+            log.warning("bridge state %s unreadable (%s): starting fresh", path, e)
+            return cls()
+
+    def save(self, path: Optional[str]) -> None:
+        if not path:
+            return
+        tmp = path + ".new"
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump({"park_ha_axis_mas": self.park_ha_axis_mas,
+                       "park_dec_axis_mas": self.park_dec_axis_mas, "site": self.site}, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)           # atomic: a crash leaves the old file or the new one
+
+
+@dataclass
+class Pointing:
+    """The mount's position at one status read."""
+    when: dt.datetime
+    ha_axis: float                  # rad, RA axis angle expressed as an hour angle
+    dec_axis: float                 # rad, Dec axis angle
+    side: int
+    ha: float                       # observed HA, rad
+    dec: float                      # observed Dec, rad
+    ra_app: float                   # apparent RA, rad
+    dec_app: float
+    az: float
+    alt: float
+
+
+class MountModel:
+    def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
+                 unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
+                 auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0):
+        self.port, self.tcp, self.unit_id = port, tcp, unit_id
+        self.state_path = state_path
+        self.state = BridgeState.load(state_path)
+        site = site or Site()
+        for k, v in self.state.site.items():
+            if hasattr(site, k):
+                setattr(site, k, v)
+        self.astro = Astrometry(site)
+        self.auto_calibrate = auto_calibrate
+        self.min_altitude_deg = min_altitude_deg
+        self.poll_s = 1.0 / poll_hz
+        self.board: Optional[BoardClient] = None
+        self.lock = threading.RLock()
+        self.status: Optional[Status] = None
+        self.status_time = 0.0
+        self._poller: Optional[threading.Thread] = None
+        self._stop = threading.Event()
+        self.tracking_rate = 0
+        self.ra_rate = 0.0                 # s of RA per sidereal s
+        self.dec_rate = 0.0                # arcsec per SI s
+        self.guide_rate_ra_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
+        self.guide_rate_dec_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
+        self.guide_until = [0.0, 0.0]      # monotonic deadlines: RA, Dec
+        self.moving = [0.0, 0.0]           # MoveAxis rates, deg/s
+        self.target: tuple[Optional[float], Optional[float]] = (None, None)   # hours, degrees
+        self.slew_settle_s = 0
+        self.time_offset_ms: Optional[float] = None
+        self.time_uncertainty_ms: Optional[float] = None
+        self.at_home = False
+        self.one_way_s = 0.002
+        self.cfg = None                    # the board's AxisConfig pair, read at connect
+
+    # ---- connection ----
+
+    @property
+    def connected(self) -> bool:
+        return self.board is not None
+
+    def connect(self) -> None:
+        with self.lock:
+            if self.board is not None:
+                return
+            b = BoardClient(self.port, tcp=self.tcp, unit_id=self.unit_id)
+            try:
+                b.connect()
+                s = b.read_status()
+            except LinkError as e:
+                b.close()
+                raise E.DriverError(f"board not answering on {self.port or self.tcp}: {e}") from None
+            if s.protocol != R.PROTOCOL_VERSION:
+                b.close()
+                raise E.DriverError(f"board speaks protocol {s.protocol}, this bridge {R.PROTOCOL_VERSION}")
+            from axis.config import AxisConfig
+            try:
+                ra_p, dec_p = b.read_config()
+                self.cfg = (AxisConfig(ra_p, "ra"), AxisConfig(dec_p, "dec"))
+            except (LinkError, ValueError) as e:
+                b.close()
+                raise E.DriverError(f"cannot read the board's configuration: {e}") from None
+            self.board = b
+            self.status, self.status_time = s, time.monotonic()
+            self.sync_time()
+            if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
+                log.info("board uncalibrated: running the power-on calibration (seed 000 P0-2)")
+                self._cmd(b.calibrate)
+                self._wait_calibrated(300)
+            if self.state.park_ha_axis_mas is not None and self.status.ra.calibrated:
+                self._send_park()
+        self._stop.clear()
+        self._poller = threading.Thread(target=self._poll_loop, name="status-poller", daemon=True)
+        self._poller.start()
+
+    def disconnect(self) -> None:
+        self._stop.set()
+        if self._poller is not None:
+            self._poller.join(timeout=2)
+        with self.lock:
+            if self.board is not None:
+                self.board.close()
+            self.board = None
+
+    def _poll_loop(self) -> None:
+        last_time_check = time.monotonic()
+        while not self._stop.wait(self.poll_s):
+            try:
+                self.refresh()
+                if time.monotonic() - last_time_check > 60:
+                    last_time_check = time.monotonic()
+                    with self.lock:
+                        self.sync_time()
+            except (LinkError, E.MountError) as e:
+                log.warning("status poll failed: %s", e)
+
+    def _need(self) -> BoardClient:
+        if self.board is None:
+            raise E.NotConnected("not connected: set Connected = true first")
+        return self.board
+
+    def refresh(self) -> Status:
+        with self.lock:
+            b = self._need()
+            try:
+                t0 = time.monotonic()
+                s = b.read_status()
+                self.one_way_s = 0.8 * self.one_way_s + 0.2 * (time.monotonic() - t0) / 2
+            except LinkError as e:
+                raise E.DriverError(f"board not answering: {e}") from None
+            self.status, self.status_time = s, time.monotonic()
+            return s
+
+    def fresh(self, max_age_s: float = 0.25) -> Status:
+        if self.status is None or time.monotonic() - self.status_time > max_age_s:
+            return self.refresh()
+        return self.status
+
+    def _cmd(self, fn, *args):
+        """Run a board command; translate refusals into Alpaca-numbered errors."""
+        try:
+            return fn(*args)
+        except CommandRefused as e:
+            if e.err in (C.ERR_RANGE, C.ERR_LIMIT):
+                raise E.InvalidValue(str(e)) from None
+            if e.err == C.ERR_PARKED:
+                raise E.Parked(str(e)) from None
+            raise E.InvalidOperation(str(e)) from None
+        except LinkError as e:
+            raise E.DriverError(f"board not answering: {e}") from None
+
+    def _wait_calibrated(self, timeout_s: float) -> None:
+        t_end = time.monotonic() + timeout_s
+        while time.monotonic() < t_end:
+            s = self.refresh()
+            if s.ra.calibrated and s.dec.calibrated:
+                return
+            if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
+                raise E.DriverError(f"calibration failed: RA {s.ra.reason_name}, Dec {s.dec.reason_name}")
+            time.sleep(0.1)
+        raise E.DriverError("calibration did not finish")
+
+    # ---- time: keep the board's UTC within 1 ms (item 5) ----
+
+    def _wire_s(self, nbytes: int) -> float:
+        return nbytes * 11 / self._need().baudrate
+
+    def measure_time_offset(self, samples: int = 9) -> tuple[float, float]:
+        """(board UTC - host UTC, uncertainty), ms, from reads of the 4 time registers.
+
+        The board reads its clock when it handles the request (after the request's
+        wire time and 3.5 characters of silence) and its 13-byte answer then takes
+        its own wire time: the host's clock at the board's reading is t1 minus that
+        answer's wire time.  The sample with the smallest unexplained latency wins
+        (NTP-style); the uncertainty is that latency, at least the board's 1 ms
+        resolution / 2.
+        """
+        with self.lock:
+            return self._measure_time_offset(samples)
+
+    def _measure_time_offset(self, samples: int) -> tuple[float, float]:
+        b = self._need()
+        best = None
+        wire_req, wire_resp = self._wire_s(8), self._wire_s(13)
+        gap = 0.00175
+        for _ in range(samples):
+            try:
+                day, ms, t0, t1 = b.read_time_raw()
+            except LinkError as e:
+                raise E.DriverError(f"board clock probe failed: {e}") from None
+            board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
+                     + dt.timedelta(days=day, milliseconds=ms)
+                     - dt.timedelta(seconds=self.astro.site.dut1_s)).timestamp() + 0.0005
+            at_board = t1 - wire_resp
+            slack = (t1 - t0) - (wire_req + gap + wire_resp)
+            off = (board - at_board) * 1000
+            if best is None or slack < best[1]:
+                best = (off, slack)
+        return best[0], max(0.5, best[1] * 1000)
+
+    def sync_time(self) -> None:
+        """Set the board's clock if it is off by more than 1 ms, compensating the link delay."""
+        with self.lock:
+            self._sync_time()
+
+    def _sync_time(self) -> None:
+        b = self._need()
+        s = b.read_status()
+        off = unc = None
+        if s.time_set:
+            off, unc = self._measure_time_offset(9)
+        # the set_utc request (25 bytes) is executed after its wire time and the
+        # silence; pymodbus adds its own delay before sending, so the first setting
+        # is measured and the delay estimate corrected by what is left (feedback)
+        delay = self._wire_s(25) + 0.00175
+        tries = 0
+        while (off is None or abs(off) > 0.5) and tries < 4:
+            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=delay)
+            self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
+            off, unc = self._measure_time_offset(9)
+            delay -= off / 1000
+            tries += 1
+        self.time_offset_ms, self.time_uncertainty_ms = off, unc
+        log.info("board clock offset %.2f ms (+- %.2f ms)", off, unc)
+
+    # ---- geometry ----
+
+    @staticmethod
+    def side_of(dec_axis: float) -> int:
+        d = wrap_pi(dec_axis)
+        return PIER_WEST if abs(d) > math.pi / 2 else PIER_EAST
+
+    @staticmethod
+    def axes_for(ha: float, dec: float, side: int) -> tuple[float, float]:
+        if side == PIER_WEST:
+            return wrap_pi(ha + math.pi), math.pi - dec
+        return wrap_pi(ha), dec
+
+    @staticmethod
+    def sky_from_axes(ha_axis: float, dec_axis: float) -> tuple[float, float, int]:
+        side = MountModel.side_of(dec_axis)
+        if side == PIER_WEST:
+            return wrap_pi(ha_axis - math.pi), math.pi - wrap_pi(dec_axis), side
+        return wrap_pi(ha_axis), wrap_pi(dec_axis), side
+
+    def pointing(self, s: Optional[Status] = None) -> Pointing:
+        s = s or self.fresh()
+        when = dt.datetime.now(dt.timezone.utc)
+        ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
+        dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
+        ha, dec, side = self.sky_from_axes(ha_axis, dec_axis)
+        ra_app, dec_app = self.astro.observed_hd_to_apparent(ha, dec, when)
+        az, alt = self.astro.observed_hd_to_altaz(ha, dec)
+        return Pointing(when, ha_axis, dec_axis, side, ha, dec, ra_app, dec_app, az, alt)
+
+    def _x_of(self, axis_status, angle_mas: float) -> int:
+        a = (Fraction(angle_mas) - axis_status.zero_mas) % REV_MAS
+        return int(a * axis_status.ppr / REV_MAS)
+
+    def _within(self, s: Status, ha_axis: float, dec_axis: float) -> bool:
+        """Would the board accept these axis angles?  (Its limits, from its own configuration.)"""
+        ok = True
+        for st, cfg, ang in ((s.ra, self.cfg[0], ha_axis), (s.dec, self.cfg[1], dec_axis)):
+            x = self._x_of(st, ang * MAS_PER_RAD)
+            ok = ok and cfg.x_min <= x <= cfg.x_max
+        return ok
+
+    def destination_side(self, ha: float, dec: float, s: Optional[Status] = None) -> int:
+        s = s or self.fresh()
+        prefer = PIER_WEST if wrap_pi(ha) < 0 else PIER_EAST
+        for side in (prefer, 1 - prefer):
+            if self._within(s, *self.axes_for(ha, dec, side)):
+                return side
+        return PIER_UNKNOWN
+
+    # ---- commands ----
+
+    def _check_not_parked(self, s: Status) -> None:
+        if s.ra.mode == C.MODE_PARKED or s.dec.mode == C.MODE_PARKED:
+            raise E.Parked("the mount is parked: Unpark first")
+
+    def slew_to_apparent(self, ra_h: float, dec_deg: float) -> None:
+        """SlewToCoordinatesAsync: topocentric apparent RA (hours) and Dec (degrees)."""
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            if not s.ra.tracking:
+                raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
+            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
+            az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
+            self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True)
+            self.target = (ra_h, dec_deg)
+
+    def slew_to_altaz(self, az_deg: float, alt_deg: float) -> None:
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            if s.ra.tracking:
+                raise E.InvalidOperation("SlewToAltAz needs Tracking = false")
+            ha, dec = self.astro.altaz_to_observed_hd(math.radians(az_deg), math.radians(alt_deg))
+            self._slew_observed(b, s, ha, dec, alt_deg, track=False)
+
+    def _slew_observed(self, b, s, ha, dec, alt_deg, track):
+        if alt_deg < self.min_altitude_deg:
+            raise E.InvalidValue(f"target altitude {alt_deg:.2f} deg is below the minimum "
+                                 f"{self.min_altitude_deg:.1f} deg")
+        side = self.destination_side(ha, dec, s)
+        if side == PIER_UNKNOWN:
+            raise E.InvalidValue("target outside the mount's limits on both pier sides "
+                                 "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
+        ha_axis, dec_axis = self.axes_for(ha, dec, side)
+        self.moving = [0.0, 0.0]
+        self._cmd(b.goto_hadec, int(round(ha_axis * MAS_PER_RAD)), int(round(dec_axis * MAS_PER_RAD)), track)
+        self.at_home = False
+        self.refresh()
+
+    def sync_to_apparent(self, ra_h: float, dec_deg: float) -> None:
+        """Seed 000 P0-3: the mount now points at this apparent place (sets the eq (12) constants)."""
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
+            _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
+            side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
+            ha_axis, dec_axis = self.axes_for(ha, dec, side)
+            self._cmd(b.sync_ha, int(round(ha_axis * MAS_PER_RAD)))
+            self._cmd(b.command, R.CMD_SYNC_DEC, int(round(dec_axis * MAS_PER_RAD)))
+            self.target = (ra_h, dec_deg)
+            self.refresh()
+
+    def abort_slew(self) -> None:
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            self.moving = [0.0, 0.0]
+            self._cmd(b.stop_slew)
+
+    def set_tracking(self, on: bool) -> None:
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            self._cmd(b.set_tracking, on)
+            if on:
+                self._apply_rates()
+            self.refresh()
+
+    # ---- rates ----
+
+    def _pulses_per_deg(self, axis_status) -> Fraction:
+        return axis_status.ppr / 360
+
+    def _sidereal_hz(self, s: Status) -> Fraction:
+        """The board's sidereal tracking rate: its F (seed 000 §5.1), matched by the drive's gear."""
+        return Fraction(self.cfg[0].track_hz)
+
+    def _ra_track_hz(self, s: Status) -> Fraction:
+        ratio = Fraction(DRIVE_RATES[self.tracking_rate]) / Fraction(DRIVE_RATES[0])
+        return self._sidereal_hz(s) * ratio * (1 - Fraction(self.ra_rate))
+
+    def _dec_track_hz(self, s: Status) -> Fraction:
+        sign = -1 if self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST else 1
+        return sign * Fraction(self.dec_rate) / 3600 * self._pulses_per_deg(s.dec)
+
+    def _apply_rates(self) -> None:
+        b = self._need()
+        s = self.fresh(0)
+        self._cmd(b.set_track_rate, 0, self._ra_track_hz(s))
+        self._cmd(b.set_track_rate, 1, self._dec_track_hz(s))
+
+    def set_tracking_rate(self, rate: int) -> None:
+        if rate not in DRIVE_RATES:
+            raise E.InvalidValue(f"TrackingRate {rate} not supported: 0 sidereal, 1 lunar, 2 solar, 3 King")
+        with self.lock:
+            if rate != 0 and self.ra_rate != 0:
+                raise E.InvalidOperation("RightAscensionRate offsets apply to the sidereal rate only: "
+                                         "set RightAscensionRate = 0 first")
+            self.tracking_rate = rate
+            self._apply_rates()
+
+    def set_ra_rate(self, s_per_sidereal_s: float) -> None:
+        if not -1.0 <= s_per_sidereal_s <= 1.0:
+            raise E.InvalidValue(f"RightAscensionRate {s_per_sidereal_s} out of range -1..1 s/sidereal s")
+        with self.lock:
+            if self.tracking_rate != 0 and s_per_sidereal_s != 0:
+                raise E.InvalidOperation("RightAscensionRate needs TrackingRate = sidereal (0)")
+            self.ra_rate = s_per_sidereal_s
+            self._apply_rates()
+
+    def set_dec_rate(self, arcsec_s: float) -> None:
+        if not -900.0 <= arcsec_s <= 900.0:
+            raise E.InvalidValue(f"DeclinationRate {arcsec_s} out of range -900..900 arcsec/s")
+        with self.lock:
+            self.dec_rate = arcsec_s
+            self._apply_rates()
+
+    def set_guide_rate(self, axis: int, deg_s: float) -> None:
+        lo, hi = 0.1 * SIDEREAL_ARCSEC_S / 3600, SIDEREAL_ARCSEC_S / 3600
+        if not lo <= deg_s <= hi:
+            raise E.InvalidValue(f"guide rate {deg_s:.7f} deg/s out of range {lo:.7f}..{hi:.7f} deg/s "
+                                 "(0.1x to 1x sidereal)")
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            st = s.ra if axis == 0 else s.dec
+            if axis == 0:
+                hz = self._sidereal_hz(s) * Fraction(deg_s) * 3600 / Fraction(SIDEREAL_ARCSEC_S)
+            else:
+                hz = Fraction(deg_s) * self._pulses_per_deg(st)
+            self._cmd(b.set_guide_rate, axis, hz)
+            if axis == 0:
+                self.guide_rate_ra_deg_s = deg_s
+            else:
+                self.guide_rate_dec_deg_s = deg_s
+
+    # ---- guiding ----
+
+    def pulse_guide(self, direction: int, duration_ms: int) -> None:
+        if direction not in (0, 1, 2, 3):
+            raise E.InvalidValue(f"PulseGuide direction {direction} invalid: 0 north, 1 south, 2 east, 3 west")
+        if not 0 <= duration_ms <= 65535:
+            raise E.InvalidValue(f"PulseGuide duration {duration_ms} ms out of range 0..65535 ms")
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            if s.ra.mode in (C.MODE_SLEWING, C.MODE_STOPPING) or s.dec.mode in (C.MODE_SLEWING, C.MODE_STOPPING) \
+                    or any(self.moving):
+                raise E.InvalidOperation("PulseGuide refused: the mount is slewing")
+            if duration_ms == 0:
+                return
+            d = direction
+            if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
+                d = 1 - d                  # flipped: sky north is Dec-axis minus
+            self._cmd(b.pulse_guide, d, duration_ms)
+            self.guide_until[0 if d >= 2 else 1] = time.monotonic() + duration_ms / 1000
+
+    def is_pulse_guiding(self) -> bool:
+        now = time.monotonic()
+        if any(now < t for t in self.guide_until):
+            return True
+        s = self.refresh()
+        return s.ra.guiding or s.dec.guiding
+
+    # ---- move, park, home ----
+
+    def max_rate_deg_s(self) -> float:
+        return self.cfg[0].profile["slew_mdeg_s"] / 1000 if self.connected else 1.0
+
+    def move_axis(self, axis: int, rate_deg_s: float) -> None:
+        if axis not in (0, 1):
+            raise E.InvalidValue(f"MoveAxis axis {axis} invalid: 0 primary (RA), 1 secondary (Dec)")
+        vmax = self.max_rate_deg_s()
+        if abs(rate_deg_s) > vmax:
+            raise E.InvalidValue(f"MoveAxis rate {rate_deg_s} deg/s out of range -{vmax}..{vmax} deg/s")
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            st = s.ra if axis == 0 else s.dec
+            base = Fraction(0)
+            if st.tracking:               # MoveAxis adds to the tracking motion
+                base = self._ra_track_hz(s) if axis == 0 else self._dec_track_hz(s)
+            hz = base + Fraction(rate_deg_s) * self._pulses_per_deg(st)
+            hz = Fraction(hz).limit_denominator(65536)
+            whole = hz.numerator // hz.denominator
+            self._cmd(b.command, R.CMD_MOVE_AXIS, axis, whole, hz.numerator - whole * hz.denominator,
+                      hz.denominator - 1)
+            self.moving[axis] = rate_deg_s
+            if rate_deg_s == 0 and not st.tracking:
+                x = s.ra.x if axis == 0 else s.dec.x
+                other = s.dec.x if axis == 0 else s.ra.x
+                xr, xd = (x, other) if axis == 0 else (other, x)
+                self._cmd(b.goto_axes, xr, xd, False)
+            self.at_home = False
+
+    def park(self) -> None:
+        with self.lock:
+            b = self._need()
+            self.moving = [0.0, 0.0]
+            self._cmd(b.park)
+
+    def unpark(self) -> None:
+        with self.lock:
+            self._cmd(self._need().unpark)
+
+    def set_park(self) -> None:
+        with self.lock:
+            s = self.refresh()
+            self.state.park_ha_axis_mas = int(s.ra.angle_mas())
+            self.state.park_dec_axis_mas = int(s.dec.angle_mas())
+            self.state.save(self.state_path)
+            self._send_park()
+
+    def _send_park(self) -> None:
+        s = self.refresh()
+        xr = self._x_of(s.ra, self.state.park_ha_axis_mas)
+        xd = self._x_of(s.dec, self.state.park_dec_axis_mas)
+        self._cmd(self._need().command, R.CMD_SET_PARK, xr, xd)
+
+    def find_home(self) -> None:
+        """Home = the absolute position found by the encoder calibration (seed 000 P0-2)."""
+        with self.lock:
+            b = self._need()
+            s = self.fresh()
+            self._check_not_parked(s)
+            self._cmd(b.calibrate)
+        self._wait_calibrated(300)
+        self.at_home = True
+
+    # ---- site ----
+
+    def set_site(self, **kw) -> None:
+        with self.lock:
+            site = self.astro.site
+            old = {k: getattr(site, k) for k in kw}
+            for k, v in kw.items():
+                setattr(site, k, v)
+            try:
+                site.validate()
+            except ValueError as e:
+                for k, v in old.items():
+                    setattr(site, k, v)
+                raise E.InvalidValue(str(e)) from None
+            self.state.site.update(kw)
+            self.state.save(self.state_path)
+            if self.board is not None and "longitude_deg" in kw:
+                self.sync_time()

@@ -1,0 +1,439 @@
+"""ASCOM ITelescopeV4 responder over the shared mount model: one method per Alpaca member.
+
+Each member follows one order: connected? -> parse -> range-check -> call the
+mount model -> value.  Members the mount cannot do are refused honestly:
+their Can... flag is false and the member answers NotImplemented (0x400).
+Units are ASCOM's: RA in hours, Dec/Alt/Az in degrees, rates in deg/s
+(guide, MoveAxis), RightAscensionRate in seconds of RA per sidereal second,
+DeclinationRate in arcseconds per SI second, durations in ms.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+import time
+
+from host.ascom_bridge import errors as E
+from host.ascom_bridge.alpaca import Params, unique_id
+from host.ascom_bridge.mount import DRIVE_RATES, MAS_PER_RAD, MountModel
+
+ALG_GERMAN_POLAR = 2
+EQU_TOPOCENTRIC = 1
+# reachable without a connection (ASCOM: static information and capabilities)
+STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion", "interfaceversion",
+          "name", "supportedactions", "connect", "disconnect", "alignmentmode", "equatorialsystem",
+          "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
+ACTIONS = ["skyaxis:timeoffset", "skyaxis:status"]
+
+
+def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
+    bad = v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi)
+    if bad:
+        lo_s = "(" if lo_open else "["
+        hi_s = ")" if hi_open else "]"
+        raise E.InvalidValue(f"{name} = {v} {unit} out of range {lo_s}{lo}, {hi}{hi_s} {unit}")
+    return v
+
+
+class TelescopeDevice:
+    def __init__(self, mount: MountModel, name: str = "skyaxis MTM-500 mount",
+                 aperture_m: float = 0.5, focal_length_m: float = 6.52, obstruction: float = 0.3):
+        self.m = mount
+        self.name = name
+        self.aperture_m = aperture_m
+        self.focal_length_m = focal_length_m
+        self.area_m2 = math.pi * (aperture_m / 2) ** 2 * (1 - obstruction ** 2)
+        self.connecting = False
+        self.target_ra = None
+        self.target_dec = None
+
+    def info(self, dev_type: str, number: int) -> dict:
+        return {"DeviceName": self.name, "DeviceType": "Telescope", "DeviceNumber": number,
+                "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
+
+    def handle(self, method: str, member: str, p: Params):
+        fn = getattr(self, f"{method.lower()}_{member}", None)
+        if fn is None:
+            other = "put" if method == "GET" else "get"
+            if getattr(self, f"{other}_{member}", None) is not None or member in _NOT_IMPLEMENTED:
+                raise E.NotImplementedMember(f"{method} {member} is not implemented by this mount")
+            raise E.BadRequest(f"unknown telescope member {member!r}")
+        if member not in STATIC and not self.m.connected:
+            raise E.NotConnected(f"{member}: not connected (set Connected = true first)")
+        return fn(p)
+
+    # ---- common members ----
+
+    def get_connected(self, p):
+        return self.m.connected
+
+    def put_connected(self, p):
+        if p.bool_("Connected"):
+            self.m.connect()
+        else:
+            self.m.disconnect()
+
+    def put_connect(self, p):
+        self.connecting = True
+        try:
+            self.m.connect()
+        finally:
+            self.connecting = False
+
+    def put_disconnect(self, p):
+        self.m.disconnect()
+
+    def get_connecting(self, p):
+        return self.connecting
+
+    def get_description(self, p):
+        return "skyaxis: MicroPython servo mount controller (MTM-500 retrofit), via Modbus RTU"
+
+    def get_driverinfo(self, p):
+        return "skyaxis Alpaca bridge: ERFA astrometry on the host, exact pulse accounting on the board"
+
+    def get_driverversion(self, p):
+        from version import VERSION
+        return VERSION
+
+    def get_interfaceversion(self, p):
+        return 4
+
+    def get_name(self, p):
+        return self.name
+
+    def get_supportedactions(self, p):
+        return ACTIONS
+
+    def put_action(self, p):
+        a = p.raw("Action").lower()
+        if a == "skyaxis:timeoffset":
+            return {"offset_ms": self.m.time_offset_ms, "uncertainty_ms": self.m.time_uncertainty_ms}
+        if a == "skyaxis:status":
+            s = self.m.refresh()
+            return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
+                    "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
+        raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+
+    def put_commandblind(self, p):
+        raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")
+
+    put_commandbool = put_commandstring = put_commandblind
+
+    def get_devicestate(self, p):
+        pt = self.m.pointing()
+        names = {"Altitude": math.degrees(pt.alt), "AtHome": self.m.at_home, "AtPark": self._at_park(),
+                 "Azimuth": math.degrees(pt.az) % 360, "Declination": math.degrees(pt.dec_app),
+                 "IsPulseGuiding": self.m.is_pulse_guiding(), "RightAscension": math.degrees(pt.ra_app) / 15,
+                 "SideOfPier": pt.side, "SiderealTime": math.degrees(self.m.astro.last_rad(pt.when)) / 15,
+                 "Slewing": self._slewing(), "Tracking": self.m.fresh().ra.tracking,
+                 "UTCDate": _iso(dt.datetime.now(dt.timezone.utc)),
+                 "TimeStamp": _iso(dt.datetime.now(dt.timezone.utc))}
+        return [{"Name": k, "Value": v} for k, v in names.items()]
+
+    # ---- capabilities and static values ----
+
+    def get_alignmentmode(self, p):
+        return ALG_GERMAN_POLAR
+
+    def get_equatorialsystem(self, p):
+        return EQU_TOPOCENTRIC
+
+    def get_aperturearea(self, p):
+        return self.area_m2
+
+    def get_aperturediameter(self, p):
+        return self.aperture_m
+
+    def get_focallength(self, p):
+        return self.focal_length_m
+
+    def get_trackingrates(self, p):
+        return sorted(DRIVE_RATES)
+
+    def get_doesrefraction(self, p):
+        return self.m.astro.refraction
+
+    def put_doesrefraction(self, p):
+        self.m.astro.refraction = p.bool_("DoesRefraction")
+
+    def get_canmoveaxis(self, p):
+        return _axis(p) in (0, 1)
+
+    def get_axisrates(self, p):
+        a = _axis(p)
+        if a == 2:
+            return []
+        return [{"Maximum": self.m.max_rate_deg_s(), "Minimum": 0.0}]
+
+    # ---- position ----
+
+    def get_rightascension(self, p):
+        return math.degrees(self.m.pointing().ra_app) / 15
+
+    def get_declination(self, p):
+        return math.degrees(self.m.pointing().dec_app)
+
+    def get_altitude(self, p):
+        return math.degrees(self.m.pointing().alt)
+
+    def get_azimuth(self, p):
+        return math.degrees(self.m.pointing().az) % 360
+
+    def get_siderealtime(self, p):
+        return math.degrees(self.m.astro.last_rad(dt.datetime.now(dt.timezone.utc))) / 15
+
+    def get_sideofpier(self, p):
+        return self.m.pointing().side
+
+    def put_sideofpier(self, p):
+        side = p.int_("SideOfPier")
+        if side not in (0, 1):
+            raise E.InvalidValue(f"SideOfPier {side} invalid: 0 pierEast, 1 pierWest")
+        pt = self.m.pointing()
+        if side == pt.side:
+            return
+        ha_axis, dec_axis = self.m.axes_for(pt.ha, pt.dec, side)
+        if not self.m._within(self.m.fresh(), ha_axis, dec_axis):
+            raise E.InvalidValue("the other pier side is outside the mount's limits for this position")
+        self.m._cmd(self.m._need().goto_hadec, int(round(ha_axis * MAS_PER_RAD)),
+                    int(round(dec_axis * MAS_PER_RAD)), self.m.fresh().ra.tracking)
+
+    def get_destinationsideofpier(self, p):
+        ra, dec = self._radec(p)
+        when = dt.datetime.now(dt.timezone.utc)
+        _, _, ha, d = self.m.astro.apparent_to_observed(math.radians(ra * 15), math.radians(dec), when)
+        return self.m.destination_side(ha, d)
+
+    # ---- slewing ----
+
+    def _radec(self, p):
+        ra = _check("RightAscension", p.float_("RightAscension"), 0, 24, "hours", hi_open=True)
+        dec = _check("Declination", p.float_("Declination"), -90, 90, "degrees")
+        return ra, dec
+
+    def _slewing(self):
+        from axis import codes as C
+        s = self.m.fresh()
+        modes = (C.MODE_SLEWING, C.MODE_STOPPING)
+        return s.ra.mode in modes or s.dec.mode in modes or any(self.m.moving)
+
+    def get_slewing(self, p):
+        return self._slewing()
+
+    def _wait_slew(self, timeout_s=400):
+        t_end = time.monotonic() + timeout_s
+        time.sleep(0.05)
+        while time.monotonic() < t_end:
+            self.m.refresh()
+            if not self._slewing():
+                time.sleep(self.m.slew_settle_s)
+                return
+            time.sleep(0.05)
+        raise E.DriverError("slew did not finish")
+
+    def put_slewtocoordinatesasync(self, p):
+        ra, dec = self._radec(p)
+        self.m.slew_to_apparent(ra, dec)
+        self.target_ra, self.target_dec = ra, dec
+
+    def put_slewtocoordinates(self, p):
+        self.put_slewtocoordinatesasync(p)
+        self._wait_slew()
+
+    def _target(self):
+        if self.target_ra is None or self.target_dec is None:
+            raise E.ValueNotSet("TargetRightAscension and TargetDeclination must be set first")
+        return self.target_ra, self.target_dec
+
+    def put_slewtotargetasync(self, p):
+        self.m.slew_to_apparent(*self._target())
+
+    def put_slewtotarget(self, p):
+        self.put_slewtotargetasync(p)
+        self._wait_slew()
+
+    def _altaz(self, p):
+        az = _check("Azimuth", p.float_("Azimuth"), 0, 360, "degrees", hi_open=True)
+        alt = _check("Altitude", p.float_("Altitude"), -90, 90, "degrees")
+        return az, alt
+
+    def put_slewtoaltazasync(self, p):
+        self.m.slew_to_altaz(*self._altaz(p))
+
+    def put_slewtoaltaz(self, p):
+        self.put_slewtoaltazasync(p)
+        self._wait_slew()
+
+    def put_abortslew(self, p):
+        self.m.abort_slew()
+
+    def put_synctocoordinates(self, p):
+        ra, dec = self._radec(p)
+        self.m.sync_to_apparent(ra, dec)
+        self.target_ra, self.target_dec = ra, dec
+
+    def put_synctotarget(self, p):
+        self.m.sync_to_apparent(*self._target())
+
+    def get_targetrightascension(self, p):
+        if self.target_ra is None:
+            raise E.ValueNotSet("TargetRightAscension has not been set")
+        return self.target_ra
+
+    def put_targetrightascension(self, p):
+        self.target_ra = _check("TargetRightAscension", p.float_("TargetRightAscension"), 0, 24, "hours",
+                                hi_open=True)
+
+    def get_targetdeclination(self, p):
+        if self.target_dec is None:
+            raise E.ValueNotSet("TargetDeclination has not been set")
+        return self.target_dec
+
+    def put_targetdeclination(self, p):
+        self.target_dec = _check("TargetDeclination", p.float_("TargetDeclination"), -90, 90, "degrees")
+
+    def get_slewsettletime(self, p):
+        return self.m.slew_settle_s
+
+    def put_slewsettletime(self, p):
+        self.m.slew_settle_s = _check("SlewSettleTime", p.int_("SlewSettleTime"), 0, 3600, "s")
+
+    # ---- tracking and rates ----
+
+    def get_tracking(self, p):
+        return self.m.fresh().ra.tracking
+
+    def put_tracking(self, p):
+        self.m.set_tracking(p.bool_("Tracking"))
+
+    def get_trackingrate(self, p):
+        return self.m.tracking_rate
+
+    def put_trackingrate(self, p):
+        self.m.set_tracking_rate(p.int_("TrackingRate"))
+
+    def get_rightascensionrate(self, p):
+        return self.m.ra_rate
+
+    def put_rightascensionrate(self, p):
+        self.m.set_ra_rate(p.float_("RightAscensionRate"))
+
+    def get_declinationrate(self, p):
+        return self.m.dec_rate
+
+    def put_declinationrate(self, p):
+        self.m.set_dec_rate(p.float_("DeclinationRate"))
+
+    def get_guideraterightascension(self, p):
+        return self.m.guide_rate_ra_deg_s
+
+    def put_guideraterightascension(self, p):
+        self.m.set_guide_rate(0, p.float_("GuideRateRightAscension"))
+
+    def get_guideratedeclination(self, p):
+        return self.m.guide_rate_dec_deg_s
+
+    def put_guideratedeclination(self, p):
+        self.m.set_guide_rate(1, p.float_("GuideRateDeclination"))
+
+    def put_moveaxis(self, p):
+        a = _axis(p)
+        if a == 2:
+            raise E.InvalidValue("MoveAxis: this mount has no tertiary axis (CanMoveAxis(2) is false)")
+        self.m.move_axis(a, p.float_("Rate"))
+
+    # ---- guiding ----
+
+    def put_pulseguide(self, p):
+        d = p.int_("Direction")
+        ms = p.int_("Duration")
+        self.m.pulse_guide(d, ms)
+
+    def get_ispulseguiding(self, p):
+        return self.m.is_pulse_guiding()
+
+    # ---- park and home ----
+
+    def _at_park(self):
+        from axis import codes as C
+        s = self.m.fresh()
+        return s.ra.mode == C.MODE_PARKED and s.dec.mode == C.MODE_PARKED
+
+    def get_atpark(self, p):
+        return self._at_park()
+
+    def put_park(self, p):
+        self.m.park()
+        t_end = time.monotonic() + 400
+        while not self._at_park():
+            if time.monotonic() > t_end:
+                raise E.DriverError("park did not finish")
+            time.sleep(0.05)
+            self.m.refresh()
+
+    def put_unpark(self, p):
+        self.m.unpark()
+
+    def put_setpark(self, p):
+        self.m.set_park()
+
+    def get_athome(self, p):
+        return self.m.at_home
+
+    def put_findhome(self, p):
+        self.m.find_home()
+
+    # ---- site and time ----
+
+    def get_sitelatitude(self, p):
+        return self.m.astro.site.latitude_deg
+
+    def put_sitelatitude(self, p):
+        self.m.set_site(latitude_deg=_check("SiteLatitude", p.float_("SiteLatitude"), -90, 90, "degrees"))
+
+    def get_sitelongitude(self, p):
+        return self.m.astro.site.longitude_deg
+
+    def put_sitelongitude(self, p):
+        self.m.set_site(longitude_deg=_check("SiteLongitude", p.float_("SiteLongitude"), -180, 180, "degrees"))
+
+    def get_siteelevation(self, p):
+        return self.m.astro.site.elevation_m
+
+    def put_siteelevation(self, p):
+        self.m.set_site(elevation_m=_check("SiteElevation", p.float_("SiteElevation"), -300, 10000, "m"))
+
+    def get_utcdate(self, p):
+        return _iso(dt.datetime.now(dt.timezone.utc))
+
+
+_NOT_IMPLEMENTED = {"synctoaltaz", "utcdate"}
+
+# capabilities: every member whose flag is false answers NotImplemented (0x400)
+CAPABILITIES = {"canfindhome": True, "canpark": True, "canpulseguide": True, "cansetdeclinationrate": True,
+                "cansetguiderates": True, "cansetpark": True, "cansetpierside": True,
+                "cansetrightascensionrate": True, "cansettracking": True, "canslew": True,
+                "canslewaltaz": True, "canslewaltazasync": True, "canslewasync": True, "cansync": True,
+                "cansyncaltaz": False, "canunpark": True}
+
+
+def _const(v):
+    return lambda self, p: v
+
+
+for _name, _value in CAPABILITIES.items():
+    setattr(TelescopeDevice, "get_" + _name, _const(_value))
+STATIC.update(CAPABILITIES, {"canmoveaxis": 1, "axisrates": 1})
+
+
+def _axis(p: Params) -> int:
+    a = p.int_("Axis")
+    if a not in (0, 1, 2):
+        raise E.InvalidValue(f"Axis {a} invalid: 0 primary (RA), 1 secondary (Dec), 2 tertiary")
+    return a
+
+
+def _iso(t: dt.datetime) -> str:
+    return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
