@@ -151,16 +151,24 @@ class RegisterBank:
         s[R.IN_FLAGS] = f
         s[R.IN_LAST_CMD] = self.last_cmd
         s[R.IN_LAST_RESULT] = self.last_result
-        # board time at this read, not at the last tick: + the time since the tick
+        # board time at this read, not at the last tick: the clock's ms count plus
+        # its sub-ms carry plus the time since the tick, to the microsecond
         ms = clock.ms
         day = clock.day
+        us = clock._us
         if m.last_us is not None:
-            ms += self.ticks_diff(self.ticks_us(), m.last_us) // 1000
-            if ms >= 86400000:
-                ms -= 86400000
-                day += 1
+            us += self.ticks_diff(self.ticks_us(), m.last_us)
+        ms += us // 1000
+        us = us % 1000
+        if ms >= 86400000:
+            ms -= 86400000
+            day += 1
+        elif ms < 0:
+            ms += 86400000
+            day -= 1
         self._put32(R.IN_UT1_DAY, day)
         self._put32(R.IN_UT1_MS, ms)
+        s[R.IN_UT1_US] = us
         self._put32(R.IN_LST_MS, clock.lst_ms)
         self._put32(R.IN_RT_MS, clock.rt_ms)
         s[R.IN_CMD_SEQ] = self.cmd_seq

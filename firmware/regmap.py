@@ -29,10 +29,11 @@ IN_LAST_CMD = const(4)        # u16 last command code
 IN_LAST_RESULT = const(5)     # u16 its result (codes.ERR_*)
 IN_UT1_DAY = const(6)         # s32 days since 2000-01-01 (UT1)
 IN_UT1_MS = const(8)          # u32 ms of day
-IN_LST_MS = const(10)         # u32 local sidereal time, ms
-IN_RT_MS = const(12)          # u32 R_t: ms since the time was set (seed 000 eq 10)
-IN_CMD_SEQ = const(14)        # u16 commands executed, wraps
-IN_FRAMES_OK = const(15)      # u16 valid frames addressed to this unit, wraps
+IN_UT1_US = const(10)         # u16 microseconds within IN_UT1_MS (0..999), at the moment of the read
+IN_LST_MS = const(11)         # u32 local sidereal time, ms
+IN_RT_MS = const(13)          # u32 R_t: ms since the time was set (seed 000 eq 10)
+IN_CMD_SEQ = const(15)        # u16 commands executed, wraps
+IN_FRAMES_OK = const(79)      # u16 valid frames addressed to this unit, wraps
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
@@ -161,9 +162,12 @@ INPUTS = (
     ("last_result", IN_LAST_RESULT, "u16", "", "its result: codes.ERR_* (0 ok)"),
     ("ut1_day", IN_UT1_DAY, "s32", "day", "UT1 days since 2000-01-01"),
     ("ut1_ms", IN_UT1_MS, "u32", "ms", "UT1 ms of day, at the moment of the read"),
+    ("ut1_us", IN_UT1_US, "u16", "us", "microseconds within ut1_ms (0..999), at the moment of the read"),
     ("lst_ms", IN_LST_MS, "u32", "ms", "local mean sidereal time (eq 10)"),
     ("rt_ms", IN_RT_MS, "u32", "ms", "R_t, ms since the time was set"),
     ("cmd_seq", IN_CMD_SEQ, "u16", "", "commands executed, wraps"),
+)
+AFTER_AXES = (
     ("frames_ok", IN_FRAMES_OK, "u16", "", "valid frames to this unit, wraps"),
 )
 AXIS_INPUTS = (

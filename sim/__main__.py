@@ -74,6 +74,11 @@ def main(argv=None) -> int:
                          "declination (degrees) and track")
     ap.add_argument("--longitude", type=float, default=34.016,
                     help="site longitude, degrees east (default 34.016: Crimean Astrophysical Observatory)")
+    ap.add_argument("--no-bridge", action="store_true",
+                    help="do not start the ASCOM Alpaca bridge (only the board and its Modbus link)")
+    ap.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
+    ap.add_argument("--lan", action="store_true",
+                    help="let the Alpaca bridge listen on every interface (anyone on the LAN can move the mount)")
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
     args = ap.parse_args(argv)
@@ -113,6 +118,14 @@ def main(argv=None) -> int:
               flush=True)
     if srv.tcp_port is not None:
         print(f"Modbus RTU frames over TCP on 127.0.0.1:{srv.tcp_port}", flush=True)
+    bridge = None
+    if not args.no_bridge:
+        if not srv.pty_path:
+            print("the bridge needs the pseudo-terminal: leave out --no-pty", file=sys.stderr)
+            return 2
+        bridge = start_bridge(srv.pty_path, args)
+        if bridge is None:
+            return 2
     state = {"next": 0.0, "goto": args.goto}
     sim0 = b.clock.t_us
 
@@ -133,8 +146,37 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("\nstopped", flush=True)
     finally:
+        if bridge is not None:
+            bridge[1].stop()
+            bridge[0].disconnect()
         srv.stop()
     return 0
+
+
+def start_bridge(pty_path: str, args):
+    """The Alpaca bridge on the virtual board's pty, in this process (its own threads)."""
+    import os
+    from host.ascom_bridge.alpaca import AlpacaServer
+    from host.ascom_bridge.astro import Site
+    from host.ascom_bridge.mount import MountModel
+    from host.ascom_bridge.telescope import TelescopeDevice
+    mount = MountModel(port=pty_path, site=Site(longitude_deg=args.longitude),
+                       state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"))
+    host = "0.0.0.0" if args.lan else "127.0.0.1"
+    try:
+        server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host,
+                              port=args.alpaca_port).start()
+    except OSError as e:
+        print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
+              "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
+        return None
+    where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
+    print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
+          f"UDP discovery on {server.discovery_port})", flush=True)
+    print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"
+          " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
+          " clock setting; the board is already calibrated unless --cold.", flush=True)
+    return mount, server
 
 
 if __name__ == "__main__":

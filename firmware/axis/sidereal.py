@@ -57,7 +57,7 @@ class SiderealClock:
         self.rt_ms = 0            # R_t: ms since the time was set
         self.lst_ms = 0           # S, ms of sidereal time, 0..86399999
         self.longitude_mas = 0
-        self._us = 0              # sub-ms carry of the tick clock
+        self._us = 0              # sub-ms carry of the tick clock (read by the status block)
         self._s_acc = 0           # K_st remainder, 0..K_ST_DEN-1
 
     def set_ut1(self, day, ms, longitude_mas, since_tick_us=0):

@@ -132,6 +132,9 @@ class MountModel:
         self.at_home = False
         self.one_way_s = 0.002
         self.cfg = None                    # the board's AxisConfig pair, read at connect
+        self.status_utc = dt.datetime.now(dt.timezone.utc)
+        self.goto_pending = None           # (ra_h, dec_deg, side, touch-ups so far) until landed
+        self.landing_arcsec = 0.3          # a slew has landed when within this of the target
 
     # ---- connection ----
 
@@ -161,7 +164,7 @@ class MountModel:
                 b.close()
                 raise E.DriverError(f"cannot read the board's configuration: {e}") from None
             self.board = b
-            self.status, self.status_time = s, time.monotonic()
+            self.refresh()
             self.sync_time()
             if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
                 log.info("board uncalibrated: running the power-on calibration (seed 000 P0-2)")
@@ -204,11 +207,19 @@ class MountModel:
             b = self._need()
             try:
                 t0 = time.monotonic()
+                w0 = time.time()
                 s = b.read_status()
+                w1 = time.time()
                 self.one_way_s = 0.8 * self.one_way_s + 0.2 * (time.monotonic() - t0) / 2
             except LinkError as e:
                 raise E.DriverError(f"board not answering: {e}") from None
             self.status, self.status_time = s, time.monotonic()
+            # the instant the board read its counters: the answer's wire time before its arrival
+            self.status_utc = dt.datetime.fromtimestamp(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT),
+                                                        dt.timezone.utc)
+            if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
+                    and s.dec.mode == C.MODE_TRACKING:
+                self._land(s)
             return s
 
     def fresh(self, max_age_s: float = 0.25) -> Status:
@@ -249,11 +260,11 @@ class MountModel:
         """(board UTC - host UTC, uncertainty), ms, from reads of the 4 time registers.
 
         The board reads its clock when it handles the request (after the request's
-        wire time and 3.5 characters of silence) and its 13-byte answer then takes
+        wire time and 3.5 characters of silence) and its 15-byte answer then takes
         its own wire time: the host's clock at the board's reading is t1 minus that
         answer's wire time.  The sample with the smallest unexplained latency wins
         (NTP-style); the uncertainty is that latency, at least the board's 1 ms
-        resolution / 2.
+        resolution.
         """
         with self.lock:
             return self._measure_time_offset(samples)
@@ -261,22 +272,22 @@ class MountModel:
     def _measure_time_offset(self, samples: int) -> tuple[float, float]:
         b = self._need()
         best = None
-        wire_req, wire_resp = self._wire_s(8), self._wire_s(13)
+        wire_req, wire_resp = self._wire_s(8), self._wire_s(15)
         gap = 0.00175
         for _ in range(samples):
             try:
-                day, ms, t0, t1 = b.read_time_raw()
+                day, ms, us, t0, t1 = b.read_time_raw()
             except LinkError as e:
                 raise E.DriverError(f"board clock probe failed: {e}") from None
             board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
-                     + dt.timedelta(days=day, milliseconds=ms)
-                     - dt.timedelta(seconds=self.astro.site.dut1_s)).timestamp() + 0.0005
+                     + dt.timedelta(days=day, milliseconds=ms, microseconds=us)
+                     - dt.timedelta(seconds=self.astro.site.dut1_s)).timestamp()
             at_board = t1 - wire_resp
             slack = (t1 - t0) - (wire_req + gap + wire_resp)
             off = (board - at_board) * 1000
             if best is None or slack < best[1]:
                 best = (off, slack)
-        return best[0], max(0.5, best[1] * 1000)
+        return best[0], max(0.05, best[1] * 1000)
 
     def sync_time(self) -> None:
         """Set the board's clock if it is off by more than 1 ms, compensating the link delay."""
@@ -324,8 +335,9 @@ class MountModel:
         return wrap_pi(ha_axis), wrap_pi(dec_axis), side
 
     def pointing(self, s: Optional[Status] = None) -> Pointing:
+        """Where the mount points, at the instant of the status read (its counters' time)."""
         s = s or self.fresh()
-        when = dt.datetime.now(dt.timezone.utc)
+        when = self.status_utc
         ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
         dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
         ha, dec, side = self.sky_from_axes(ha_axis, dec_axis)
@@ -369,8 +381,9 @@ class MountModel:
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
             when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-            self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True)
+            side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True)
             self.target = (ra_h, dec_deg)
+            self.goto_pending = [ra_h, dec_deg, side, 0]
 
     def slew_to_altaz(self, az_deg: float, alt_deg: float) -> None:
         with self.lock:
@@ -392,9 +405,33 @@ class MountModel:
                                  "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
         ha_axis, dec_axis = self.axes_for(ha, dec, side)
         self.moving = [0.0, 0.0]
+        self.goto_pending = None
         self._cmd(b.goto_hadec, int(round(ha_axis * MAS_PER_RAD)), int(round(dec_axis * MAS_PER_RAD)), track)
         self.at_home = False
         self.refresh()
+        return side
+
+    def _land(self, s: Status) -> None:
+        """After a sky slew: touch up to the target's observed place *now*.
+
+        The board lands on the place computed for the moment the slew began and
+        tracks at the sidereal rate; the refraction of a moving target changes
+        meanwhile (up to a few arcsec over a long slew), so the last approach is
+        repeated from a fresh ERFA computation until within ``landing_arcsec``.
+        """
+        ra_h, dec_deg, side, n = self.goto_pending
+        when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
+        _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
+        ha_axis, dec_axis = self.axes_for(ha, dec, side)
+        now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
+        now_dec = float(s.dec.angle_mas()) / MAS_PER_RAD
+        err = math.hypot(wrap_pi(ha_axis - now_ha) * math.cos(dec), wrap_pi(dec_axis - now_dec)) * 206264.806
+        if err <= self.landing_arcsec or n >= 3:
+            self.goto_pending = None
+            return
+        self.goto_pending[3] = n + 1
+        self._cmd(self._need().goto_hadec, int(round(ha_axis * MAS_PER_RAD)),
+                  int(round(dec_axis * MAS_PER_RAD)), True)
 
     def sync_to_apparent(self, ra_h: float, dec_deg: float) -> None:
         """Seed 000 P0-3: the mount now points at this apparent place (sets the eq (12) constants)."""
@@ -417,6 +454,7 @@ class MountModel:
             s = self.fresh()
             self._check_not_parked(s)
             self.moving = [0.0, 0.0]
+            self.goto_pending = None
             self._cmd(b.stop_slew)
 
     def set_tracking(self, on: bool) -> None:

@@ -217,7 +217,8 @@ class TelescopeDevice:
         from axis import codes as C
         s = self.m.fresh()
         modes = (C.MODE_SLEWING, C.MODE_STOPPING)
-        return s.ra.mode in modes or s.dec.mode in modes or any(self.m.moving)
+        return (s.ra.mode in modes or s.dec.mode in modes or any(self.m.moving)
+                or self.m.goto_pending is not None)
 
     def get_slewing(self, p):
         return self._slewing()

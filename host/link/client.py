@@ -259,19 +259,19 @@ class BoardClient:
         else:
             self._call(what, "write_registers", address=address, values=list(values))
 
-    def read_time_raw(self) -> tuple[int, int, float, float]:
-        """Board UT1 (day, ms) by one raw fixed-length exchange, with host times around it.
+    def read_time_raw(self) -> tuple[int, int, int, float, float]:
+        """Board UT1 (day, ms, us) by one raw fixed-length exchange, with host times around it.
 
         pymodbus ends a received frame by waiting out the line's silence, which
         delays the caller by up to 3.5 characters; for clock comparison the
-        request is written and the 13-byte answer read directly (pymodbus's
-        send/recv), so t1 is the arrival of the last byte.  Returns
-        (day, ms, t0, t1) with t0/t1 from time.time().
+        request is written and the 15-byte answer read directly on the port,
+        so t1 is the arrival of the last byte.  Returns (day, ms, us, t0, t1)
+        with t0/t1 from time.time().
         """
         from pymodbus.framer.rtu import FramerRTU
         if self._client is None:
             self.connect()
-        body = bytes((self.unit_id, 4, 0, R.IN_UT1_DAY, 0, 4))
+        body = bytes((self.unit_id, 4, 0, R.IN_UT1_DAY, 0, 5))     # day, ms, us: 15-byte answer
         crc = FramerRTU.compute_CRC(body)
         frame = body + bytes((crc >> 8, crc & 0xFF))
         sock = self._client.socket            # pyserial Serial, or a TCP socket
@@ -285,21 +285,20 @@ class BoardClient:
         t0 = time.time()
         if is_serial:
             sock.write(frame)
-            got = sock.read(13)                   # returns when 13 bytes are in (or on timeout)
+            got = sock.read(15)                   # returns when 15 bytes are in (or on timeout)
         else:
             sock.sendall(frame)
             sock.settimeout(self.timeout_s)
-            while len(got) < 13 and time.monotonic() < t_end:
-                chunk = sock.recv(13 - len(got))
+            while len(got) < 15 and time.monotonic() < t_end:
+                chunk = sock.recv(15 - len(got))
                 if not chunk:
                     break
                 got += chunk
         t1 = time.time()
-        if len(got) != 13 or got[1] != 4 or FramerRTU.compute_CRC(got[:11]) != (got[11] << 8 | got[12]):
+        if len(got) != 15 or got[1] != 4 or FramerRTU.compute_CRC(got[:13]) != (got[13] << 8 | got[14]):
             raise LinkDown(f"time probe to board {self.unit_id} on {self._where()}: bad or no answer")
-        w = [got[3 + 2 * i] << 8 | got[4 + 2 * i] for i in range(4)]
-        day = _s32(w, 0)
-        return day, _u32(w, 2), t0, t1
+        w = [got[3 + 2 * i] << 8 | got[4 + 2 * i] for i in range(5)]
+        return _s32(w, 0), _u32(w, 2), w[4], t0, t1
 
     def read_status(self) -> Status:
         return Status.decode(self.read_input(0, R.STATUS_COUNT))

@@ -63,6 +63,8 @@ def render_registers() -> str:
     for axis, base in (("RA", R.IN_AXIS_RA), ("Dec", R.IN_AXIS_DEC)):
         L += ["", f"### {axis} axis block (from {base}, {R.AXIS_BLOCK} registers)", ""]
         L += _table([(n, base + off, k, u, m) for n, off, k, u, m in R.AXIS_INPUTS], axis.lower() + ".")
+    L += ["", "### After the axis blocks", ""]
+    L += _table(R.AFTER_AXES)
     L += ["", "## Holding registers (functions 03, 06, 16, 23)", ""]
     L += ["| address | name | type | unit | meaning |", "|---|---|---|---|---|"]
     for name, addr, kind, unit, meaning in R.HOLDINGS:

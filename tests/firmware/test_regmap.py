@@ -13,7 +13,8 @@ def spans(rows, base=0):
 
 
 def test_status_fields_do_not_overlap_and_fit_one_read():
-    rows = spans(R.INPUTS) + spans(R.AXIS_INPUTS, R.IN_AXIS_RA) + spans(R.AXIS_INPUTS, R.IN_AXIS_DEC)
+    rows = (spans(R.INPUTS) + spans(R.AXIS_INPUTS, R.IN_AXIS_RA) + spans(R.AXIS_INPUTS, R.IN_AXIS_DEC)
+            + spans(R.AFTER_AXES))
     rows.sort()
     for (a0, a1, n1), (b0, b1, n2) in zip(rows, rows[1:]):
         assert a1 <= b0, (n1, n2)

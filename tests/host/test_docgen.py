@@ -23,7 +23,7 @@ def test_register_doc_is_current():
 def test_every_register_and_command_is_documented():
     import regmap as R
     text = docgen.render_registers()
-    for name, *_ in R.INPUTS + R.HOLDINGS:
+    for name, *_ in R.INPUTS + R.HOLDINGS + R.AFTER_AXES:
         assert f"`{name}`" in text
     for code, name, layout, _ in R.COMMANDS:
         assert f"| {code} | `{name}` |" in text

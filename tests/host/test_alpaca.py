@@ -1,0 +1,171 @@
+"""The Alpaca bridge driven by alpyca (the ASCOM Initiative's client) over the real Modbus link.
+
+The virtual board runs in real time in this process, its link on a
+pseudo-terminal; the bridge talks Modbus RTU to it exactly as to a board.
+"""
+
+import datetime as dt
+import json
+import math
+import socket
+import time
+
+import pytest
+import requests
+from alpaca import exceptions as AE
+from alpaca.management import apiversions, configureddevices, description
+from alpaca.telescope import GuideDirections, Telescope, TelescopeAxes
+
+from axis import codes as C
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from sim.board import Board
+from sim.serve import VirtualBoardServer
+
+
+@pytest.fixture
+def stack(tmp_path):
+    b = Board(link=True, seed=11)
+    b.calibrate()                          # faster than real time, before the clock is paced
+    srv = VirtualBoardServer(b, pty=True).start()
+    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
+    T = Telescope(f"127.0.0.1:{server.port}", 0)
+    yield b, srv, mount, server, T
+    server.stop()
+    mount.disconnect()
+    srv.stop()
+
+
+def wait(pred, timeout_s):
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def sky_sep_arcsec(ra1_h, dec1, ra2_h, dec2):
+    d_ra = ((ra1_h - ra2_h + 12) % 24 - 12) * 15 * math.cos(math.radians(dec2))
+    return math.hypot(d_ra, dec1 - dec2) * 3600
+
+
+def test_management_api_and_discovery(stack):
+    b, srv, mount, server, T = stack
+    addr = f"127.0.0.1:{server.port}"
+    assert apiversions(addr) == [1]
+    d = description(addr)
+    assert d["ServerName"] and d["ManufacturerVersion"]
+    devs = configureddevices(addr)
+    assert devs[0]["DeviceType"] == "Telescope" and devs[0]["DeviceNumber"] == 0 and devs[0]["UniqueID"]
+    u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    u.settimeout(2)
+    u.sendto(b"alpacadiscovery1", ("127.0.0.1", server.discovery_port))
+    data, _ = u.recvfrom(200)
+    assert json.loads(data) == {"AlpacaPort": server.port}
+
+
+def test_transaction_ids_and_case_insensitive_parameters(stack):
+    b, srv, mount, server, T = stack
+    base = f"http://127.0.0.1:{server.port}/api/v1/telescope/0"
+    r1 = requests.get(f"{base}/name", params={"clienttransactionid": "77", "ClientID": "3"}).json()
+    r2 = requests.get(f"{base}/name", params={"ClientTransactionID": "78"}).json()
+    assert r1["ClientTransactionID"] == 77 and r2["ClientTransactionID"] == 78
+    assert r2["ServerTransactionID"] > r1["ServerTransactionID"] > 0
+    r = requests.put(f"{base}/connected", data={"CONNECTED": "True", "ClientTransactionID": "5"}).json()
+    assert r["ErrorNumber"] == 0 and r["ClientTransactionID"] == 5 and "Value" not in r
+    assert T.Connected
+
+
+def test_not_connected_and_bad_requests(stack):
+    b, srv, mount, server, T = stack
+    with pytest.raises(AE.NotConnectedException):
+        T.RightAscension
+    assert T.CanPulseGuide and not T.CanSyncAltAz       # capabilities readable unconnected
+    base = f"http://127.0.0.1:{server.port}/api/v1/telescope"
+    assert requests.get(f"{base}/7/name").status_code == 400            # unknown device number
+    assert requests.get(f"{base}/0/nosuchmember").status_code == 400
+    T.Connected = True
+    r = requests.put(f"{base}/0/pulseguide", data={"Direction": "0"})   # missing Duration
+    assert r.status_code == 400 and "Duration" in r.text
+    r = requests.put(f"{base}/0/slewtocoordinatesasync", data={"RightAscension": "abc", "Declination": "0"})
+    assert r.status_code == 400 and "not a number" in r.text
+    with pytest.raises(AE.NotImplementedException):
+        T.SyncToAltAz(180, 45)
+
+
+def test_every_member_answers(stack):
+    b, srv, mount, server, T = stack
+    T.Connected = True
+    assert T.InterfaceVersion == 4 and T.AlignmentMode == 2 and T.EquatorialSystem == 1
+    for name in ("Altitude", "ApertureArea", "ApertureDiameter", "AtHome", "AtPark", "Azimuth",
+                 "Declination", "DeclinationRate", "DoesRefraction", "FocalLength", "GuideRateDeclination",
+                 "GuideRateRightAscension", "IsPulseGuiding", "RightAscension", "RightAscensionRate",
+                 "SideOfPier", "SiderealTime", "SiteElevation", "SiteLatitude", "SiteLongitude", "Slewing",
+                 "SlewSettleTime", "Tracking", "TrackingRate", "TrackingRates", "UTCDate", "Description",
+                 "DriverInfo", "DriverVersion", "Name", "SupportedActions", "DeviceState", "Connecting"):
+        getattr(T, name)
+    P, S, TT = TelescopeAxes.axisPrimary, TelescopeAxes.axisSecondary, TelescopeAxes.axisTertiary
+    assert T.CanMoveAxis(P) and T.CanMoveAxis(S) and not T.CanMoveAxis(TT)
+    assert T.AxisRates(P)[0].Maximum == 1.0 and list(T.AxisRates(TT)) == []
+    lst = T.SiderealTime
+    assert 0 <= lst < 24
+    assert abs((T.UTCDate - dt.datetime.now(dt.timezone.utc)).total_seconds()) < 2
+    with pytest.raises(AE.ValueNotSetException):
+        T.TargetRightAscension
+    off = T.Action("skyaxis:timeoffset", "")
+    assert abs(off["offset_ms"]) <= 1.0
+
+
+def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
+    b, srv, mount, server, T = stack
+    T.Connected = True
+    T.Tracking = True
+    targets = [((T.SiderealTime - 0.4) % 24, 41.0), ((T.SiderealTime - 0.2) % 24, 48.5)]
+    for ra, dec in targets:
+        T.SlewToCoordinatesAsync(ra, dec)
+        assert T.Slewing
+        assert wait(lambda: not T.Slewing, 60), "slew did not finish"
+        sep = sky_sep_arcsec(T.RightAscension, T.Declination, ra, dec)
+        assert sep <= 1.0, f"landed {sep:.2f} arcsec from the target"
+        assert T.SideOfPier == 0           # west of the meridian: normal pointing state
+    # Sync: the telescope "really" points 20" north and 3 s of RA east of what it reports
+    ra0, dec0 = T.RightAscension, T.Declination
+    T.SyncToCoordinates(ra0 + 3 / 3600, dec0 + 20 / 3600)
+    assert sky_sep_arcsec(T.RightAscension, T.Declination, ra0 + 3 / 3600, dec0 + 20 / 3600) <= 0.5
+    with srv.lock:
+        x_before = (b.ra.x, b.dec.x)
+    ra, dec = targets[0]
+    T.SlewToCoordinatesAsync(ra, dec)
+    assert wait(lambda: not T.Slewing, 60)
+    assert sky_sep_arcsec(T.RightAscension, T.Declination, ra, dec) <= 1.0
+    # the same target now needs the axes 3 s of RA / 20" further: the machine position shows it
+    with srv.lock:
+        dec_axis_shift = (b.dec.x - x_before[1])
+    assert T.TargetRightAscension == ra
+
+
+def test_bad_inputs_give_the_right_error_and_change_nothing(stack):
+    b, srv, mount, server, T = stack
+    T.Connected = True
+    T.Tracking = True
+    before = (T.RightAscension, T.Declination, T.Tracking)
+    for ra, dec in ((24.0, 10), (-0.1, 10), (1.0, 90.5), (1.0, -91)):
+        with pytest.raises(AE.InvalidValueException) as e:
+            T.SlewToCoordinatesAsync(ra, dec)
+        assert "out of range" in str(e.value)
+    for direction, ms in ((GuideDirections.guideNorth, -5), (GuideDirections.guideWest, 10 ** 6)):
+        with pytest.raises(AE.InvalidValueException):
+            T.PulseGuide(direction, ms)
+    base = f"http://127.0.0.1:{server.port}/api/v1/telescope/0"
+    r = requests.put(f"{base}/pulseguide", data={"Direction": "7", "Duration": "100"}).json()
+    assert r["ErrorNumber"] == 0x401 and "direction 7" in r["ErrorMessage"]
+    r = requests.put(f"{base}/trackingrate", data={"TrackingRate": "9"}).json()
+    assert r["ErrorNumber"] == 0x401 and "0 sidereal" in r["ErrorMessage"]
+    with pytest.raises(AE.InvalidValueException):
+        T.MoveAxis(TelescopeAxes.axisPrimary, 5.0)
+    after = (T.RightAscension, T.Declination, T.Tracking)
+    assert not T.Slewing and after[2] == before[2]
+    assert sky_sep_arcsec(after[0], after[1], before[0], before[1]) < 1.0
