@@ -46,6 +46,7 @@ class Axis:
         self.after = C.MODE_IDLE         # mode entered when the current move settles
         self.stop_goal_hz = 0
         self.settled = 0
+        self.capture = True              # after a disturbance, close to X_d = 0 once before the deadband
         self.track_on = False
         self.track_hz = self.cfg.track_hz
         self.track_frac = 0
@@ -90,6 +91,7 @@ class Axis:
         self.obj.reset(x_target)
         self.obj.set_rate(hz, frac, den)
         self.u_hz = base_old - hz        # keep the commanded speed continuous
+        self.capture = True
         self.after = after
         self.settled = 0
         self.mode = C.MODE_SLEWING
@@ -143,6 +145,7 @@ class Axis:
             return C.ERR_BUSY if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) else C.ERR_NOT_TRACKING
         if not self.guide.start(direction, duration_ms):
             return C.ERR_RANGE
+        self.capture = True
         return C.OK
 
     def abort(self):
@@ -302,7 +305,9 @@ class Axis:
         e = obj.count - x
         self.xd = e
         ae = e if e >= 0 else -e
-        if self.mode == C.MODE_TRACKING and ae <= cfg.deadband_pulses:
+        if self.capture and ae == 0 and self.guide.remaining_us <= 0:
+            self.capture = False         # reached the target with no guide pulse still moving it
+        if self.mode == C.MODE_TRACKING and not self.capture and ae <= cfg.deadband_pulses:
             want = 0
         elif ae <= cfg.fine_pulses:
             want = ae * 1000 // cfg.fine_gain_den

@@ -123,7 +123,6 @@ class MountModel:
         self.dec_rate = 0.0                # arcsec per SI s
         self.guide_rate_ra_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
         self.guide_rate_dec_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
-        self.guide_until = [0.0, 0.0]      # monotonic deadlines: RA, Dec
         self.moving = [0.0, 0.0]           # MoveAxis rates, deg/s
         self.target: tuple[Optional[float], Optional[float]] = (None, None)   # hours, degrees
         self.slew_settle_s = 0
@@ -501,8 +500,10 @@ class MountModel:
             self._apply_rates()
 
     def set_ra_rate(self, s_per_sidereal_s: float) -> None:
-        if not -1.0 <= s_per_sidereal_s <= 1.0:
-            raise E.InvalidValue(f"RightAscensionRate {s_per_sidereal_s} out of range -1..1 s/sidereal s")
+        lim = self.max_rate_deg_s() * 3600 / 15 / 2       # half the slew speed, in s of RA per s
+        if not -lim <= s_per_sidereal_s <= lim:
+            raise E.InvalidValue(f"RightAscensionRate {s_per_sidereal_s} out of range -{lim:g}..{lim:g} "
+                                 "s of RA per sidereal s (half the slew speed)")
         with self.lock:
             if self.tracking_rate != 0 and s_per_sidereal_s != 0:
                 raise E.InvalidOperation("RightAscensionRate needs TrackingRate = sidereal (0)")
@@ -510,8 +511,10 @@ class MountModel:
             self._apply_rates()
 
     def set_dec_rate(self, arcsec_s: float) -> None:
-        if not -900.0 <= arcsec_s <= 900.0:
-            raise E.InvalidValue(f"DeclinationRate {arcsec_s} out of range -900..900 arcsec/s")
+        lim = self.max_rate_deg_s() * 3600 / 2
+        if not -lim <= arcsec_s <= lim:
+            raise E.InvalidValue(f"DeclinationRate {arcsec_s} out of range -{lim:g}..{lim:g} arcsec/s "
+                                 "(half the slew speed)")
         with self.lock:
             self.dec_rate = arcsec_s
             self._apply_rates()
@@ -555,13 +558,11 @@ class MountModel:
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
             self._cmd(b.pulse_guide, d, duration_ms)
-            self.guide_until[0 if d >= 2 else 1] = time.monotonic() + duration_ms / 1000
+            self.refresh()              # IsPulseGuiding is true from the moment this returns
 
     def is_pulse_guiding(self) -> bool:
-        now = time.monotonic()
-        if any(now < t for t in self.guide_until):
-            return True
-        s = self.refresh()
+        """True while the board's guide engine still runs a pulse (status at most 50 ms old)."""
+        s = self.fresh(0.05)
         return s.ra.guiding or s.dec.guiding
 
     # ---- move, park, home ----

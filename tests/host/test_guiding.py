@@ -1,0 +1,133 @@
+"""PulseGuide through Alpaca, ConformU's extended pulse-guide test and rate-offset runs.
+
+The virtual board runs ten times faster than real time here, so that slews to
+hour angles +-9 h take seconds; what is measured is the board's own exact
+counters (machine X, object counter X_t), read in-process.
+"""
+
+import time
+from fractions import Fraction
+
+import pytest
+from alpaca import exceptions as AE
+from alpaca.telescope import GuideDirections as G, Telescope
+
+from axis import codes as C
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from sim.board import Board
+from sim.serve import VirtualBoardServer
+
+SPEED = 10
+
+
+@pytest.fixture
+def fast_stack(tmp_path):
+    b = Board(link=True, seed=21)
+    b.calibrate()
+    srv = VirtualBoardServer(b, pty=True, speed=SPEED).start()
+    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
+    T = Telescope(f"127.0.0.1:{server.port}", 0)
+    T.Connected = True
+    T.Tracking = True
+    yield b, srv, mount, T
+    server.stop()
+    mount.disconnect()
+    srv.stop()
+
+
+def wait(pred, timeout_s):
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def snapshot(b, srv):
+    with srv.lock:
+        return (b.ra.x, b.dec.x, b.ra.obj.count, b.dec.obj.count, b.ra.guide.nco.count,
+                b.dec.guide.nco.count, b.clock.t_us, b.dec.x - b.dec.obj.count)
+
+
+@pytest.mark.parametrize("ha_h", [-9, 9, -3, 3])
+def test_conformu_extended_pulse_guide(fast_stack, ha_h):
+    b, srv, mount, T = fast_stack
+    ra = (T.SiderealTime - ha_h) % 24
+    T.SlewToCoordinatesAsync(ra, 60.0)          # circumpolar here: above the horizon at +-9 h
+    assert wait(lambda: not T.Slewing, 60)
+    side = T.SideOfPier
+    assert side == (1 if ha_h < 0 else 0)      # east of the meridian: through the pole
+    with srv.lock:
+        guide_ra = Fraction(b.ra.guide.rate_hz) + Fraction(b.ra.guide.rate_frac, b.ra.guide.rate_den)
+        guide_dec = Fraction(b.dec.guide.rate_hz) + Fraction(b.dec.guide.rate_frac, b.dec.guide.rate_den)
+    for d, axis, sign in ((G.guideNorth, "dec", +1), (G.guideSouth, "dec", -1),
+                          (G.guideEast, "ra", -1), (G.guideWest, "ra", +1)):
+        s0 = snapshot(b, srv)
+        T.PulseGuide(d, 5000)
+        assert T.IsPulseGuiding
+        assert wait(lambda: not T.IsPulseGuiding, 20)
+        time.sleep(0.3)                          # 3 s simulated: the axes settle on the target
+        s1 = snapshot(b, srv)
+        dt_s = Fraction(s1[6] - s0[6], 1_000_000)
+        expected = (guide_ra if axis == "ra" else guide_dec) * 5
+        if axis == "ra":
+            guided = s1[4] - s0[4]
+            moved = (s1[0] - s0[0]) - (s1[2] - s0[2] - guided)     # X minus the sidereal part
+            other = s1[1] - s0[1]
+            assert sign * guided > 0
+            sky_sign = sign
+        else:
+            guided = s1[5] - s0[5]
+            moved = s1[1] - s0[1]
+            other = (s1[0] - s0[0]) - (s1[2] - s0[2])               # RA: nothing but sidereal
+            # the Dec axis runs the other way through the pole
+            sky_sign = sign if side == 0 else -sign
+            assert sky_sign * guided > 0
+        assert abs(abs(guided) - expected) <= 1, (d, guided, float(expected))
+        assert abs(moved - guided) <= 1, (d, moved, guided)          # the axis followed, within a pulse
+        assert abs(other) <= 1, (d, other)                           # no cross-axis movement
+        assert float(dt_s) >= 5
+
+
+def test_pulse_during_slew_refused_and_overlap_allowed(fast_stack):
+    b, srv, mount, T = fast_stack
+    T.PulseGuide(G.guideWest, 3000)
+    T.PulseGuide(G.guideNorth, 3000)             # RA and Dec pulses overlap
+    with srv.lock:
+        assert b.ra.guide.remaining_us > 0 and b.dec.guide.remaining_us > 0
+    assert wait(lambda: not T.IsPulseGuiding, 20)
+    T.SlewToCoordinatesAsync((T.SiderealTime - 2) % 24, 10.0)
+    with pytest.raises(AE.InvalidOperationException) as e:
+        T.PulseGuide(G.guideEast, 500)
+    assert "slewing" in str(e.value)
+    T.AbortSlew()
+
+
+@pytest.mark.parametrize("arcsec_s", [0.05, 40.0])
+def test_rate_offsets(fast_stack, arcsec_s):
+    """ConformU's rate-offset runs: RA and Dec offsets of 0.05"/s and 40"/s for 10 s."""
+    b, srv, mount, T = fast_stack
+    T.RightAscensionRate = arcsec_s / 15 * 0.9972695677   # seconds of RA per sidereal second
+    T.DeclinationRate = arcsec_s                           # arcsec per SI second
+    time.sleep(0.3)
+    s0 = snapshot(b, srv)
+    time.sleep(10 / SPEED)
+    s1 = snapshot(b, srv)
+    dt_s = (s1[6] - s0[6]) / 1e6
+    with srv.lock:
+        ppr_ra = b.ra.cfg.ppr_num / b.ra.cfg.ppr_den
+        ppr_dec = b.dec.cfg.ppr_num / b.dec.cfg.ppr_den
+        track = b.ra.cfg.track_hz
+    # RA: the object counter runs slower than sidereal by the offset (RA grows, HA lags)
+    ra_arcsec = ((s1[2] - s0[2]) - track * dt_s) / ppr_ra * 1_296_000
+    dec_arcsec = (s1[3] - s0[3]) / ppr_dec * 1_296_000
+    want = arcsec_s * dt_s
+    print(f"offset {arcsec_s}\"/s for {dt_s:.2f} s: RA {-ra_arcsec:.3f}\" Dec {dec_arcsec:.3f}\" (want {want:.3f}\")")
+    assert abs(-ra_arcsec - want) <= 0.3
+    assert abs(dec_arcsec - want) <= 0.3
+    T.RightAscensionRate = 0
+    T.DeclinationRate = 0
