@@ -124,6 +124,7 @@ class MountModel:
         self.guide_rate_ra_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
         self.guide_rate_dec_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
         self.moving = [0.0, 0.0]           # MoveAxis rates, deg/s
+        self.guide_confirm_after = 0.0
         self.target: tuple[Optional[float], Optional[float]] = (None, None)   # hours, degrees
         self.slew_settle_s = 0
         self.time_offset_ms: Optional[float] = None
@@ -558,11 +559,15 @@ class MountModel:
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
             self._cmd(b.pulse_guide, d, duration_ms)
-            self.refresh()              # IsPulseGuiding is true from the moment this returns
+            # IsPulseGuiding is true from the moment this returns: until a status read taken
+            # after the command can show the board's own guide flag
+            self.guide_confirm_after = time.monotonic()
 
     def is_pulse_guiding(self) -> bool:
-        """True while the board's guide engine still runs a pulse (status at most 50 ms old)."""
+        """True while the board's guide engine still runs a pulse."""
         s = self.fresh(0.05)
+        if self.status_time <= self.guide_confirm_after:
+            s = self.refresh()          # no read since the command yet: ask the board
         return s.ra.guiding or s.dec.guiding
 
     # ---- move, park, home ----
