@@ -8,43 +8,20 @@ import datetime as dt
 import json
 import math
 import socket
-import time
 
 import pytest
 import requests
 from alpaca import exceptions as AE
 from alpaca.management import apiversions, configureddevices, description
-from alpaca.telescope import GuideDirections, Telescope, TelescopeAxes
+from alpaca.telescope import GuideDirections, TelescopeAxes
 
-from axis import codes as C
-from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.mount import MountModel
-from host.ascom_bridge.telescope import TelescopeDevice
-from sim.board import Board
-from sim.serve import VirtualBoardServer
+from hostutil import alpaca_stack, wait
 
 
 @pytest.fixture
 def stack(tmp_path):
-    b = Board(link=True, seed=11)
-    b.calibrate()                          # faster than real time, before the clock is paced
-    srv = VirtualBoardServer(b, pty=True).start()
-    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
-    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
-    T = Telescope(f"127.0.0.1:{server.port}", 0)
-    yield b, srv, mount, server, T
-    server.stop()
-    mount.disconnect()
-    srv.stop()
-
-
-def wait(pred, timeout_s):
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        if pred():
-            return True
-        time.sleep(0.05)
-    return False
+    with alpaca_stack(tmp_path, seed=11) as st:
+        yield st
 
 
 def sky_sep_arcsec(ra1_h, dec1, ra2_h, dec2):

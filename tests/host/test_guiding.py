@@ -10,41 +10,19 @@ from fractions import Fraction
 
 import pytest
 from alpaca import exceptions as AE
-from alpaca.telescope import GuideDirections as G, Telescope
+from alpaca.telescope import GuideDirections as G
 
-from axis import codes as C
-from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.mount import MountModel
-from host.ascom_bridge.telescope import TelescopeDevice
-from sim.board import Board
-from sim.serve import VirtualBoardServer
+from hostutil import alpaca_stack, wait
 
 SPEED = 10
 
 
 @pytest.fixture
 def fast_stack(tmp_path):
-    b = Board(link=True, seed=21)
-    b.calibrate()
-    srv = VirtualBoardServer(b, pty=True, speed=SPEED).start()
-    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
-    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
-    T = Telescope(f"127.0.0.1:{server.port}", 0)
-    T.Connected = True
-    T.Tracking = True
-    yield b, srv, mount, T
-    server.stop()
-    mount.disconnect()
-    srv.stop()
-
-
-def wait(pred, timeout_s):
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return False
+    with alpaca_stack(tmp_path, seed=21, speed=SPEED) as (b, srv, mount, server, T):
+        T.Connected = True
+        T.Tracking = True
+        yield b, srv, mount, T
 
 
 def snapshot(b, srv):

@@ -10,15 +10,7 @@ import regmap as R
 from axis import codes as C
 from host.link import BoardClient, CommandRefused, ModbusExceptionError
 from host.link.errors import LinkDown
-
-
-def wait(pred, timeout_s):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout_s:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return False
+from hostutil import wait
 
 
 def test_status_decodes_the_boards_state(virtual_board):

@@ -1,0 +1,38 @@
+"""Shared helpers for the host tests: waiting on a condition, the virtual-board + bridge stack."""
+
+import contextlib
+import time
+
+from alpaca.telescope import Telescope
+
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from sim.board import Board
+from sim.serve import VirtualBoardServer
+
+
+def wait(pred, timeout_s, step_s=0.02):
+    """Poll pred() until true (True) or timeout_s passes (False)."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        time.sleep(step_s)
+    return False
+
+
+@contextlib.contextmanager
+def alpaca_stack(tmp_path, seed=11, speed=1.0):
+    """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected)."""
+    b = Board(link=True, seed=seed)
+    b.calibrate()                          # faster than real time, before the clock is paced
+    srv = VirtualBoardServer(b, pty=True, speed=speed).start()
+    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
+    try:
+        yield b, srv, mount, server, Telescope(f"127.0.0.1:{server.port}", 0)
+    finally:
+        server.stop()
+        mount.disconnect()
+        srv.stop()
