@@ -130,6 +130,7 @@ class MountModel:
         self.time_offset_ms: Optional[float] = None
         self.time_uncertainty_ms: Optional[float] = None
         self.at_home = False
+        self.homing = False
         self.one_way_s = 0.002
         self.cfg = None                    # the board's AxisConfig pair, read at connect
         self.status_utc = dt.datetime.now(dt.timezone.utc)
@@ -371,8 +372,11 @@ class MountModel:
         if s.ra.mode == C.MODE_PARKED or s.dec.mode == C.MODE_PARKED:
             raise E.Parked("the mount is parked: Unpark first")
 
-    def slew_to_apparent(self, ra_h: float, dec_deg: float) -> None:
-        """SlewToCoordinatesAsync: topocentric apparent RA (hours) and Dec (degrees)."""
+    def slew_to_apparent(self, ra_h: float, dec_deg: float, side: Optional[int] = None) -> None:
+        """SlewToCoordinatesAsync: topocentric apparent RA (hours) and Dec (degrees).
+
+        side: force a pier side (writing SideOfPier); default: DestinationSideOfPier.
+        """
         with self.lock:
             b = self._need()
             s = self.fresh()
@@ -381,7 +385,7 @@ class MountModel:
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
             when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-            side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True)
+            side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side)
             self.target = (ra_h, dec_deg)
             self.goto_pending = [ra_h, dec_deg, side, 0]
 
@@ -395,11 +399,15 @@ class MountModel:
             ha, dec = self.astro.altaz_to_observed_hd(math.radians(az_deg), math.radians(alt_deg))
             self._slew_observed(b, s, ha, dec, alt_deg, track=False)
 
-    def _slew_observed(self, b, s, ha, dec, alt_deg, track):
+    def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None):
         if alt_deg < self.min_altitude_deg:
             raise E.InvalidValue(f"target altitude {alt_deg:.2f} deg is below the minimum "
                                  f"{self.min_altitude_deg:.1f} deg")
-        side = self.destination_side(ha, dec, s)
+        if side is not None:
+            if not self._within(s, *self.axes_for(ha, dec, side)):
+                raise E.InvalidValue("the requested pier side is outside the mount's limits for this target")
+        else:
+            side = self.destination_side(ha, dec, s)
         if side == PIER_UNKNOWN:
             raise E.InvalidValue("target outside the mount's limits on both pier sides "
                                  "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
@@ -627,14 +635,29 @@ class MountModel:
         self._cmd(self._need().command, R.CMD_SET_PARK, xr, xd)
 
     def find_home(self) -> None:
-        """Home = the absolute position found by the encoder calibration (seed 000 P0-2)."""
+        """Home = the absolute position found by the encoder calibration (seed 000 P0-2).
+
+        ITelescopeV4: returns at once; Slewing is true while it runs, AtHome after.
+        """
         with self.lock:
             b = self._need()
             s = self.fresh()
             self._check_not_parked(s)
+            self.goto_pending = None
             self._cmd(b.calibrate)
-        self._wait_calibrated(300)
-        self.at_home = True
+            self.homing = True
+            self.refresh()
+
+    def is_at_home(self) -> bool:
+        if self.homing:
+            s = self.fresh()
+            if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
+                self.homing = False
+            elif s.ra.calibrated and s.dec.calibrated and s.ra.mode == C.MODE_IDLE \
+                    and s.dec.mode == C.MODE_IDLE:
+                self.homing = False
+                self.at_home = True
+        return self.at_home
 
     # ---- site ----
 

@@ -16,7 +16,7 @@ import time
 
 from host.ascom_bridge import errors as E
 from host.ascom_bridge.alpaca import Params, unique_id
-from host.ascom_bridge.mount import DRIVE_RATES, MAS_PER_RAD, MountModel
+from host.ascom_bridge.mount import DRIVE_RATES, MountModel
 
 ALG_GERMAN_POLAR = 2
 EQU_TOPOCENTRIC = 1
@@ -123,7 +123,7 @@ class TelescopeDevice:
 
     def get_devicestate(self, p):
         pt = self.m.pointing()
-        names = {"Altitude": math.degrees(pt.alt), "AtHome": self.m.at_home, "AtPark": self._at_park(),
+        names = {"Altitude": math.degrees(pt.alt), "AtHome": self.m.is_at_home(), "AtPark": self._at_park(),
                  "Azimuth": math.degrees(pt.az) % 360, "Declination": math.degrees(pt.dec_app),
                  "IsPulseGuiding": self.m.is_pulse_guiding(), "RightAscension": math.degrees(pt.ra_app) / 15,
                  "SideOfPier": pt.side, "SiderealTime": math.degrees(self.m.astro.last_rad(pt.when)) / 15,
@@ -188,17 +188,16 @@ class TelescopeDevice:
         return self.m.pointing().side
 
     def put_sideofpier(self, p):
+        """Flip to the given side, keeping the same sky position (a slew through the pole)."""
         side = p.int_("SideOfPier")
         if side not in (0, 1):
             raise E.InvalidValue(f"SideOfPier {side} invalid: 0 pierEast, 1 pierWest")
         pt = self.m.pointing()
         if side == pt.side:
             return
-        ha_axis, dec_axis = self.m.axes_for(pt.ha, pt.dec, side)
-        if not self.m._within(self.m.fresh(), ha_axis, dec_axis):
-            raise E.InvalidValue("the other pier side is outside the mount's limits for this position")
-        self.m._cmd(self.m._need().goto_hadec, int(round(ha_axis * MAS_PER_RAD)),
-                    int(round(dec_axis * MAS_PER_RAD)), self.m.fresh().ra.tracking)
+        if not self.m.fresh().ra.tracking:
+            raise E.InvalidOperation("SideOfPier can be set while tracking (it re-slews to the same RA/Dec)")
+        self.m.slew_to_apparent(math.degrees(pt.ra_app) / 15, math.degrees(pt.dec_app), side=side)
 
     def get_destinationsideofpier(self, p):
         ra, dec = self._radec(p)
@@ -218,7 +217,8 @@ class TelescopeDevice:
         s = self.m.fresh()
         modes = (C.MODE_SLEWING, C.MODE_STOPPING)
         return (s.ra.mode in modes or s.dec.mode in modes or any(self.m.moving)
-                or self.m.goto_pending is not None)
+                or self.m.goto_pending is not None or s.ra.mode == C.MODE_CALIBRATING
+                or s.dec.mode == C.MODE_CALIBRATING)
 
     def get_slewing(self, p):
         return self._slewing()
@@ -366,13 +366,8 @@ class TelescopeDevice:
         return self._at_park()
 
     def put_park(self, p):
+        """ITelescopeV4: returns at once; Slewing is true until AtPark."""
         self.m.park()
-        t_end = time.monotonic() + 400
-        while not self._at_park():
-            if time.monotonic() > t_end:
-                raise E.DriverError("park did not finish")
-            time.sleep(0.05)
-            self.m.refresh()
 
     def put_unpark(self, p):
         self.m.unpark()
@@ -381,7 +376,7 @@ class TelescopeDevice:
         self.m.set_park()
 
     def get_athome(self, p):
-        return self.m.at_home
+        return self.m.is_at_home()
 
     def put_findhome(self, p):
         self.m.find_home()

@@ -1,0 +1,125 @@
+"""Pier side across a meridian flip, Park kept across a bridge restart, MoveAxis, SlewToAltAz, FindHome.
+
+The virtual board runs ten times faster than real time; positions that do
+not move with the sky (Dec, Alt/Az with tracking off, axis angles) are checked.
+"""
+
+import time
+
+import pytest
+from alpaca.telescope import PierSide, Telescope, TelescopeAxes
+
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from hostutil import alpaca_stack, wait
+
+SPEED = 10
+
+
+@pytest.fixture
+def fast(tmp_path):
+    with alpaca_stack(tmp_path, seed=41, speed=SPEED) as st:
+        st[4].Connected = True
+        yield st
+
+
+def test_side_of_pier_before_and_after_a_meridian_flip(fast):
+    b, srv, mount, server, T = fast
+    T.Tracking = True
+    east = ((T.SiderealTime + 1.0) % 24, 35.0)      # HA -1 h: east of the meridian
+    west = ((T.SiderealTime - 1.0) % 24, 35.0)      # HA +1 h: west of it
+    assert T.DestinationSideOfPier(*east) == PierSide.pierWest
+    assert T.DestinationSideOfPier(*west) == PierSide.pierEast
+    T.SlewToCoordinatesAsync(*east)
+    assert wait(lambda: not T.Slewing, 60)
+    assert T.SideOfPier == PierSide.pierWest
+    assert abs(T.Declination - 35.0) * 3600 < 1.0
+    with srv.lock:
+        assert b.true_angle_arcsec("dec") / 3600 - 100 > 90      # Dec axis past the pole
+    T.SlewToCoordinatesAsync(*west)                 # the flip
+    assert wait(lambda: not T.Slewing, 60)
+    assert T.SideOfPier == PierSide.pierEast
+    assert abs(T.Declination - 35.0) * 3600 < 1.0
+    with srv.lock:
+        assert b.true_angle_arcsec("dec") / 3600 - 100 < 90
+    # writing SideOfPier flips at once and keeps pointing at the same declination
+    T.SideOfPier = PierSide.pierWest
+    assert wait(lambda: not T.Slewing, 60)
+    assert T.SideOfPier == PierSide.pierWest and abs(T.Declination - 35.0) * 3600 < 1.5
+
+
+def test_park_position_survives_a_bridge_restart(fast, tmp_path):
+    b, srv, mount, server, T = fast
+    T.Tracking = False
+    T.SlewToAltAzAsync(120.0, 40.0)
+    assert wait(lambda: not T.Slewing, 60)
+    T.SetPark()
+    with srv.lock:
+        park = (b.ra.x, b.dec.x)
+    T.SlewToAltAzAsync(200.0, 60.0)
+    assert wait(lambda: not T.Slewing, 60)
+    T.Connected = False
+    server.stop()
+    # a new bridge process: same state file
+    m2 = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    s2 = AlpacaServer({("telescope", 0): TelescopeDevice(m2)}, port=0, discovery_port=0).start()
+    try:
+        T2 = Telescope(f"127.0.0.1:{s2.port}", 0)
+        T2.Connected = True
+        T2.Park()                                   # V4: returns at once
+        assert wait(lambda: T2.AtPark, 60)
+        assert not T2.Slewing
+        with srv.lock:
+            assert abs(b.ra.x - park[0]) <= 1 and abs(b.dec.x - park[1]) <= 1
+        from alpaca import exceptions as AE
+        with pytest.raises(AE.ParkedException):
+            T2.SlewToAltAzAsync(100.0, 30.0)
+        T2.Unpark()
+        assert not T2.AtPark
+    finally:
+        s2.stop()
+        m2.disconnect()
+
+
+def test_slew_to_altaz_with_tracking_off(fast):
+    b, srv, mount, server, T = fast
+    T.Tracking = False
+    T.SlewToAltAzAsync(250.0, 55.0)
+    assert wait(lambda: not T.Slewing, 60)
+    assert abs(T.Altitude - 55.0) * 3600 < 1.0
+    assert abs(((T.Azimuth - 250.0 + 180) % 360) - 180) * 3600 < 2.0
+    from alpaca import exceptions as AE
+    T.Tracking = True
+    with pytest.raises(AE.InvalidOperationException):
+        T.SlewToAltAzAsync(250.0, 40.0)             # ASCOM: alt/az slews need tracking off
+
+
+def test_move_axis_and_resume_tracking(fast):
+    b, srv, mount, server, T = fast
+    T.Tracking = True
+    time.sleep(0.2)
+    with srv.lock:
+        x0, t0 = b.ra.x, b.clock.t_us
+    T.MoveAxis(TelescopeAxes.axisPrimary, 0.5)
+    assert T.Slewing
+    time.sleep(1.0)                                 # 10 s simulated
+    T.MoveAxis(TelescopeAxes.axisPrimary, 0.0)
+    time.sleep(0.5)
+    with srv.lock:
+        x1, t1 = b.ra.x, b.clock.t_us
+        rate = b.ra.obj.hz
+        ppd = b.ra.cfg.ppr_num / b.ra.cfg.ppr_den / 360
+    moved_deg = (x1 - x0 - 100 * (t1 - t0) / 1e6) / ppd
+    assert 4.0 < moved_deg < 6.0                    # about 0.5 deg/s for ~10 s, with ramps
+    assert rate == 100 and not T.Slewing and T.Tracking
+
+
+def test_find_home_runs_the_calibration(fast):
+    b, srv, mount, server, T = fast
+    assert not T.AtHome
+    T.FindHome()                                    # V4: returns at once, Slewing meanwhile
+    assert T.Slewing
+    assert wait(lambda: T.AtHome, 60)
+    with srv.lock:
+        assert b.ra.calibrated and b.dec.calibrated
