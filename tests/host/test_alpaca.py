@@ -8,12 +8,13 @@ import datetime as dt
 import json
 import math
 import socket
+import time
 
 import pytest
 import requests
 from alpaca import exceptions as AE
 from alpaca.management import apiversions, configureddevices, description
-from alpaca.telescope import GuideDirections, TelescopeAxes
+from alpaca.telescope import DriveRates, GuideDirections, TelescopeAxes
 
 from hostutil import alpaca_stack, wait
 
@@ -101,6 +102,7 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     T.Connected = True
     T.Tracking = True
     targets = [((T.SiderealTime - 0.4) % 24, 41.0), ((T.SiderealTime - 0.2) % 24, 48.5)]
+    dec_x_first = None
     for ra, dec in targets:
         T.SlewToCoordinatesAsync(ra, dec)
         assert T.Slewing
@@ -108,20 +110,57 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
         sep = sky_sep_arcsec(T.RightAscension, T.Declination, ra, dec)
         assert sep <= 1.0, f"landed {sep:.2f} arcsec from the target"
         assert T.SideOfPier == 0           # west of the meridian: normal pointing state
-    # Sync: the telescope "really" points 20" north and 3 s of RA east of what it reports
+        if dec_x_first is None:
+            with srv.lock:
+                dec_x_first = b.dec.x
+    # Sync: the telescope "really" points 20" north of what it reports
     ra0, dec0 = T.RightAscension, T.Declination
-    T.SyncToCoordinates(ra0 + 3 / 3600, dec0 + 20 / 3600)
-    assert sky_sep_arcsec(T.RightAscension, T.Declination, ra0 + 3 / 3600, dec0 + 20 / 3600) <= 0.5
-    with srv.lock:
-        x_before = (b.ra.x, b.dec.x)
-    ra, dec = targets[0]
-    T.SlewToCoordinatesAsync(ra, dec)
+    T.SyncToCoordinates(ra0, dec0 + 20 / 3600)
+    assert sky_sep_arcsec(T.RightAscension, T.Declination, ra0, dec0 + 20 / 3600) <= 0.5
+    # SlewToTarget goes back to the first target, through the synced frame
+    T.TargetRightAscension, T.TargetDeclination = targets[0]
+    T.SlewToTargetAsync()
     assert wait(lambda: not T.Slewing, 60)
-    assert sky_sep_arcsec(T.RightAscension, T.Declination, ra, dec) <= 1.0
-    # the same target now needs the axes 3 s of RA / 20" further: the machine position shows it
+    assert sky_sep_arcsec(T.RightAscension, T.Declination, *targets[0]) <= 1.0
     with srv.lock:
-        dec_axis_shift = (b.dec.x - x_before[1])
-    assert T.TargetRightAscension == ra
+        ppd = b.dec.cfg.ppr_num / b.dec.cfg.ppr_den / 1_296_000
+        shift_arcsec = (b.dec.x - dec_x_first) / ppd
+    # the same declination is now reached 20" lower on the Dec axis (to within two pulses)
+    assert abs(shift_arcsec + 20.0) <= 0.31, shift_arcsec
+
+
+def test_board_clock_within_1ms_of_the_host(stack):
+    b, srv, mount, server, T = stack
+    T.Connected = True
+    worst = 0.0
+    for _ in range(5):
+        time.sleep(0.3)
+        with srv.lock:
+            c = b.mount.clock
+            since = b.clock.ticks_diff(b.clock.ticks_us(), b.mount.last_us)
+            board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
+                     + dt.timedelta(days=c.day, milliseconds=c.ms, microseconds=c._us + since)).timestamp()
+            true_ms = (board - time.time()) * 1000
+        worst = max(worst, abs(true_ms))
+    rep = T.Action("skyaxis:timeoffset", "")
+    print(f"board clock: true offset within {worst:.3f} ms; reported {rep['offset_ms']:.3f} "
+          f"+- {rep['uncertainty_ms']:.3f} ms")
+    assert worst <= 1.0 and abs(rep["offset_ms"]) <= 1.0
+
+
+def test_tracking_rates_become_exact_board_rates(stack):
+    b, srv, mount, server, T = stack
+    T.Connected = True
+    T.Tracking = True
+    from fractions import Fraction
+    for rate, arcsec_s in ((DriveRates.driveLunar, 14.685), (DriveRates.driveSolar, 15.0),
+                           (DriveRates.driveKing, 15.0369), (DriveRates.driveSidereal, 15.041067178669)):
+        T.TrackingRate = rate
+        assert T.TrackingRate == rate
+        with srv.lock:
+            got = Fraction(b.ra.obj.hz) + Fraction(b.ra.obj.frac, b.ra.obj.den)
+        want = 100 * arcsec_s / 15.041067178669
+        assert abs(float(got) - want) < 2e-5, (rate, float(got), want)
 
 
 def test_bad_inputs_give_the_right_error_and_change_nothing(stack):
