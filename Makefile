@@ -33,9 +33,10 @@ test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests
 sim: $(BIN)/.installed  ## run the simulated board in real time and show live axis state (Ctrl-C stops)
 	$(PY) -m sim
 
-bench: $(BIN)/.installed  ## print benchmark figures (control tick cost, simulator speed, Modbus round trips)
+bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
+	$(PY) bench/rates_search.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy
