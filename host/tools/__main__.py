@@ -10,13 +10,14 @@ import argparse
 import json
 import sys
 
-from host.tools import kx, pointing_errors, rates, sizing
+from host.tools import guidelog, kx, pointing_errors, rates, sizing
 
 COMMANDS = {
     "sizing": sizing,
     "rates": rates,
     "kx": kx,
     "pointing-errors": pointing_errors,
+    "guidelog": guidelog,
 }
 
 
