@@ -77,6 +77,13 @@ class ServoAxis:
         self.alarm = False
         self._over_s = 0.0
         self._started = False
+        self._rev_offset = 0.0           # motor revolutions not explained by the current gear
+
+    def set_egear(self, j: int, k: int, pulses_now: float) -> None:
+        """Reprogram the drive's electronic gear: later pulses use j/k, the motor does not jump."""
+        cmd_now = self._rev_offset + pulses_now / self.m.pulses_per_motor_rev
+        self.m.egear_j, self.m.egear_k = j, k
+        self._rev_offset = cmd_now - pulses_now / self.m.pulses_per_motor_rev
 
     def pe_arcsec(self, worm_arcsec: float) -> float:
         a = 0.0
@@ -88,7 +95,7 @@ class ServoAxis:
     def step(self, dt_s: float, pulses: float) -> None:
         """Advance dt_s with the pulse engine at phase ``pulses`` (end of step)."""
         m = self.m
-        cmd = pulses / m.pulses_per_motor_rev
+        cmd = self._rev_offset + pulses / m.pulses_per_motor_rev
         if not self._started:
             self._started = True
             self.cmd_rev = self.motor_rev = cmd
