@@ -464,6 +464,7 @@ class MountModel:
             self.moving = [0.0, 0.0]
             self.goto_pending = None
             self._cmd(b.stop_slew)
+            self.refresh()
 
     def set_tracking(self, on: bool) -> None:
         with self.lock:
@@ -609,16 +610,20 @@ class MountModel:
                 xr, xd = (x, other) if axis == 0 else (other, x)
                 self._cmd(b.goto_axes, xr, xd, False)
             self.at_home = False
+            self.refresh()
 
     def park(self) -> None:
         with self.lock:
             b = self._need()
             self.moving = [0.0, 0.0]
+            self.goto_pending = None
             self._cmd(b.park)
+            self.refresh()              # AtPark/Slewing answer from the board's new state
 
     def unpark(self) -> None:
         with self.lock:
             self._cmd(self._need().unpark)
+            self.refresh()
 
     def set_park(self) -> None:
         with self.lock:

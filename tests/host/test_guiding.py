@@ -27,8 +27,9 @@ def fast_stack(tmp_path):
 
 def snapshot(b, srv):
     with srv.lock:
+        # the counters change at control ticks: time them by the last tick, not the clock now
         return (b.ra.x, b.dec.x, b.ra.obj.count, b.dec.obj.count, b.ra.guide.nco.count,
-                b.dec.guide.nco.count, b.clock.t_us, b.dec.x - b.dec.obj.count)
+                b.dec.guide.nco.count, b._last_tick_us, b.dec.x - b.dec.obj.count)
 
 
 @pytest.mark.parametrize("ha_h", [-9, 9, -3, 3])
