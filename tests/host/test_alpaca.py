@@ -113,6 +113,7 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
         if dec_x_first is None:
             with srv.lock:
                 dec_x_first = b.dec.x
+            t_first = dt.datetime.now(dt.timezone.utc)
     # Sync: the telescope "really" points 20" north of what it reports
     ra0, dec0 = T.RightAscension, T.Declination
     T.SyncToCoordinates(ra0, dec0 + 20 / 3600)
@@ -125,8 +126,14 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     with srv.lock:
         ppd = b.dec.cfg.ppr_num / b.dec.cfg.ppr_den / 1_296_000
         shift_arcsec = (b.dec.x - dec_x_first) / ppd
+    t_second = dt.datetime.now(dt.timezone.utc)
+    # the target's observed (refracted) Dec moved a little between the two landings
+    ra_t, dec_t = (math.radians(targets[0][0] * 15), math.radians(targets[0][1]))
+    d1 = mount.astro.apparent_to_observed(ra_t, dec_t, t_first)[3]
+    d2 = mount.astro.apparent_to_observed(ra_t, dec_t, t_second)[3]
+    expected = -20.0 + math.degrees(d2 - d1) * 3600
     # the same declination is now reached 20" lower on the Dec axis (to within two pulses)
-    assert abs(shift_arcsec + 20.0) <= 0.31, shift_arcsec
+    assert abs(shift_arcsec - expected) <= 0.31, (shift_arcsec, expected)
 
 
 def test_board_clock_within_1ms_of_the_host(stack):
