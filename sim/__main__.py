@@ -77,12 +77,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-bridge", action="store_true",
                     help="do not start the ASCOM Alpaca bridge (only the board and its Modbus link)")
     ap.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
-    ap.add_argument("--lx200-port", type=int, default=4030,
-                    help="LX200 over TCP for Stellarium/SkySafari/INDI (default 4030; -1: off)")
     ap.add_argument("--lan", action="store_true",
                     help="let the Alpaca bridge listen on every interface (anyone on the LAN can move the mount)")
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
+    from host.ascom_bridge.lx200_server import add_lx200_arguments
+    add_lx200_arguments(ap)
     args = ap.parse_args(argv)
     if args.speed <= 0:
         ap.error("--speed must be positive")
@@ -149,10 +149,10 @@ def main(argv=None) -> int:
         print("\nstopped", flush=True)
     finally:
         if bridge is not None:
-            for srv_ in bridge[1:]:
-                if srv_ is not None:
-                    srv_.stop()
-            bridge[0].disconnect()
+            mount_, alpaca_, lx_ = bridge
+            for srv_ in [alpaca_] + lx_:
+                srv_.stop()
+            mount_.disconnect()
         srv.stop()
     return 0
 
@@ -180,15 +180,8 @@ def start_bridge(pty_path: str, args):
     print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"
           " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
           " clock setting; the board is already calibrated unless --cold.", flush=True)
-    lx = None
-    if args.lx200_port >= 0:
-        from host.ascom_bridge.lx200_server import Lx200Server
-        try:
-            lx = Lx200Server(mount, host=host, port=args.lx200_port).start()
-            print(f"LX200 over TCP at {lx.host}:{lx.port} (Stellarium, SkySafari; INDI lx200generic over TCP)",
-                  flush=True)
-        except OSError as e:
-            print(f"LX200 server not started on port {args.lx200_port}: {e}", file=sys.stderr)
+    from host.ascom_bridge.lx200_server import start_lx200
+    lx = start_lx200(mount, args, host)
     return mount, server, lx
 
 

@@ -2,7 +2,8 @@
 
 Connects to a board over Modbus RTU (a serial port, or the virtual board's
 pseudo-terminal or TCP port) and serves it as an Alpaca Telescope device
-(ITelescopeV4) with the Management API and UDP discovery.  It listens on
+(ITelescopeV4) with the Management API and UDP discovery, and as an LX200
+mount on TCP port 4030 (and, with --lx200-serial, on a serial line).  It listens on
 127.0.0.1 only unless --lan is given: an exposed Alpaca port lets anyone on
 the network slew, park and guide the telescope.
 """
@@ -18,6 +19,7 @@ import threading
 
 from host.ascom_bridge.alpaca import DISCOVERY_PORT, AlpacaServer
 from host.ascom_bridge.astro import Site
+from host.ascom_bridge.lx200_server import add_lx200_arguments, start_lx200
 from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
 
@@ -64,6 +66,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--min-alt", type=float, default=0.0, help="lowest altitude a slew may target, degrees")
     g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
                    help="file keeping the park position and site between runs")
+    add_lx200_arguments(ap)
 
 
 def main(argv=None) -> int:
@@ -83,10 +86,13 @@ def main(argv=None) -> int:
     where = "ALL interfaces (LAN exposed)" if args.lan else server.host
     print(f"Alpaca telescope on http://{where}:{server.port}/api/v1/telescope/0 "
           f"(discovery {'off' if server.udp is None else f'UDP {server.discovery_port}'})", flush=True)
+    lx = start_lx200(mount, args, "0.0.0.0" if args.lan else args.host)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())
     stop.wait()
+    for srv in lx:
+        srv.stop()
     server.stop()
     mount.disconnect()
     return 0

@@ -13,6 +13,10 @@ class InvalidValue(MountError):
     number = 0x401
 
 
+class BelowHorizon(InvalidValue):
+    """A target below the mount's minimum altitude (LX200 :MS# answers '1' for it)."""
+
+
 class ValueNotSet(MountError):
     number = 0x402
 

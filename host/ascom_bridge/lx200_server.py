@@ -1,23 +1,52 @@
-"""LX200 over TCP (127.0.0.1:4030 by default): one Lx200Session per connection on the shared mount model."""
+"""LX200 transports: TCP (127.0.0.1:4030 by default) and a serial line (a real port
+through pyserial, or a pseudo-terminal that INDI's serial connection opens like
+/dev/ttyUSB0).  Each TCP connection and each serial line gets its own
+``Lx200Session`` on the one shared mount model, so Stellarium, an INDI driver
+and the Alpaca clients can all be connected at once.
+"""
 
 from __future__ import annotations
 
+import logging
+import os
+import select
 import socket
 import threading
+import tty
+from typing import Optional
 
 from host.ascom_bridge.lx200 import Lx200Session
 from host.ascom_bridge.mount import MountModel
 
+log = logging.getLogger("skyaxis.lx200")
+
+
+def _answer(mount: MountModel, session: Lx200Session, data: bytes) -> bytes:
+    if not mount.connected:
+        try:
+            mount.connect()
+        except Exception as e:            # the board is not there: the session still answers
+            log.warning("LX200: board not connected: %s", e)
+    reply = session.feed(data)
+    log.debug("LX200 %r -> %r", data, reply)
+    return reply
+
 
 class Lx200Server:
-    def __init__(self, mount: MountModel, host: str = "127.0.0.1", port: int = 4030):
+    """LX200 over TCP: one session per connection."""
+
+    def __init__(self, mount: MountModel, host: str = "127.0.0.1", port: int = 4030,
+                 sock: Optional[socket.socket] = None, max_clients: int = 8):
         self.mount = mount
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind((host, port))
-        self.sock.listen(8)
+        self.sock.listen(max_clients)
         self.host, self.port = self.sock.getsockname()[:2]
+        self.max_clients = max_clients
+        self.clients = 0
         self._stop = threading.Event()
+        self._count_lock = threading.Lock()
 
     def start(self) -> "Lx200Server":
         threading.Thread(target=self._accept, name="lx200-accept", daemon=True).start()
@@ -33,29 +62,156 @@ class Lx200Server:
     def _accept(self) -> None:
         while not self._stop.is_set():
             try:
-                conn, _ = self.sock.accept()
+                conn, peer = self.sock.accept()
             except OSError:
                 return
+            with self._count_lock:
+                full = self.clients >= self.max_clients
+                if not full:
+                    self.clients += 1
+            if full:
+                log.warning("LX200: refusing %s: %d clients already", peer, self.max_clients)
+                conn.close()
+                continue
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             threading.Thread(target=self._serve, args=(conn,), name="lx200-client", daemon=True).start()
 
     def _serve(self, conn: socket.socket) -> None:
         session = Lx200Session(self.mount)
-        with conn:
-            while not self._stop.is_set():
-                try:
-                    data = conn.recv(256)
-                except OSError:
-                    return
-                if not data:
-                    return
-                if not self.mount.connected:
+        try:
+            with conn:
+                while not self._stop.is_set():
                     try:
-                        self.mount.connect()
-                    except Exception:
-                        return
-                reply = session.feed(data)
-                if reply:
-                    try:
-                        conn.sendall(reply)
+                        data = conn.recv(256)
                     except OSError:
                         return
+                    if not data:
+                        return
+                    reply = _answer(self.mount, session, data)
+                    if reply:
+                        try:
+                            conn.sendall(reply)
+                        except OSError:
+                            return
+        finally:
+            with self._count_lock:
+                self.clients -= 1
+
+
+class Lx200SerialServer:
+    """LX200 on a serial line: ``device=None`` makes a pseudo-terminal (its path in
+    ``self.path``; ``link`` also makes a stable symlink to it), otherwise the named
+    port is opened with pyserial at ``baud`` (Meade's default 9600 8N1)."""
+
+    def __init__(self, mount: MountModel, device: Optional[str] = None, baud: int = 9600,
+                 link: Optional[str] = None):
+        self.mount = mount
+        self.serial = None
+        self.master_fd = self.slave_fd = None
+        self.link = None
+        if device is None:
+            self.master_fd, self.slave_fd = os.openpty()
+            tty.setraw(self.master_fd)
+            tty.setraw(self.slave_fd)        # no echo, no line editing: a clean 8-bit line
+            self.path = os.ttyname(self.slave_fd)
+            if link:
+                if os.path.islink(link):
+                    os.unlink(link)
+                os.symlink(self.path, link)
+                self.link = link
+        else:
+            import serial                    # pyserial
+            self.serial = serial.Serial(device, baudrate=baud, timeout=0.1)
+            self.path = device
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+
+    def start(self) -> "Lx200SerialServer":
+        self._thread = threading.Thread(target=self._run, name="lx200-serial", daemon=True)
+        self._thread.start()
+        return self
+
+    def _read(self) -> bytes:
+        if self.serial is not None:
+            return self.serial.read(256)
+        r, _, _ = select.select([self.master_fd], [], [], 0.1)
+        if not r:
+            return b""
+        try:
+            return os.read(self.master_fd, 256)
+        except OSError:
+            return b""
+
+    def _write(self, data: bytes) -> None:
+        if self.serial is not None:
+            self.serial.write(data)
+        else:
+            os.write(self.master_fd, data)
+
+    def _run(self) -> None:
+        session = Lx200Session(self.mount)
+        while not self._stop.is_set():
+            try:
+                data = self._read()
+            except Exception as e:           # a pulled USB adapter: report and stop this line
+                log.error("LX200 serial %s: %s", self.path, e)
+                return
+            if not data:
+                continue
+            reply = _answer(self.mount, session, data)
+            if reply:
+                try:
+                    self._write(reply)
+                except OSError as e:
+                    log.warning("LX200 serial %s: write failed: %s", self.path, e)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2)
+        if self.serial is not None:
+            self.serial.close()
+        for fd in (self.master_fd, self.slave_fd):
+            if fd is not None:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        if self.link and os.path.islink(self.link):
+            os.unlink(self.link)
+
+
+def add_lx200_arguments(ap) -> None:
+    g = ap.add_argument_group("LX200 (INDI, Stellarium, SkySafari)")
+    g.add_argument("--lx200-port", type=int, default=4030,
+                   help="LX200 over TCP on the Alpaca listen address (default 4030; -1: off)")
+    g.add_argument("--lx200-serial", metavar="DEVICE|pty",
+                   help="also serve LX200 on a serial port (e.g. /dev/ttyUSB1, 9600 8N1) or, with 'pty', "
+                        "on a new pseudo-terminal whose path is printed")
+    g.add_argument("--lx200-link", metavar="PATH",
+                   help="with --lx200-serial pty: a stable symlink to the pty (e.g. /tmp/skyaxis-lx200)")
+    g.add_argument("--lx200-baud", type=int, default=9600, help="baud rate of --lx200-serial DEVICE (default 9600)")
+
+
+def start_lx200(mount: MountModel, args, host: str) -> list:
+    """Start the LX200 servers the arguments ask for; print where they are.  Returns them."""
+    import sys
+    started = []
+    if args.lx200_port >= 0:
+        try:
+            lx = Lx200Server(mount, host=host, port=args.lx200_port).start()
+            started.append(lx)
+            print(f"LX200 over TCP at {lx.host}:{lx.port} (INDI 'LX200 Generic' over the network, SkySafari)",
+                  flush=True)
+        except OSError as e:
+            print(f"LX200 TCP server not started on port {args.lx200_port}: {e}", file=sys.stderr)
+    if args.lx200_serial:
+        device = None if args.lx200_serial == "pty" else args.lx200_serial
+        try:
+            line = Lx200SerialServer(mount, device=device, baud=args.lx200_baud, link=args.lx200_link).start()
+            started.append(line)
+            shown = f"{line.path}" + (f" (linked at {line.link})" if line.link else "")
+            print(f"LX200 on serial line {shown} (INDI serial, Stellarium 'Meade LX200 (compatible)')", flush=True)
+        except Exception as e:
+            print(f"LX200 serial line {args.lx200_serial} not opened: {e}", file=sys.stderr)
+    return started

@@ -389,6 +389,15 @@ class MountModel:
             self.target = (ra_h, dec_deg)
             self.goto_pending = [ra_h, dec_deg, side, 0]
 
+    def check_apparent_target(self, ra_h: float, dec_deg: float) -> int:
+        """Raise what SlewToCoordinates would refuse for this target, without moving; return the pier side."""
+        with self.lock:
+            s = self.fresh()
+            self._check_not_parked(s)
+            when = dt.datetime.now(dt.timezone.utc)
+            az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
+            return self._check_observed(s, ha, dec, 90 - math.degrees(zd))
+
     def slew_to_altaz(self, az_deg: float, alt_deg: float) -> None:
         with self.lock:
             b = self._need()
@@ -399,9 +408,9 @@ class MountModel:
             ha, dec = self.astro.altaz_to_observed_hd(math.radians(az_deg), math.radians(alt_deg))
             self._slew_observed(b, s, ha, dec, alt_deg, track=False)
 
-    def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None):
+    def _check_observed(self, s, ha, dec, alt_deg, side=None) -> int:
         if alt_deg < self.min_altitude_deg:
-            raise E.InvalidValue(f"target altitude {alt_deg:.2f} deg is below the minimum "
+            raise E.BelowHorizon(f"target altitude {alt_deg:.2f} deg is below the minimum "
                                  f"{self.min_altitude_deg:.1f} deg")
         if side is not None:
             if not self._within(s, *self.axes_for(ha, dec, side)):
@@ -411,6 +420,10 @@ class MountModel:
         if side == PIER_UNKNOWN:
             raise E.InvalidValue("target outside the mount's limits on both pier sides "
                                  "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
+        return side
+
+    def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None):
+        side = self._check_observed(s, ha, dec, alt_deg, side)
         ha_axis, dec_axis = self.axes_for(ha, dec, side)
         self.moving = [0.0, 0.0]
         self.goto_pending = None
@@ -559,9 +572,13 @@ class MountModel:
             b = self._need()
             s = self.fresh()
             self._check_not_parked(s)
-            if s.ra.mode in (C.MODE_SLEWING, C.MODE_STOPPING) or s.dec.mode in (C.MODE_SLEWING, C.MODE_STOPPING) \
-                    or any(self.moving):
-                raise E.InvalidOperation("PulseGuide refused: the mount is slewing")
+            busy = (C.MODE_SLEWING, C.MODE_STOPPING)
+            if s.ra.mode in busy or s.dec.mode in busy:
+                s = self.refresh()         # refuse only on the board's present state, not a cached one
+            if s.ra.mode in busy or s.dec.mode in busy or any(self.moving):
+                what = ", ".join(f"{n} axis {C.MODE_NAMES[st.mode]}" for n, st in (("RA", s.ra), ("Dec", s.dec))
+                                 if st.mode in busy) or "a MoveAxis is running"
+                raise E.InvalidOperation(f"PulseGuide refused: the mount is slewing ({what})")
             if duration_ms == 0:
                 return
             d = direction

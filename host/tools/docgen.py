@@ -1,7 +1,8 @@
-"""Generate docs/profile.md and docs/registers.md from the firmware's own tables.
+"""Generate docs/profile.md, docs/registers.md and docs/lx200.md from the code's own tables.
 
-Sources of truth: firmware/profiles.py (profile fields) and firmware/regmap.py
-(the Modbus register map).  `python -m host.tools.docgen` rewrites both
+Sources of truth: firmware/profiles.py (profile fields), firmware/regmap.py
+(the Modbus register map) and host/ascom_bridge/lx200.py (the LX200 command
+table).  `python -m host.tools.docgen` rewrites all
 files; `--check` exits 1 if either is stale.
 """
 
@@ -17,10 +18,12 @@ sys.path.insert(0, os.path.join(ROOT, "firmware"))
 import profiles as fw_profile  # noqa: E402  (firmware/profiles.py)
 from axis.config import AxisConfig  # noqa: E402
 
+from host.tools.lx200doc import render_lx200  # noqa: E402
 from host.tools.regdoc import render_registers  # noqa: E402
 
 TARGET = os.path.join(ROOT, "docs", "profile.md")
 REG_TARGET = os.path.join(ROOT, "docs", "registers.md")
+LX200_TARGET = os.path.join(ROOT, "docs", "lx200.md")
 
 
 def render() -> str:
@@ -55,10 +58,10 @@ def render() -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--check", action="store_true", help="exit 1 if docs/profile.md is stale")
+    ap.add_argument("--check", action="store_true", help="exit 1 if a generated doc is stale")
     args = ap.parse_args(argv)
     stale = 0
-    for target, text in ((TARGET, render()), (REG_TARGET, render_registers())):
+    for target, text in ((TARGET, render()), (REG_TARGET, render_registers()), (LX200_TARGET, render_lx200())):
         rel = os.path.relpath(target, ROOT)
         if args.check:
             try:

@@ -27,3 +27,15 @@ def test_every_register_and_command_is_documented():
         assert f"`{name}`" in text
     for code, name, layout, _ in R.COMMANDS:
         assert f"| {code} | `{name}` |" in text
+
+
+def test_lx200_doc_is_current():
+    with open(docgen.LX200_TARGET, encoding="utf-8") as f:
+        assert f.read() == docgen.render_lx200(), "run: python -m host.tools.docgen"
+
+
+def test_every_lx200_command_is_documented():
+    from host.ascom_bridge import lx200
+    text = docgen.render_lx200()
+    for c in lx200.COMMANDS:
+        assert (f"`:{c.name}…#`" if c.takes_arg else f"`:{c.name}#`") in text

@@ -1,4 +1,6 @@
-"""The LX200 face over TCP on the shared mount model (the INDI-driver tests are issue 5's next step)."""
+"""The LX200 face over TCP on the shared mount model: formats, framing, every command's
+reply, refusals that change nothing, noise and several clients at once.  (INDI's own
+driver against it: test_indi_lx200.py.)"""
 
 import socket
 import time
@@ -62,7 +64,9 @@ def test_ack_precision_and_site(lx):
     c.send(b":U#")
     assert c.ask(b":Sg326*00#", "1") == "1"              # 326 deg west = 34 deg east
     assert mount.astro.site.longitude_deg == pytest.approx(34.0)
-    assert c.ask(b":Gg#") == "326*00#"
+    assert c.ask(b":Gg#") == "-034*00#"                  # Meade: west positive, so east is negative
+    assert c.ask(b":Sg-034*30#", "1") == "1"             # signed form: 34.5 deg east
+    assert mount.astro.site.longitude_deg == pytest.approx(34.5)
     assert c.ask(b":St+44*44#", "1") == "1" and c.ask(b":Gt#") == "+44*44#"
     assert c.ask(b":Sr25:00:00#", "1") == "0"            # refused, nothing changed
     assert c.ask(b":Sd+95*00:00#", "1") == "0"
@@ -89,3 +93,140 @@ def test_goto_sync_and_guide_over_lx200(lx):
     time.sleep(1.5)
     with srv.lock:
         assert b.ra.guide.nco.count - x0 == 50            # 1 s at 0.5x sidereal = 50 pulses
+
+
+def test_site_precision_is_kept(lx):
+    """:Sg/:St carry minutes: re-sending the same site must not round the stored one."""
+    b, srv, mount, c = lx
+    mount.set_site(longitude_deg=34.0160, latitude_deg=44.7277)
+    assert c.ask(b":Sg325:59#", "1") == "1"              # 34 deg 01' E, as INDI sends it: same site
+    assert c.ask(b":St+44:44:00#", "1") == "1"           # 44 deg 44' 00" vs 44 deg 43' 39.7": a real change
+    assert mount.astro.site.longitude_deg == 34.0160     # kept to the metre
+    assert mount.astro.site.latitude_deg == pytest.approx(44 + 44 / 60)   # a real change (to the second)
+    assert c.ask(b":Sg326:30#", "1") == "1"              # a real change in longitude is applied
+    assert mount.astro.site.longitude_deg == pytest.approx(33.5)
+
+
+def test_every_query_is_answered(lx):
+    """Each table query (and unknown ones) answers with a '#'-terminated reply."""
+    from host.ascom_bridge.lx200 import COMMANDS
+    b, srv, mount, c = lx
+    queries = [x.name for x in COMMANDS if not x.takes_arg and (x.name[0] == "G" or x.name == "D")]
+    assert {"GR", "GD", "GT", "Gt", "Gg", "GG", "GL", "GC", "Gc", "GM", "GVP", "GVN", "GVD", "GVT", "D"} \
+        <= set(queries)
+    for q in queries:
+        r = c.ask(f":{q}#".encode())
+        assert r.endswith("#") and len(r) >= 1, (q, r)
+    assert c.ask(b":GX#") == "0#"                       # unknown query: still an answer
+    assert c.ask(b":SX12#", "1") == "0"                 # unknown setter: refused
+
+
+def test_refused_values_change_nothing(lx):
+    b, srv, mount, c = lx
+    assert c.ask(b":Sr05:00:00#", "1") == "1" and c.ask(b":Sd+40*00:00#", "1") == "1"
+    for bad in (b":Sr24:00:00#", b":Sr12:61:00#", b":Srxx#", b":Sd+91*00#", b":Sd+10*75#", b":Sd#"):
+        assert c.ask(bad, "1") == "0", bad
+    assert c.ask(b":Gr#") == "05:00:00#" and c.ask(b":Gd#") == "+40*00'00#"
+    site = (mount.astro.site.latitude_deg, mount.astro.site.longitude_deg)
+    for bad in (b":St+95*00#", b":Sg400*00#", b":Sg-200*00#", b":SG+30#", b":SGabc#", b":STfast#", b":ST99.0#",
+                b":SL25:00:00#", b":SC13/40/26#"):
+        assert c.ask(bad, "1") == "0", bad
+    assert (mount.astro.site.latitude_deg, mount.astro.site.longitude_deg) == site
+    assert c.ask(b":GG#") == "+00.0#"
+    # a target below the horizon: '1<reason>#', and the mount does not move
+    assert c.ask(b":Sd-80*00:00#", "1") == "1"
+    with srv.lock:
+        modes = (b.mount.ra.mode, b.mount.dec.mode)
+    r = c.ask(b":MS#")
+    assert r.startswith("1") and "below" in r
+    with srv.lock:
+        assert (b.mount.ra.mode, b.mount.dec.mode) == modes
+
+
+def test_noise_never_moves_the_mount(lx):
+    """Binary noise, partial and overlong commands, malformed pulses: no motion, no crash."""
+    import random
+    from axis import codes as C
+    b, srv, mount, c = lx
+    assert c.ask(b"\x06", "1") == "G"                   # the first bytes connect the bridge
+    mount.refresh()
+    with srv.lock:
+        modes = (b.mount.ra.mode, b.mount.dec.mode)
+        guides = (b.mount.ra.guide.pulses_total, b.mount.dec.guide.pulses_total)
+    rnd = random.Random(5)
+    noise = bytes(rnd.choice([x for x in range(256) if x not in (0x3A, 0x06)]) for _ in range(20000))
+    c.send(noise)
+    c.send(b":Sr" + b"1" * 500 + b"#")                  # overlong: dropped up to its '#'
+    c.send(b":Mn")                                       # partial, then binary noise abandons it
+    c.send(b"\x00\xff#")
+    c.send(b":Mgx1000#:Mgn12345678#:Mgn#:Mg#")           # malformed guide pulses: ignored
+    assert c.ask(b":GVP#") == "skyaxis#"                 # still answering, in step
+    time.sleep(0.3)
+    with srv.lock:
+        assert (b.mount.ra.mode, b.mount.dec.mode) == modes
+        assert (b.mount.ra.guide.pulses_total, b.mount.dec.guide.pulses_total) == guides
+        assert b.mount.ra.mode != C.MODE_SLEWING and b.mount.dec.mode != C.MODE_SLEWING
+    assert c.ask(b"junk\x06", "1") == "G"                # ACK answered even after junk
+
+
+def test_several_clients_at_once(lx):
+    import threading
+    b, srv, mount, c = lx
+    port = c.s.getpeername()[1]
+    bad = []
+
+    def client(k):
+        cl = Client(port)
+        for _ in range(25):
+            ra, dec = cl.ask(b":GR#"), cl.ask(b":GD#")
+            if parse_hms(ra[:-1]) is None or parse_dms(dec[:-1]) is None:
+                bad.append((k, ra, dec))
+        cl.s.close()
+
+    threads = [threading.Thread(target=client, args=(k,)) for k in range(5)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(30)
+    assert not bad
+    assert c.ask(b":GVP#") == "skyaxis#"
+
+
+def test_framer_alone():
+    from host.ascom_bridge.lx200 import ACK, Framer
+    f = Framer()
+    assert f.feed(b"\x06") == [ACK]
+    assert f.feed(b"#:GR#") == ["GR"]                   # Stellarium's leading '#'
+    assert f.feed(b":Sr 12:34") == [] and f.feed(b":56#") == ["Sr 12:34:56"]   # split across reads
+    assert f.feed(b"xx\x06yy:GD#") == [ACK, "GD"]
+    assert f.feed(b":G\x01R#:GR#") == ["GR"]            # binary byte abandons the first
+    assert f.feed(b":" + b"A" * 41 + b"#:GR#") == ["GR"]   # overlong dropped up to its '#'
+    assert f.feed(b":Sd+45\xdf30#") == ["Sd+45\xdf30"]  # the degree sign some clients send
+
+
+class _RecordingMount:
+    """Stands in for MountModel: records every call, answers nothing useful."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __getattr__(self, name):
+        def call(*a, **k):
+            self.calls.append(name)
+            raise RuntimeError("stub")
+        return call
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=300))
+def test_session_survives_any_bytes(data):
+    from host.ascom_bridge.lx200 import Lx200Session
+    m = _RecordingMount()
+    s = Lx200Session(m)
+    out = s.feed(data)                                   # never raises, whatever arrives
+    assert isinstance(out, bytes)
+    if b":" not in data:                                 # no command opened: only ACKs are answered
+        assert out == b"G" * data.count(0x06) and m.calls == []
