@@ -5,7 +5,9 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-py test-mpy sim bench mpy clean
+.PHONY: help venv test test-py test-mpy sim bench soak mpy flash repl clean
+
+PORT ?= auto
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -33,6 +35,10 @@ test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests
 sim: $(BIN)/.installed  ## run the simulated board in real time and show live axis state (Ctrl-C stops)
 	$(PY) -m sim
 
+soak: $(BIN)/.installed node_modules/.installed  ## 12 simulated hours of load on the bridge and board, and a MicroPython heap soak (figures)
+	$(PY) bench/soak.py
+	node bench/soak_mpy.mjs 60
+
 bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
@@ -44,6 +50,12 @@ mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build
 	  mkdir -p ../build/mpy/$$(dirname $$f); \
 	  ../$(BIN)/mpy-cross -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
 	@echo "compiled firmware into build/mpy"
+
+flash: $(BIN)/.installed  ## compile the firmware (mpy-cross) and copy it to the board: make flash PORT=/dev/ttyACM0
+	$(PY) -m host.tools.flash --port $(PORT)
+
+repl: $(BIN)/.installed  ## the board's MicroPython REPL (Ctrl-] leaves): make repl PORT=/dev/ttyACM0
+	$(BIN)/mpremote connect $(PORT) repl
 
 clean:  ## remove .venv, node_modules and build output
 	rm -rf $(VENV) node_modules build .pytest_cache

@@ -1,10 +1,10 @@
 """Board entry point: build the HAL, the mount and the link, then run the loop for ever.
 
 The only firmware file besides the board HAL that may import ``machine``/
-``rp2`` (through the HAL).  The RP2040 HAL (``hal_rp2``: PIO step/dir with
-exact pulse counting, UART, limit inputs, absolute encoder, watchdog) and the
-Modbus link are built by issues 9 and 3; until they are on the board this
-file stops with a message that says so.
+``rp2`` (through the HAL, ``hal_rp2``: PIO step/dir with exact pulse counting,
+RS-485 UART, limit inputs, SSI absolute encoders, watchdog).  Prints a boot
+banner with the version and both profiles; the axes start uncalibrated and
+refuse every motion command until the host has run the power-on calibration.
 """
 
 import time
@@ -32,7 +32,8 @@ def banner(ra_profile, dec_profile):
     print("  uncalibrated: no goto is accepted before power-on calibration")
 
 
-def main():
+def main(loops=-1):
+    """Run the board; ``loops`` >= 0 stops after that many loop passes (tests)."""
     store = ConfigStore(FileFs())
     ra_p, dec_p = store.load()          # the stored configuration, else the validated defaults
     banner(ra_p, dec_p)
@@ -41,15 +42,21 @@ def main():
     try:
         import hal_rp2
     except ImportError:
-        print("no board HAL (hal_rp2) on this board yet: see issue 9; stopping")
-        return
+        print("no board HAL (hal_rp2) on this board: copy the whole firmware/ with `make flash`; stopping")
+        return None
     ra_hal, dec_hal, uart, services = hal_rp2.build(ra_p, dec_p, BAUD)
     mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us)
     link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff)
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
                    (link,) + tuple(services))
-    while True:
+    print("  running: Modbus RTU unit %d at %d baud" % (UNIT_ID, BAUD))
+    if loops < 0:
+        while True:
+            loop.poll()
+    for _ in range(loops):
         loop.poll()
+    return loop
 
 
-main()
+if __name__ == "__main__":
+    main()

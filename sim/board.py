@@ -60,6 +60,8 @@ class Board:
                  seed: int = 1, start_us: int = TICKS_PERIOD - 30_000_000,
                  link: bool = False, unit_id: int = 1, baud: int = 115200,
                  config_dir: Optional[str] = None, flash=None):
+        self._seed = seed
+        self.unit_id, self.baud = unit_id, baud
         self.ra_sim = ra or default_ra()
         self.dec_sim = dec or default_dec()
         self.clock = VirtualClock(start_us)
@@ -203,6 +205,18 @@ class Board:
         day = d.days
         ms = d.seconds * 1000 + d.microseconds // 1000
         return self.mount.set_ut1(day, ms, int(round(longitude_deg * 3_600_000)))
+
+    def power_cycled(self) -> "Board":
+        """The same telescope after its board lost power and came back: the axes stand
+        where they stood, the flash keeps what was written, everything in RAM is gone
+        (calibration, time, Sync, park position, guide pulses).  The clock goes on."""
+        import dataclasses
+        axes = []
+        for name, a in (("ra", self.ra_sim), ("dec", self.dec_sim)):
+            mech = dataclasses.replace(a.mech, start_arcsec=self.parts[name].servo.axis_arcsec)
+            axes.append(dataclasses.replace(a, mech=mech, profile=dict(a.profile)))
+        return Board(axes[0], axes[1], seed=self._seed + 1, start_us=self.clock.t_us,
+                     link=self.link is not None, unit_id=self.unit_id, baud=self.baud, flash=self.flash)
 
     def true_angle_arcsec(self, axis: str) -> float:
         return self.parts[axis].servo.axis_arcsec

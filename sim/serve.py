@@ -115,6 +115,17 @@ class VirtualBoardServer:
         self._catch_up()
         self.board.uart.feed(data)
 
+    def power_cycle(self) -> Board:
+        """Cut the simulated board's power and restore it at once: a new firmware
+        instance on the same flash and the same pseudo-terminal (the host's port
+        stays open, as a USB-RS-485 adapter does).  Bytes in flight are lost."""
+        with self.lock:
+            old = self.board
+            self.board = old.power_cycled()
+            self.board.uart.on_tx = self._send
+            self.board.link_poll_us = old.link_poll_us
+        return self.board
+
     # ---- pacing ----
 
     def _target_us(self) -> int:

@@ -15,6 +15,13 @@ once per tick:
   every change of u is limited to a*T per tick; the software limits cap the
   speed so that the axis can always stop before them.
 
+Encoder watch: once an encoder calibration has succeeded, the absolute encoder
+is read every ENC_CHECK_TICKS ticks while the axis holds or tracks; if its code
+disagrees with X by more than two codes ENC_BAD_CHECKS times in a row (a slipped
+coupling, missed pulses or a dead encoder: X can no longer be trusted, and the
+software limits rest on X), the axis latches REASON_ENCODER and stops; only a
+new calibration clears it.
+
 Hardware arrives through one duck-typed ``hal`` object: set_rate(hz, frac,
 den), count(), limit_pos(), limit_neg(), abs_code(), drive_alarm(),
 torque_mnm().  The tick allocates nothing (tests/mpy checks it).
@@ -25,6 +32,15 @@ from axis.calibration import Calibrator
 from axis.config import AxisConfig
 from axis.nco import Nco
 from guide.pulse import GuideEngine
+
+try:
+    from micropython import const
+except ImportError:  # CPython (simulator, tests)
+    def const(x):
+        return x
+
+ENC_CHECK_TICKS = const(100)     # 1 s at 10 ms ticks
+ENC_BAD_CHECKS = const(3)
 
 
 class Axis:
@@ -55,6 +71,9 @@ class Axis:
         self.park_x = (self.cfg.x_min + self.cfg.x_max) // 2
         self.torque_mnm = 0
         self.calib_sigma_mas = 0
+        self.enc_watch = False           # armed by a successful encoder calibration
+        self.enc_ticks = 0
+        self.enc_bad = 0
         # default guide rate: half the tracking rate (0.5x sidereal on the RA axis)
         th = self.cfg.track_hz
         self.guide = GuideEngine(th >> 1, th & 1, 2)
@@ -183,6 +202,9 @@ class Axis:
 
     def clear_fault(self):
         if self.mode == C.MODE_FAULT and not self.hal.drive_alarm():
+            if self.reason == C.REASON_ENCODER:
+                self.calibrated = False          # X is not trusted: calibrate again
+                self.enc_watch = False
             self.mode = C.MODE_IDLE if self.calibrated else C.MODE_UNCALIBRATED
             self.reason = C.REASON_NONE
             return C.OK
@@ -237,6 +259,17 @@ class Axis:
             self.reason = C.REASON_SWITCH_NEG
             self._stop(0, C.MODE_LIMIT)
         mode = self.mode
+        if self.enc_watch and (mode == C.MODE_TRACKING or mode == C.MODE_IDLE or mode == C.MODE_PARKED):
+            self.enc_ticks += 1
+            if self.enc_ticks >= ENC_CHECK_TICKS:
+                self.enc_ticks = 0
+                if self._encoder_agrees(x):
+                    self.enc_bad = 0
+                else:
+                    self.enc_bad += 1
+                    if self.enc_bad >= ENC_BAD_CHECKS:
+                        self._latch_fault(C.REASON_ENCODER)
+                        return
         if mode == C.MODE_SLEWING or mode == C.MODE_TRACKING:
             self._position(x)
         elif mode == C.MODE_STOPPING:
@@ -248,6 +281,14 @@ class Axis:
         if self.calibrated:
             self._cap_at_limits(x)
         hal.set_rate(self.v_hz, self.v_frac, self.v_den)
+
+    def _encoder_agrees(self, x):
+        """Is X within the span of the code the absolute encoder reads, give or take two codes
+        (edge noise and the calibration's own error; a slip of more than ~3 codes is caught)?"""
+        lo = self.calib.code_to_x_small(self.hal.abs_code())
+        d = (x - lo) % self.cfg.x_rev
+        cp = self.calib.code_pulses
+        return d < 3 * cp or d > self.cfg.x_rev - 2 * cp
 
     def _latch_fault(self, reason):
         self.mode = C.MODE_FAULT
@@ -396,6 +437,9 @@ class Axis:
                 if self.calib.solve():
                     self.x_offset = self.calib.offset_pulses
                     self.calibrated = True
+                    self.enc_watch = True
+                    self.enc_ticks = 0
+                    self.enc_bad = 0
                     cfg = self.cfg
                     self.calib_sigma_mas = self.calib.sigma_pulses * 1296000000 * cfg.ppr_den // cfg.ppr_num
                     x = count + self.x_offset

@@ -55,6 +55,15 @@ class Calibrator:
         x = cfg.abs_zero_pulses + code * cfg.ppr_num // (cfg.ppr_den * cfg.abs_codes)
         return x % cfg.x_rev
 
+    def code_to_x_small(self, code):
+        """code_to_x in small ints for the tick (the encoder watch): the code span
+        x_rev / codes split into whole and remainder, exact to < 1 pulse."""
+        cfg = self.cfg
+        codes = cfg.abs_codes
+        step = cfg.x_rev // codes
+        rem = cfg.x_rev - step * codes
+        return (cfg.abs_zero_pulses + code * step + code * rem // codes) % cfg.x_rev
+
     def start(self, count, direction):
         self.n = 0
         self.n_fwd = 0

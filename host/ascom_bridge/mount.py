@@ -100,7 +100,8 @@ class Pointing:
 class MountModel:
     def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
                  unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
-                 auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0):
+                 auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
+                 time_check_s: float = 60.0):
         self.port, self.tcp, self.unit_id = port, tcp, unit_id
         self.state_path = state_path
         self.state = BridgeState.load(state_path)
@@ -112,6 +113,8 @@ class MountModel:
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
         self.poll_s = 1.0 / poll_hz
+        self.time_check_s = time_check_s   # re-check the board's clock this often (0: never; a faster-
+                                           # than-real-time simulation must not be "corrected")
         self.board: Optional[BoardClient] = None
         self.lock = threading.RLock()
         self.status: Optional[Status] = None
@@ -136,6 +139,8 @@ class MountModel:
         self.status_utc = dt.datetime.now(dt.timezone.utc)
         self.goto_pending = None           # (ra_h, dec_deg, side, touch-ups so far) until landed
         self.landing_arcsec = 0.3          # a slew has landed when within this of the target
+        self.recovering: Optional[str] = None   # after a board restart: "time", "calibrating", "park"
+        self.board_restarts = 0
 
     # ---- connection ----
 
@@ -191,7 +196,9 @@ class MountModel:
         while not self._stop.wait(self.poll_s):
             try:
                 self.refresh()
-                if time.monotonic() - last_time_check > 60:
+                if self.recovering is not None:
+                    self._recover_step()
+                if self.time_check_s and time.monotonic() - last_time_check > self.time_check_s:
                     last_time_check = time.monotonic()
                     with self.lock:
                         self.sync_time()
@@ -214,7 +221,17 @@ class MountModel:
                 self.one_way_s = 0.8 * self.one_way_s + 0.2 * (time.monotonic() - t0) / 2
             except LinkError as e:
                 raise E.DriverError(f"board not answering: {e}") from None
+            prev = self.status
             self.status, self.status_time = s, time.monotonic()
+            if prev is not None and self.recovering is None and self._restarted(prev, s):
+                self.board_restarts += 1
+                self.goto_pending = None
+                self.moving = [0.0, 0.0]
+                self.at_home = False
+                self.recovering = "time"
+                log.warning("the board restarted (power cut or watchdog reset): its time, calibration, "
+                            "park position and Sync are gone; recovering (time, %s, park). Sync again "
+                            "before precise work.", "calibration" if self.auto_calibrate else "no auto-calibration")
             # the instant the board read its counters: the answer's wire time before its arrival
             self.status_utc = dt.datetime.fromtimestamp(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT),
                                                         dt.timezone.utc)
@@ -222,6 +239,38 @@ class MountModel:
                     and s.dec.mode == C.MODE_TRACKING:
                 self._land(s)
             return s
+
+    @staticmethod
+    def _restarted(prev: Status, s: Status) -> bool:
+        """The board lost what only a restart loses: its time, or its calibration without a fault."""
+        lost_time = (prev.flags & R.FLAG_TIME_SET) and not (s.flags & R.FLAG_TIME_SET)
+        lost_cal = (prev.ra.calibrated or prev.dec.calibrated) and not (s.ra.calibrated or s.dec.calibrated) \
+            and s.ra.mode == C.MODE_UNCALIBRATED and s.dec.mode == C.MODE_UNCALIBRATED
+        return bool(lost_time or lost_cal)
+
+    def _recover_step(self) -> None:
+        """After a board restart: set its clock, calibrate it (if allowed), send the park position.
+        One step per status poll, so Alpaca and LX200 requests go on meanwhile."""
+        with self.lock:
+            s = self.status
+            if self.recovering == "time":
+                self._sync_time()
+                if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
+                    self._cmd(self._need().calibrate)
+                    self.recovering = "calibrating"
+                else:
+                    self.recovering = "park"
+            elif self.recovering == "calibrating":
+                if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
+                    log.error("recovery: calibration failed (RA %s, Dec %s)", s.ra.reason_name, s.dec.reason_name)
+                    self.recovering = None
+                elif s.ra.calibrated and s.dec.calibrated:
+                    self.recovering = "park"
+            if self.recovering == "park":
+                if self.state.park_ha_axis_mas is not None and s.ra.calibrated:
+                    self._send_park()
+                self.recovering = None
+                log.info("recovered from the board restart")
 
     def fresh(self, max_age_s: float = 0.25) -> Status:
         if self.status is None or time.monotonic() - self.status_time > max_age_s:

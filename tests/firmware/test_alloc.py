@@ -19,9 +19,18 @@ def test_tracking_ticks_allocate_nothing():
     hals = (ra_hal, dec_hal)
     step(m, clock, hals, 50)
     assert m.ra.mode == C.MODE_TRACKING
+    # the Dec axis's encoder watch armed, its encoder agreeing: the watch runs 10 times below
+    dec = m.dec
+    dec.enc_watch = True
+    x = dec_hal.count() + dec.x_offset
+    code = 0
+    while dec.calib.code_to_x_small(code + 1) <= x:
+        code += 1
+    dec_hal.code = code
     if not hasattr(gc, "mem_alloc"):
         step(m, clock, hals, 1000)
         assert m.ra.mode == C.MODE_TRACKING and -1 <= m.ra.xd <= 1
+        assert dec.mode != C.MODE_FAULT and dec.enc_bad == 0
         return
     import micropython
     gc.collect()
@@ -36,3 +45,4 @@ def test_tracking_ticks_allocate_nothing():
     finally:
         micropython.heap_unlock()
     assert m.ra.mode == C.MODE_TRACKING and -1 <= m.ra.xd <= 1
+    assert dec.mode != C.MODE_FAULT and dec.enc_bad == 0

@@ -1,0 +1,100 @@
+"""RP2040 board HAL (Raspberry Pi Pico): builds the two axes, the RS-485 Modbus UART
+and the board services from the pin table below (docs/wiring.md shows it wired).
+
+``build(ra_profile, dec_profile, baud)`` -> ``(ra_hal, dec_hal, uart, services)``
+as main.py expects.  Only this file, hal_rp2_axis.py and hal_rp2_pio.py import
+``machine``/``rp2``; the rest of the firmware receives what they build.
+"""
+
+import machine
+from time import ticks_diff, ticks_ms
+
+from hal_rp2_axis import Debounced, PioStepAxis, SsiEncoder
+
+# GPIO numbers (docs/wiring.md).  State machines 0..3 are PIO0's.
+PINS = {
+    "uart_id": 0, "uart_tx": 0, "uart_rx": 1, "rs485_de": 2,
+    "ra_step": 3, "ra_dir": 4, "dec_step": 5, "dec_dir": 6,
+    "ra_lim_pos": 7, "ra_lim_neg": 8, "dec_lim_pos": 9, "dec_lim_neg": 10,
+    "ra_alarm": 11, "dec_alarm": 13,
+    "ra_ssi_spi": 0, "ra_ssi_sck": 18, "ra_ssi_data": 16,
+    "dec_ssi_spi": 1, "dec_ssi_sck": 14, "dec_ssi_data": 12,
+    "ra_torque_adc": 26, "dec_torque_adc": 27,
+    "led": 25,
+}
+
+# Servo-driver timing (configurable per installation; the defaults suit common
+# AC-servo pulse inputs, e.g. 500 kHz-class line receivers with >= 2.5 us pulses
+# and >= 5 us direction setup).
+STEP_TIMING = {"min_pulse_us": 3, "dir_setup_us": 5}
+LIMIT_ASSERT_MS = 2            # a limit becomes active after 2 ms stable (stop fast)
+LIMIT_RELEASE_MS = 50          # and releases only after 50 ms stable (no chatter)
+WATCHDOG_MS = 2000             # machine.WDT: a hung main loop resets the board
+TORQUE_FULL_MNM = 3820         # drive torque-monitor full scale, mN*m (HANPOSE 60SS40: 3x rated 1.27 N*m)
+
+
+class Rs485Uart:
+    """UART for Modbus RTU on an RS-485 transceiver: DE high while sending, released
+    by ``poll`` (a main-loop service) as soon as the last stop bit has left."""
+
+    def __init__(self, uart_id, baud, tx, rx, de):
+        self.uart = machine.UART(uart_id, baudrate=baud, bits=8, parity=None, stop=1,
+                                 tx=machine.Pin(tx), rx=machine.Pin(rx), txbuf=512, rxbuf=512)
+        self.de = machine.Pin(de, machine.Pin.OUT, value=0)
+        self.sending = False
+
+    def any(self):
+        return self.uart.any()
+
+    def readinto(self, buf):
+        return self.uart.readinto(buf)
+
+    def write(self, buf):
+        self.de.value(1)
+        n = self.uart.write(buf)
+        self.sending = True
+        return n
+
+    def poll(self):
+        if self.sending and self.uart.txdone():
+            self.de.value(0)
+            self.sending = False
+
+
+class WatchdogService:
+    """Feeds machine.WDT from the main loop and blinks the LED (1 Hz: the loop runs)."""
+
+    def __init__(self, timeout_ms, led_pin):
+        self.wdt = machine.WDT(timeout=timeout_ms)
+        self.led = machine.Pin(led_pin, machine.Pin.OUT, value=0)
+        self.blink_ms = ticks_ms()
+        self.led_on = 0
+
+    def poll(self):
+        self.wdt.feed()
+        now_ms = ticks_ms()
+        if ticks_diff(now_ms, self.blink_ms) >= 500:
+            self.blink_ms = now_ms
+            self.led_on ^= 1
+            self.led.value(self.led_on)
+
+
+def _axis(prefix, profile, sm_step, sm_count, pins):
+    lim_pos = Debounced(pins[prefix + "_lim_pos"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    lim_neg = Debounced(pins[prefix + "_lim_neg"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    alarm = Debounced(pins[prefix + "_alarm"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    enc = SsiEncoder(pins[prefix + "_ssi_spi"], pins[prefix + "_ssi_sck"], pins[prefix + "_ssi_data"],
+                     profile["abs_encoder_bits"])
+    adc = machine.ADC(pins[prefix + "_torque_adc"])
+    return PioStepAxis(sm_step, sm_count, pins[prefix + "_step"], pins[prefix + "_dir"],
+                       profile["tick_ms"] * 1000, profile["pulse_max_hz"],
+                       STEP_TIMING["min_pulse_us"], STEP_TIMING["dir_setup_us"], False,
+                       lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM)
+
+
+def build(ra_profile, dec_profile, baud, pins=PINS):
+    ra = _axis("ra", ra_profile, 0, 1, pins)
+    dec = _axis("dec", dec_profile, 2, 3, pins)
+    uart = Rs485Uart(pins["uart_id"], baud, pins["uart_tx"], pins["uart_rx"], pins["rs485_de"])
+    services = (uart, WatchdogService(WATCHDOG_MS, pins["led"]))
+    return ra, dec, uart, services

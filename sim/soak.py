@@ -1,0 +1,203 @@
+"""Soak and load on the virtual observatory (issue 9): the virtual board faster than
+real time, the bridge on it, N Alpaca clients polling, a PHD2-style guider and an
+LX200 client, for a given simulated time.  Counts every error, checks that the
+object counter stayed exact (against an independent exact integral of the
+tracking rate plus the guide pulses), and samples the process's memory.
+
+Used by ``bench/soak.py`` (the 12-hour figures) and by a short test in
+``tests/host/test_soak.py``.
+"""
+
+from __future__ import annotations
+
+import gc
+import resource
+import socket
+import threading
+import time
+import tracemalloc
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from alpaca.telescope import GuideDirections, Telescope
+
+from axis import codes as C
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.lx200_server import Lx200Server
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from sim.board import Board
+from sim.serve import VirtualBoardServer
+
+
+@dataclass
+class SoakResult:
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+    alpaca_requests: int = 0
+    alpaca_errors: list = field(default_factory=list)
+    client_hz: list = field(default_factory=list)   # each client's achieved poll rate
+    lx200_requests: int = 0
+    lx200_errors: list = field(default_factory=list)
+    guide_pulses: int = 0
+    guide_errors: list = field(default_factory=list)
+    obj_counter_error: int = 0          # RA object counter minus the exact integral, pulses
+    xd_end: int = 0                     # RA X_d = X_t - X at the end: still locked
+    rss_mb: list = field(default_factory=list)     # (sim hours, peak RSS MB) samples
+    py_heap_mb: list = field(default_factory=list)  # (sim hours, traced Python heap MB)
+    board_mode: str = ""
+
+
+MEMBERS = ("RightAscension", "Declination", "Slewing", "Tracking", "Altitude", "Azimuth",
+           "SideOfPier", "IsPulseGuiding", "SiderealTime", "AtPark")
+
+
+def _poll_process(port: int, poll_hz: float, k: int, stop, out) -> None:
+    """One Alpaca client in its own process (as PHD2, N.I.N.A. and the rest are):
+    one request per poll, rotating over the members a client UI shows."""
+    t = Telescope(f"127.0.0.1:{port}", 0)
+    period = 1.0 / poll_hz
+    n, errors = 0, []
+    t.Connected                                 # the first request: imports and connection done
+    out.put("ready")
+    t_start = time.monotonic()
+    while not stop.is_set():
+        t_next = time.monotonic() + period
+        try:
+            getattr(t, MEMBERS[(n + k) % len(MEMBERS)])
+            n += 1
+        except Exception as e:                  # every error counts; the soak must have none
+            errors.append(f"client {k}: {type(e).__name__}: {e}")
+        time.sleep(max(0.0, t_next - time.monotonic()))
+    out.put((n, errors[:20], len(errors), time.monotonic() - t_start))
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0, guide_every_s: float = 2.0,
+        tmp_state: str | None = None, progress=None, seed: int = 7) -> SoakResult:
+    res = SoakResult()
+    b = Board(link=True, seed=seed)
+    b.calibrate()
+    srv = VirtualBoardServer(b, pty=True, speed=speed).start()
+    mount = MountModel(port=srv.pty_path, state_path=tmp_state, time_check_s=0)
+    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
+    lx = Lx200Server(mount, port=0).start()
+    stop = threading.Event()
+    lock = threading.Lock()
+    T = Telescope(f"127.0.0.1:{server.port}", 0)
+    T.Connected = True
+    T.Tracking = True
+    while not T.Tracking:
+        time.sleep(0.05)
+    # the exact reference: from now on the RA object counter must advance by the
+    # tracking rate's exact integral plus the guide pulses, nothing else
+    with srv.lock:
+        ra = b.mount.ra
+        # the counters stand at the last control tick, not at the clock's present instant
+        t0_us, obj0, guide0 = b._last_tick_us, ra.obj.count, ra.guide.nco.count
+        rate = Fraction(ra.obj.hz * ra.obj.den + ra.obj.frac, ra.obj.den)
+        # the NCO's sub-pulse phase at the start (micro-pulses, and a fraction of one)
+        phase0 = Fraction(ra.obj._acc_up * ra.obj.den + ra.obj._acc_frac, ra.obj.den * 1_000_000)
+
+    def guider() -> None:
+        t = Telescope(f"127.0.0.1:{server.port}", 0)
+        dirs = (GuideDirections.guideWest, GuideDirections.guideNorth, GuideDirections.guideEast,
+                GuideDirections.guideSouth)
+        k = 0
+        while not stop.is_set():
+            time.sleep(guide_every_s / speed)
+            try:
+                if not t.IsPulseGuiding:
+                    t.PulseGuide(dirs[k % 4], 100 + 50 * (k % 5))
+                    res.guide_pulses += 1
+                    k += 1
+            except Exception as e:
+                res.guide_errors.append(f"{type(e).__name__}: {e}")
+
+    def lx200_client() -> None:
+        s = socket.create_connection(("127.0.0.1", lx.port), timeout=10)
+        buf = b""
+        while not stop.is_set():
+            try:
+                for cmd in (b":GR#", b":GD#"):
+                    s.sendall(cmd)
+                    buf = b""
+                    while not buf.endswith(b"#"):
+                        chunk = s.recv(64)
+                        if not chunk:
+                            raise ConnectionError("closed")
+                        buf += chunk
+                    res.lx200_requests += 1
+            except Exception as e:
+                res.lx200_errors.append(f"{type(e).__name__}: {e}")
+                break
+            time.sleep(1.0)
+        s.close()
+
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")              # no fork of a process with running threads
+    pstop, pout = ctx.Event(), ctx.Queue()
+    procs = [ctx.Process(target=_poll_process, args=(server.port, poll_hz, k, pstop, pout), daemon=True)
+             for k in range(clients)]
+    for p in procs:
+        p.start()
+    for _ in procs:                            # every client polling before the clock starts
+        pout.get(timeout=120)
+    threads = [threading.Thread(target=guider, daemon=True), threading.Thread(target=lx200_client, daemon=True)]
+    tracemalloc.start()
+    wall0 = time.monotonic()
+    for th in threads:
+        th.start()
+    target_s = sim_hours * 3600
+    next_sample = 0.0
+    try:
+        while True:
+            with srv.lock:
+                sim_s = (b.clock.t_us - t0_us) / 1e6
+            if sim_s >= next_sample:
+                gc.collect()
+                res.rss_mb.append((sim_s / 3600, _rss_mb()))
+                res.py_heap_mb.append((sim_s / 3600, tracemalloc.get_traced_memory()[0] / 2**20))
+                next_sample += target_s / 12
+                if progress:
+                    progress(sim_s, target_s, res)
+            if sim_s >= target_s:
+                break
+            time.sleep(0.2)
+    finally:
+        stop.set()
+        pstop.set()
+        for _ in procs:
+            try:
+                n, errs, n_err, active_s = pout.get(timeout=30)
+            except Exception as e:
+                res.alpaca_errors.append(f"a client process did not report: {e}")
+                continue
+            res.alpaca_requests += n
+            res.client_hz.append(n / active_s)
+            res.alpaca_errors += errs + [f"... {n_err - len(errs)} more"] * (n_err > len(errs))
+        for p in procs:
+            p.join(timeout=10)
+        for th in threads:
+            th.join(timeout=10)
+        res.wall_s = time.monotonic() - wall0
+        with srv.lock:
+            ra = b.mount.ra
+            res.sim_s = (b.clock.t_us - t0_us) / 1e6
+            dt_us = b._last_tick_us - t0_us
+            exact = obj0 + (phase0 + rate * dt_us / 1_000_000).__floor__() + (ra.guide.nco.count - guide0)
+            res.obj_counter_error = ra.obj.count - exact
+            res.xd_end = ra.xd
+            res.board_mode = f"RA {C.MODE_NAMES[ra.mode]}, Dec {C.MODE_NAMES[b.mount.dec.mode]}"
+        gc.collect()
+        res.rss_mb.append((res.sim_s / 3600, _rss_mb()))
+        res.py_heap_mb.append((res.sim_s / 3600, tracemalloc.get_traced_memory()[0] / 2**20))
+        tracemalloc.stop()
+        lx.stop()
+        server.stop()
+        mount.disconnect()
+        srv.stop()
+    return res

@@ -1,0 +1,137 @@
+# lane: cpython
+"""A stand-in for MicroPython's ``machine`` module on an RP2040, backed by pio_emu:
+pins are the emulator's GPIO levels, ``mem32`` writes to SMx_INSTR execute on the
+emulated state machines, and UART/SPI/ADC/WDT record what the HAL configures.
+``reset()`` gives every test a fresh board."""
+
+import pio_emu
+
+PIO_BASES = {0x50200000: 0, 0x50300000: 4}
+SYS_HZ = 125_000_000
+
+
+def reset():
+    Pin.registry = {}
+    UART.instances = []
+    SPI.instances = {}
+    ADC.values = {}
+    WDT.instances = []
+    mem32.writes = []
+
+
+def freq(hz=None):
+    return SYS_HZ
+
+
+class Pin:
+    IN, OUT, OPEN_DRAIN = 0, 1, 2
+    PULL_UP, PULL_DOWN = 1, 2
+    registry = {}
+
+    def __init__(self, pin_id, mode=-1, pull=None, value=None):
+        self.id, self.mode, self.pull = pin_id, mode, pull
+        Pin.registry[pin_id] = self
+        if value is not None:
+            self.value(value)
+
+    def value(self, v=None):
+        emu = pio_emu.current()
+        if v is None:
+            return emu.level[self.id]
+        emu.set_pin(self.id, 1 if v else 0)
+
+    __call__ = value
+
+
+class _Mem32:
+    writes = []
+
+    def __setitem__(self, addr, value):
+        self.writes.append((addr, value))
+        for base, first in PIO_BASES.items():
+            off = addr - base - 0x0D8
+            if 0 <= off < 4 * 0x18 and off % 0x18 == 0:
+                pio_emu.current().sms[first + off // 0x18].exec_now(value)
+                return
+        raise ValueError(f"mem32 write to {addr:#x}: not an SMx_INSTR register")
+
+    def __getitem__(self, addr):
+        raise NotImplementedError
+
+
+mem32 = _Mem32()
+
+
+class UART:
+    instances = []
+
+    def __init__(self, uart_id, baudrate=9600, bits=8, parity=None, stop=1, tx=None, rx=None,
+                 txbuf=None, rxbuf=None):
+        self.cfg = dict(id=uart_id, baudrate=baudrate, bits=bits, parity=parity, stop=stop,
+                        tx=tx.id if tx else None, rx=rx.id if rx else None, txbuf=txbuf, rxbuf=rxbuf)
+        self.inbox = bytearray()
+        self.sent = []
+        self.busy_until_t = 0
+        UART.instances.append(self)
+
+    def feed(self, data):
+        self.inbox.extend(data)
+
+    def any(self):
+        return len(self.inbox)
+
+    def readinto(self, buf):
+        k = min(len(buf), len(self.inbox))
+        buf[:k] = self.inbox[:k]
+        del self.inbox[:k]
+        return k
+
+    def write(self, buf):
+        emu = pio_emu.current()
+        self.sent.append(bytes(buf))
+        bits = len(buf) * (2 + self.cfg["bits"] + self.cfg["stop"] - 1)
+        self.busy_until_t = max(self.busy_until_t, emu.t) + emu.us_to_t(bits * 1_000_000 // self.cfg["baudrate"])
+        return len(buf)
+
+    def txdone(self):
+        return pio_emu.current().t >= self.busy_until_t
+
+
+class SPI:
+    instances = {}
+
+    def __init__(self, spi_id, baudrate=1_000_000, polarity=0, phase=0, bits=8, sck=None, miso=None, mosi=None):
+        self.cfg = dict(id=spi_id, baudrate=baudrate, polarity=polarity, phase=phase, bits=bits,
+                        sck=sck.id if sck else None, miso=miso.id if miso else None)
+        self.stream = lambda nbits: [0] * nbits     # the device: returns the bits it clocks out
+        SPI.instances[spi_id] = self
+
+    def readinto(self, buf, write=0):
+        bits = self.stream(8 * len(buf))
+        for i in range(len(buf)):
+            v = 0
+            for b in bits[8 * i:8 * i + 8]:
+                v = (v << 1) | b
+            buf[i] = v
+
+
+class ADC:
+    values = {}
+
+    def __init__(self, pin):
+        self.pin = pin if isinstance(pin, int) else pin.id
+
+    def read_u16(self):
+        return ADC.values.get(self.pin, 32768)
+
+
+class WDT:
+    instances = []
+
+    def __init__(self, id=0, timeout=5000):
+        self.timeout = timeout
+        self.feeds = 0
+        WDT.instances.append(self)
+
+    def feed(self):
+        self.feeds += 1

@@ -1,0 +1,93 @@
+"""Fault injection with the bridge on the virtual board (issue 9): the board's power cut
+at a random moment, and the host (bridge) restarted in the middle of a guide pulse."""
+
+import random
+import time
+
+import pytest
+from alpaca import exceptions as AE
+from alpaca.telescope import Telescope, GuideDirections
+
+from axis import codes as C
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.mount import MountModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from hostutil import alpaca_stack, wait
+
+SPEED = 10
+
+
+@pytest.mark.parametrize("seed", [1])
+def test_power_cut_at_a_random_moment(tmp_path, seed):
+    rng = random.Random(seed)
+    with alpaca_stack(tmp_path, seed=70 + seed, speed=SPEED) as (b, srv, mount, server, T):
+        T.Connected = True
+        # a committed configuration (slower slews) and a park position: both must survive
+        ra_p, dec_p = mount.board.read_config()
+        ra_p = dict(ra_p, slew_mdeg_s=800)
+        mount.board.write_config(ra_p, dec_p)
+        T.Tracking = False
+        T.SlewToAltAzAsync(150.0, 45.0)
+        assert wait(lambda: not T.Slewing, 60)
+        T.SetPark()
+        with srv.lock:
+            park = (b.ra.x, b.dec.x)
+            park_true = (b.true_angle_arcsec("ra"), b.true_angle_arcsec("dec"))
+        T.Tracking = True
+        T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 20.0)
+        time.sleep(rng.uniform(0.05, 1.5))          # cut somewhere in the slew
+        b = srv.power_cycle()
+        with srv.lock:
+            assert b.ra.cfg.profile["slew_mdeg_s"] == 800        # the committed profile is in force
+            assert b.mount.goto_axes(park[0], park[1], False) == C.ERR_NOT_CALIBRATED
+        # the bridge notices, sets the clock, calibrates and sends the park position by itself
+        assert wait(lambda: mount.board_restarts == 1, 10)
+        with pytest.raises(AE.InvalidOperationException, match="not calibrated|busy"):
+            T.SlewToAltAzAsync(100.0, 30.0)                       # no goto before calibration
+        assert wait(lambda: mount.recovering is None, 120), "the bridge did not recover"
+        s = mount.refresh()
+        assert s.time_set and s.ra.calibrated and s.dec.calibrated
+        assert mount.time_offset_ms is not None          # set again (its 1 ms is tested at real-time speed)
+        T.Park()
+        assert wait(lambda: T.AtPark, 120)
+        with srv.lock:
+            # the same physical park position, within the new calibration's error (~30")
+            assert abs(b.true_angle_arcsec("ra") - park_true[0]) < 120
+            assert abs(b.true_angle_arcsec("dec") - park_true[1]) < 120
+        T.Unpark()
+
+
+def test_host_restarted_mid_guiding(tmp_path):
+    with alpaca_stack(tmp_path, seed=75, speed=1.0) as (b, srv, mount, server, T):
+        T.Connected = True
+        T.Tracking = True
+        assert wait(lambda: T.Tracking, 5)
+        with srv.lock:
+            g0 = b.ra.guide.nco.count
+            rate = b.ra.guide.rate_hz + b.ra.guide.rate_frac / b.ra.guide.rate_den
+        T.PulseGuide(GuideDirections.guideWest, 2000)
+        time.sleep(0.5)
+        # the bridge process dies mid-pulse
+        server.stop()
+        mount.disconnect()
+        time.sleep(2.0)
+        with srv.lock:
+            assert b.ra.guide.remaining_us == 0
+            assert abs(b.ra.guide.nco.count - g0 - rate * 2.0) <= 1      # the board finished it exactly
+            assert b.ra.mode == C.MODE_TRACKING                          # and kept tracking
+        # a new bridge: no recalibration, guiding goes on
+        m2 = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+        s2 = AlpacaServer({("telescope", 0): TelescopeDevice(m2)}, port=0, discovery_port=0).start()
+        try:
+            T2 = Telescope(f"127.0.0.1:{s2.port}", 0)
+            T2.Connected = True
+            assert m2.board_restarts == 0 and T2.Tracking
+            with srv.lock:
+                g1 = b.ra.guide.nco.count
+            T2.PulseGuide(GuideDirections.guideEast, 1000)
+            assert wait(lambda: not T2.IsPulseGuiding, 5)
+            with srv.lock:
+                assert abs(b.ra.guide.nco.count - g1 + rate * 1.0) <= 1
+        finally:
+            s2.stop()
+            m2.disconnect()
