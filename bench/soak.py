@@ -51,7 +51,8 @@ def main() -> None:
           f"errors {len(r.lx200_errors)}")
     print(f"  RA object counter vs the exact integral: {r.obj_counter_error} pulses; X_d at the end "
           f"{r.xd_end}; board {r.board_mode}")
-    print("  peak RSS (MB) by simulated hour: " + ", ".join(f"{h:.1f} h {mb:.0f}" for h, mb in r.rss_mb))
+    print("  bridge peak RSS (MB) by simulated hour: " + ", ".join(f"{h:.1f} h {mb:.0f}" for h, mb in r.rss_mb))
+    print(f"  board process peak RSS: {r.board_rss_mb:.0f} MB")
     print("  traced Python heap (MB):         " + ", ".join(f"{h:.1f} h {mb:.2f}" for h, mb in r.py_heap_mb))
 
 

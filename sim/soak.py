@@ -4,8 +4,10 @@ LX200 client, for a given simulated time.  Counts every error, checks that the
 object counter stayed exact (against an independent exact integral of the
 tracking rate plus the guide pulses), and samples the process's memory.
 
-Used by ``bench/soak.py`` (the 12-hour figures) and by a short test in
-``tests/host/test_soak.py``.
+The board runs in its own process (as a real board is apart from its host), each
+Alpaca client in its own process too; the bridge, the guider and the LX200 client
+share this one.  Used by ``bench/soak.py`` (the 12-hour figures) and by a short test
+in ``tests/host/test_soak.py``.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from host.ascom_bridge.lx200_server import Lx200Server
 from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
 from sim.board import Board
-from sim.serve import VirtualBoardServer
+from sim.serve import VirtualBoardServer  # noqa: F401  (in the board process)
 
 
 @dataclass
@@ -46,6 +48,7 @@ class SoakResult:
     rss_mb: list = field(default_factory=list)     # (sim hours, peak RSS MB) samples
     py_heap_mb: list = field(default_factory=list)  # (sim hours, traced Python heap MB)
     board_mode: str = ""
+    board_rss_mb: float = 0.0           # the board process's peak RSS
 
 
 MEMBERS = ("RightAscension", "Declination", "Slewing", "Tracking", "Altitude", "Azimuth",
@@ -72,21 +75,55 @@ def _poll_process(port: int, poll_hz: float, k: int, stop, out) -> None:
     out.put((n, errors[:20], len(errors), time.monotonic() - t_start))
 
 
+def _board_process(seed: int, speed: float, cmd, out) -> None:
+    """The virtual board in its own process (as a real board is apart from its host): serves
+    its pty, and on request samples its counters for the exactness check."""
+    b = Board(link=True, seed=seed)
+    b.calibrate()
+    srv = VirtualBoardServer(b, pty=True, speed=speed).start()
+    out.put(srv.pty_path)
+    ref = None
+    while True:
+        what = cmd.get()
+        with srv.lock:
+            ra = b.mount.ra
+            if what == "mark":
+                # the counters stand at the last control tick, not at the clock's present instant
+                ref = (b._last_tick_us, ra.obj.count, ra.guide.nco.count,
+                       Fraction(ra.obj.hz * ra.obj.den + ra.obj.frac, ra.obj.den),
+                       # the NCO's sub-pulse phase (micro-pulses, and a fraction of one)
+                       Fraction(ra.obj._acc_up * ra.obj.den + ra.obj._acc_frac, ra.obj.den * 1_000_000))
+                out.put("marked")
+            elif what == "time":
+                out.put((b.clock.t_us - ref[0]) / 1e6 if ref else 0.0)
+            elif what == "check":
+                t0_us, obj0, guide0, rate, phase0 = ref
+                dt_us = b._last_tick_us - t0_us
+                exact = obj0 + (phase0 + rate * dt_us / 1_000_000).__floor__() + (ra.guide.nco.count - guide0)
+                out.put(((b.clock.t_us - t0_us) / 1e6, ra.obj.count - exact, ra.xd,
+                         f"RA {C.MODE_NAMES[ra.mode]}, Dec {C.MODE_NAMES[b.mount.dec.mode]}",
+                         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
+                break
+    srv.stop()
+
+
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0, guide_every_s: float = 2.0,
         tmp_state: str | None = None, progress=None, seed: int = 7) -> SoakResult:
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")              # no fork of a process with running threads
     res = SoakResult()
-    b = Board(link=True, seed=seed)
-    b.calibrate()
-    srv = VirtualBoardServer(b, pty=True, speed=speed).start()
-    mount = MountModel(port=srv.pty_path, state_path=tmp_state, time_check_s=0)
+    bcmd, bout = ctx.Queue(), ctx.Queue()
+    board = ctx.Process(target=_board_process, args=(seed, speed, bcmd, bout), daemon=True)
+    board.start()
+    pty_path = bout.get(timeout=600)
+    mount = MountModel(port=pty_path, state_path=tmp_state, time_check_s=0)
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
     lx = Lx200Server(mount, port=0).start()
     stop = threading.Event()
-    lock = threading.Lock()
     T = Telescope(f"127.0.0.1:{server.port}", 0)
     T.Connected = True
     T.Tracking = True
@@ -94,13 +131,8 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
         time.sleep(0.05)
     # the exact reference: from now on the RA object counter must advance by the
     # tracking rate's exact integral plus the guide pulses, nothing else
-    with srv.lock:
-        ra = b.mount.ra
-        # the counters stand at the last control tick, not at the clock's present instant
-        t0_us, obj0, guide0 = b._last_tick_us, ra.obj.count, ra.guide.nco.count
-        rate = Fraction(ra.obj.hz * ra.obj.den + ra.obj.frac, ra.obj.den)
-        # the NCO's sub-pulse phase at the start (micro-pulses, and a fraction of one)
-        phase0 = Fraction(ra.obj._acc_up * ra.obj.den + ra.obj._acc_frac, ra.obj.den * 1_000_000)
+    bcmd.put("mark")
+    assert bout.get(timeout=60) == "marked"
 
     def guider() -> None:
         t = Telescope(f"127.0.0.1:{server.port}", 0)
@@ -137,8 +169,6 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
             time.sleep(1.0)
         s.close()
 
-    import multiprocessing as mp
-    ctx = mp.get_context("spawn")              # no fork of a process with running threads
     pstop, pout = ctx.Event(), ctx.Queue()
     procs = [ctx.Process(target=_poll_process, args=(server.port, poll_hz, k, pstop, pout), daemon=True)
              for k in range(clients)]
@@ -155,8 +185,8 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
     next_sample = 0.0
     try:
         while True:
-            with srv.lock:
-                sim_s = (b.clock.t_us - t0_us) / 1e6
+            bcmd.put("time")
+            sim_s = bout.get(timeout=60)
             if sim_s >= next_sample:
                 gc.collect()
                 res.rss_mb.append((sim_s / 3600, _rss_mb()))
@@ -184,20 +214,16 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
         for th in threads:
             th.join(timeout=10)
         res.wall_s = time.monotonic() - wall0
-        with srv.lock:
-            ra = b.mount.ra
-            res.sim_s = (b.clock.t_us - t0_us) / 1e6
-            dt_us = b._last_tick_us - t0_us
-            exact = obj0 + (phase0 + rate * dt_us / 1_000_000).__floor__() + (ra.guide.nco.count - guide0)
-            res.obj_counter_error = ra.obj.count - exact
-            res.xd_end = ra.xd
-            res.board_mode = f"RA {C.MODE_NAMES[ra.mode]}, Dec {C.MODE_NAMES[b.mount.dec.mode]}"
         gc.collect()
         res.rss_mb.append((res.sim_s / 3600, _rss_mb()))
         res.py_heap_mb.append((res.sim_s / 3600, tracemalloc.get_traced_memory()[0] / 2**20))
         tracemalloc.stop()
         lx.stop()
         server.stop()
-        mount.disconnect()
-        srv.stop()
+        mount.disconnect()                     # the bridge goes first: the board keeps tracking
+        bcmd.put("check")
+        res.sim_s, res.obj_counter_error, res.xd_end, res.board_mode, res.board_rss_mb = bout.get(timeout=120)
+        board.join(timeout=30)
+        res.rss_mb[-1] = (res.sim_s / 3600, res.rss_mb[-1][1])
+        res.py_heap_mb[-1] = (res.sim_s / 3600, res.py_heap_mb[-1][1])
     return res

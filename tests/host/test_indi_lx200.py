@@ -117,7 +117,8 @@ def test_connect_reads_site_and_position(indi_tcp):
     lat = indi.number(f"{DEV}.GEOGRAPHIC_COORD.LAT")
     lon = indi.number(f"{DEV}.GEOGRAPHIC_COORD.LONG")
     assert abs(lat - site.latitude_deg) <= 1 / 60              # :Gt# has 1' resolution
-    assert abs((lon - site.longitude_deg + 180) % 360 - 180) <= 1 / 60   # east-positive, from :Gg#
+    print(f"\nINDI site: lat {lat:.4f}, long {lon:.4f} (bridge: {site.latitude_deg:.4f}, {site.longitude_deg:.4f})")
+    assert abs(lon - site.longitude_deg) <= 1 / 60   # +34.02 east, not -325.98: :Gg# is signed west-positive
     ra = indi.number(f"{DEV}.EQUATORIAL_EOD_COORD.RA")
     p = mount.pointing()
     assert abs((ra - math.degrees(p.ra_app) / 15 + 12) % 24 - 12) * 3600 <= 2.0   # 1 s display + poll
