@@ -3,22 +3,9 @@
 // every 10 ticks, for N simulated minutes (argument, default 10); prints every byte the
 // ticks and the link allocated over the run, and the heap before and after.
 // (The heap figures are exact; the wasm interpreter's speed is not an RP2040's.)
-import { loadMicroPython } from "@micropython/micropython-webassembly-pyscript";
-import fs from "node:fs";
-import path from "node:path";
-import { fileURLToPath } from "node:url";
-const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "..");
+import { loadFirmware } from "./mpy_board.mjs";
 const minutes = Number(process.argv[2] || 10);
-const mp = await loadMicroPython({ stdout: (t) => process.stdout.write(t + "\n") });
-function cp(src, dst) {
-  for (const e of fs.readdirSync(src, { withFileTypes: true })) {
-    const s = path.join(src, e.name), d = dst + "/" + e.name;
-    if (e.isDirectory()) { if (e.name !== "__pycache__") { try { mp.FS.mkdir(d); } catch (x) {} cp(s, d); } }
-    else if (e.name.endsWith(".py")) mp.FS.writeFile(d, fs.readFileSync(s));
-  }
-}
-mp.FS.mkdir("/fw"); mp.FS.mkdir("/tests");
-cp(path.join(root, "firmware"), "/fw"); cp(path.join(root, "tests", "firmware"), "/tests");
+const mp = await loadFirmware();
 try {
 mp.runPython(`
 import sys, gc, micropython
