@@ -172,3 +172,28 @@ class VirtualBoardServer:
                     os.close(fd)
                 except OSError:
                     pass
+
+
+class SimUtcClock:
+    """UTC on a virtual board's time line, for a bridge running beside a faster-than-real-time
+    simulation: now() is the board's simulated instant mapped to UTC; at_wall() maps a
+    time.time() stamp (taken a moment ago) onto it; speed converts wall-clock delays."""
+
+    def __init__(self, server: VirtualBoardServer, utc0):
+        self.server = server
+        self.speed = server.speed
+        self.utc0 = utc0
+        self.t0_us = server.board.clock.t_us
+
+    def now(self):
+        import datetime as dt
+        return self.utc0 + dt.timedelta(microseconds=self.server.board.clock.t_us - self.t0_us)
+
+    def at_wall(self, t_s: float):
+        """The simulated UTC the server's pacing assigns to a wall-clock instant (what the
+        board's clock reads then, if the simulation keeps up)."""
+        import datetime as dt
+        srv = self.server
+        mono = time.monotonic() - (time.time() - t_s)
+        sim_us = srv._sim0 + (mono - srv._wall0) * srv.speed * 1e6
+        return self.utc0 + dt.timedelta(microseconds=sim_us - self.t0_us)

@@ -34,7 +34,8 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
         host, _, port = args.tcp.rpartition(":")
         tcp = (host or "127.0.0.1", int(port))
     mount = MountModel(port=args.port, tcp=tcp, unit_id=args.unit, site=site, state_path=args.state,
-                       auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt)
+                       auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt,
+                       pointing_path=args.pointing_model)
     host = "0.0.0.0" if args.lan else args.host
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
                           discovery_port=None if args.no_discovery else args.discovery_port)
@@ -66,6 +67,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--min-alt", type=float, default=0.0, help="lowest altitude a slew may target, degrees")
     g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
                    help="file keeping the park position and site between runs")
+    g.add_argument("--pointing-model", default=os.path.expanduser("~/.config/skyaxis/pointing.json"),
+                   help="file keeping the pointing model and its Sync points (docs/pointing.md)")
     add_lx200_arguments(ap)
 
 

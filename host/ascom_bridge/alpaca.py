@@ -47,6 +47,10 @@ class Params:
             raise E.BadRequest(f"missing parameter {name}")
         return v
 
+    def opt(self, name: str, default: str = "") -> str:
+        v = self._d.get(name.lower())
+        return default if v is None else v
+
     def float_(self, name: str) -> float:
         v = self.raw(name)
         try:

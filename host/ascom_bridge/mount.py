@@ -24,7 +24,7 @@ import math
 import os
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 from typing import Optional
 
@@ -33,6 +33,9 @@ from axis import codes as C
 
 from host.ascom_bridge import errors as E
 from host.ascom_bridge.astro import Astrometry, Site
+from host.ascom_bridge.pointing_state import PointingState
+from host.pointing import geometry as G
+from host.pointing.model import Point
 from host.link import BoardClient, CommandRefused, LinkError
 from host.link.client import Status
 
@@ -43,11 +46,14 @@ SIDEREAL_ARCSEC_S = 15.041067178669   # 360 deg per sidereal day, in arcsec per 
 # ASCOM DriveRates: sidereal, lunar, solar, King (arcsec per SI second)
 DRIVE_RATES = {0: SIDEREAL_ARCSEC_S, 1: 14.685, 2: 15.0, 3: 15.0369}
 DRIVE_NAMES = {0: "sidereal", 1: "lunar", 2: "solar", 3: "King"}
-PIER_EAST, PIER_WEST, PIER_UNKNOWN = 0, 1, -1
+PIER_EAST, PIER_WEST, PIER_UNKNOWN = G.PIER_EAST, G.PIER_WEST, G.PIER_UNKNOWN
+wrap_pi = G.wrap_pi
 
 
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
+def _mas(axis_rad: float) -> int:
+    """An axis angle for the board: milliarcseconds in (-180, 180] deg (a flipped Dec axis at
+    180 deg - Dec exceeds 180 deg for southern targets; the board takes it modulo a turn)."""
+    return int(round(wrap_pi(axis_rad) * MAS_PER_RAD))
 
 
 @dataclass
@@ -97,12 +103,29 @@ class Pointing:
     alt: float
 
 
+class WallClock:
+    """UTC from the host's clock (NTP-disciplined on an observatory computer)."""
+    speed = 1.0
+
+    @staticmethod
+    def now() -> dt.datetime:
+        return dt.datetime.now(dt.timezone.utc)
+
+    @staticmethod
+    def at_wall(t_s: float) -> dt.datetime:
+        """The UTC of a time.time() stamp."""
+        return dt.datetime.fromtimestamp(t_s, dt.timezone.utc)
+
+
 class MountModel:
     def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
                  unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
                  auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
-                 time_check_s: float = 60.0):
+                 time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None):
         self.port, self.tcp, self.unit_id = port, tcp, unit_id
+        # the UTC clock: the wall clock, or a simulation's (faster than real time); its
+        # .speed converts wall-clock delays (wire times) into its own seconds
+        self.clock = clock or WallClock()
         self.state_path = state_path
         self.state = BridgeState.load(state_path)
         site = site or Site()
@@ -110,6 +133,7 @@ class MountModel:
             if hasattr(site, k):
                 setattr(site, k, v)
         self.astro = Astrometry(site)
+        self.pstate = PointingState(site.latitude_deg, pointing_path)
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
         self.poll_s = 1.0 / poll_hz
@@ -136,7 +160,7 @@ class MountModel:
         self.homing = False
         self.one_way_s = 0.002
         self.cfg = None                    # the board's AxisConfig pair, read at connect
-        self.status_utc = dt.datetime.now(dt.timezone.utc)
+        self.status_utc = self.clock.now()
         self.goto_pending = None           # (ra_h, dec_deg, side, touch-ups so far) until landed
         self.landing_arcsec = 0.3          # a slew has landed when within this of the target
         self.recovering: Optional[str] = None   # after a board restart: "time", "calibrating", "park"
@@ -223,6 +247,7 @@ class MountModel:
                 raise E.DriverError(f"board not answering: {e}") from None
             prev = self.status
             self.status, self.status_time = s, time.monotonic()
+            self.pstate.to_frame((s.ra.zero_mas, s.dec.zero_mas))
             if prev is not None and self.recovering is None and self._restarted(prev, s):
                 self.board_restarts += 1
                 self.goto_pending = None
@@ -233,8 +258,7 @@ class MountModel:
                             "park position and Sync are gone; recovering (time, %s, park). Sync again "
                             "before precise work.", "calibration" if self.auto_calibrate else "no auto-calibration")
             # the instant the board read its counters: the answer's wire time before its arrival
-            self.status_utc = dt.datetime.fromtimestamp(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT),
-                                                        dt.timezone.utc)
+            self.status_utc = self.clock.at_wall(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT))
             if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
                     and s.dec.mode == C.MODE_TRACKING:
                 self._land(s)
@@ -332,7 +356,7 @@ class MountModel:
             board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
                      + dt.timedelta(days=day, milliseconds=ms, microseconds=us)
                      - dt.timedelta(seconds=self.astro.site.dut1_s)).timestamp()
-            at_board = t1 - wire_resp
+            at_board = self.clock.at_wall(t1 - wire_resp).timestamp()
             slack = (t1 - t0) - (wire_req + gap + wire_resp)
             off = (board - at_board) * 1000
             if best is None or slack < best[1]:
@@ -356,7 +380,7 @@ class MountModel:
         delay = self._wire_s(25) + 0.00175
         tries = 0
         while (off is None or abs(off) > 0.5) and tries < 4:
-            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=delay)
+            when = self.clock.now() + dt.timedelta(seconds=delay * self.clock.speed)
             self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
             off, unc = self._measure_time_offset(9)
             delay -= off / 1000
@@ -366,23 +390,13 @@ class MountModel:
 
     # ---- geometry ----
 
-    @staticmethod
-    def side_of(dec_axis: float) -> int:
-        d = wrap_pi(dec_axis)
-        return PIER_WEST if abs(d) > math.pi / 2 else PIER_EAST
+    side_of = staticmethod(G.side_of)
+    axes_for = staticmethod(G.axes_for)
+    sky_from_axes = staticmethod(G.sky_from_axes)
 
-    @staticmethod
-    def axes_for(ha: float, dec: float, side: int) -> tuple[float, float]:
-        if side == PIER_WEST:
-            return wrap_pi(ha + math.pi), math.pi - dec
-        return wrap_pi(ha), dec
-
-    @staticmethod
-    def sky_from_axes(ha_axis: float, dec_axis: float) -> tuple[float, float, int]:
-        side = MountModel.side_of(dec_axis)
-        if side == PIER_WEST:
-            return wrap_pi(ha_axis - math.pi), math.pi - wrap_pi(dec_axis), side
-        return wrap_pi(ha_axis), wrap_pi(dec_axis), side
+    def demand_axes(self, ha: float, dec: float, side: int) -> tuple[float, float]:
+        """Observed HA/Dec -> the axis angles to drive to: ideal geometry, then the pointing model."""
+        return self.pstate.model.demand(*G.axes_for(ha, dec, side))
 
     def pointing(self, s: Optional[Status] = None) -> Pointing:
         """Where the mount points, at the instant of the status read (its counters' time)."""
@@ -390,7 +404,7 @@ class MountModel:
         when = self.status_utc
         ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
         dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
-        ha, dec, side = self.sky_from_axes(ha_axis, dec_axis)
+        ha, dec, side = self.sky_from_axes(*self.pstate.model.ideal_from_axis(ha_axis, dec_axis))
         ra_app, dec_app = self.astro.observed_hd_to_apparent(ha, dec, when)
         az, alt = self.astro.observed_hd_to_altaz(ha, dec)
         return Pointing(when, ha_axis, dec_axis, side, ha, dec, ra_app, dec_app, az, alt)
@@ -411,7 +425,7 @@ class MountModel:
         s = s or self.fresh()
         prefer = PIER_WEST if wrap_pi(ha) < 0 else PIER_EAST
         for side in (prefer, 1 - prefer):
-            if self._within(s, *self.axes_for(ha, dec, side)):
+            if self._within(s, *self.demand_axes(ha, dec, side)):
                 return side
         return PIER_UNKNOWN
 
@@ -432,7 +446,7 @@ class MountModel:
             self._check_not_parked(s)
             if not s.ra.tracking:
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
-            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
+            when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
             side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side)
             self.target = (ra_h, dec_deg)
@@ -443,7 +457,7 @@ class MountModel:
         with self.lock:
             s = self.fresh()
             self._check_not_parked(s)
-            when = dt.datetime.now(dt.timezone.utc)
+            when = self.clock.now()
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
             return self._check_observed(s, ha, dec, 90 - math.degrees(zd))
 
@@ -462,7 +476,7 @@ class MountModel:
             raise E.BelowHorizon(f"target altitude {alt_deg:.2f} deg is below the minimum "
                                  f"{self.min_altitude_deg:.1f} deg")
         if side is not None:
-            if not self._within(s, *self.axes_for(ha, dec, side)):
+            if not self._within(s, *self.demand_axes(ha, dec, side)):
                 raise E.InvalidValue("the requested pier side is outside the mount's limits for this target")
         else:
             side = self.destination_side(ha, dec, s)
@@ -473,10 +487,10 @@ class MountModel:
 
     def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None):
         side = self._check_observed(s, ha, dec, alt_deg, side)
-        ha_axis, dec_axis = self.axes_for(ha, dec, side)
+        ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         self.moving = [0.0, 0.0]
         self.goto_pending = None
-        self._cmd(b.goto_hadec, int(round(ha_axis * MAS_PER_RAD)), int(round(dec_axis * MAS_PER_RAD)), track)
+        self._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
         self.at_home = False
         self.refresh()
         return side
@@ -490,9 +504,9 @@ class MountModel:
         repeated from a fresh ERFA computation until within ``landing_arcsec``.
         """
         ra_h, dec_deg, side, n = self.goto_pending
-        when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
+        when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
         _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-        ha_axis, dec_axis = self.axes_for(ha, dec, side)
+        ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
         now_dec = float(s.dec.angle_mas()) / MAS_PER_RAD
         err = math.hypot(wrap_pi(ha_axis - now_ha) * math.cos(dec), wrap_pi(dec_axis - now_dec)) * 206264.806
@@ -500,23 +514,42 @@ class MountModel:
             self.goto_pending = None
             return
         self.goto_pending[3] = n + 1
-        self._cmd(self._need().goto_hadec, int(round(ha_axis * MAS_PER_RAD)),
-                  int(round(dec_axis * MAS_PER_RAD)), True)
+        self._cmd(self._need().goto_hadec, _mas(ha_axis),
+                  _mas(dec_axis), True)
 
-    def sync_to_apparent(self, ra_h: float, dec_deg: float) -> None:
-        """Seed 000 P0-3: the mount now points at this apparent place (sets the eq (12) constants)."""
+    def sync_to_apparent(self, ra_h: float, dec_deg: float) -> Optional[dict]:
+        """Seed 000 P0-3: the mount now points at this apparent place.
+
+        Re-zeroes the board (its eq (12) constants) on the first Sync, in sync mode
+        "zero" and after a board restart; otherwise adds a pointing-model point and
+        refits (host/ascom_bridge/pointing_state.py).  Returns the fit, if any."""
         with self.lock:
             b = self._need()
-            s = self.fresh()
+            s = self.refresh()
             self._check_not_parked(s)
-            when = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=self.one_way_s)
-            _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-            side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
-            ha_axis, dec_axis = self.axes_for(ha, dec, side)
-            self._cmd(b.sync_ha, int(round(ha_axis * MAS_PER_RAD)))
-            self._cmd(b.command, R.CMD_SYNC_DEC, int(round(dec_axis * MAS_PER_RAD)))
+            ps = self.pstate
             self.target = (ra_h, dec_deg)
-            self.refresh()
+            if ps.wants_rezero():
+                when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+                _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
+                                                                when)
+                side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
+                ha_axis, dec_axis = self.demand_axes(ha, dec, side)
+                self._cmd(b.sync_ha, _mas(ha_axis))
+                self._cmd(b.command, R.CMD_SYNC_DEC, _mas(dec_axis))
+                s = self.refresh()
+                ps.to_frame((s.ra.zero_mas, s.dec.zero_mas), ours=True)
+                first = not ps.points and ps.sync_mode == "model"
+                ps.needs_rezero = False
+                if first:
+                    return asdict(ps.add(Point(ha, dec, ha_axis, dec_axis, when.isoformat(), "first Sync")))
+                return None
+            # a model point: the star's observed place at the instant the axes were read
+            _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
+                                                            self.status_utc)
+            p = Point(ha, dec, float(s.ra.angle_mas()) / MAS_PER_RAD, float(s.dec.angle_mas()) / MAS_PER_RAD,
+                      self.status_utc.isoformat())
+            return asdict(ps.add(p))
 
     def abort_slew(self) -> None:
         with self.lock:

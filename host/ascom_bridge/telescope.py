@@ -11,6 +11,7 @@ DeclinationRate in arcseconds per SI second, durations in ms.
 from __future__ import annotations
 
 import datetime as dt
+import json
 import math
 import time
 
@@ -24,7 +25,9 @@ EQU_TOPOCENTRIC = 1
 STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion", "interfaceversion",
           "name", "supportedactions", "connect", "disconnect", "alignmentmode", "equatorialsystem",
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
-ACTIONS = ["skyaxis:timeoffset", "skyaxis:status"]
+ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
+           "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
+           "skyaxis:pointing.plot"]
 
 
 def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -114,7 +117,43 @@ class TelescopeDevice:
             s = self.m.refresh()
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
                     "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
+        if a.startswith("skyaxis:pointing"):
+            return self._pointing_action(a, p.opt("Parameters").strip())
         raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+
+    def _pointing_action(self, a, arg):
+        """The pointing model (docs/pointing.md): report, choose terms, clear, sync mode, import, plot."""
+        ps = self.m.pstate
+        with self.m.lock:
+            if a == "skyaxis:pointing.terms":
+                try:
+                    ps.set_terms(arg.replace(",", " ").split() or ps.model.requested)
+                except ValueError as e:
+                    raise E.InvalidValue(str(e)) from None
+            elif a == "skyaxis:pointing.clear":
+                ps.clear()
+            elif a == "skyaxis:pointing.syncmode":
+                if arg not in ("model", "zero"):
+                    raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
+                                         "(Syncs re-zero the board)")
+                ps.sync_mode = arg
+                ps.save()
+            elif a == "skyaxis:pointing.import":
+                try:
+                    ps.import_points(arg)
+                except (OSError, ValueError) as e:
+                    raise E.InvalidValue(f"cannot import points from {arg!r}: {e}") from None
+            elif a == "skyaxis:pointing.plot":
+                if not ps.model.fit_result:
+                    raise E.InvalidOperation("no pointing model to plot: Sync on some stars first")
+                from host.pointing.plot import plot_residuals
+                try:
+                    plot_residuals(ps.model, ps.points, arg)
+                except OSError as e:
+                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
+            elif a != "skyaxis:pointing":
+                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+            return json.dumps(ps.report())
 
     def put_commandblind(self, p):
         raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")
@@ -128,8 +167,8 @@ class TelescopeDevice:
                  "IsPulseGuiding": self.m.is_pulse_guiding(), "RightAscension": math.degrees(pt.ra_app) / 15,
                  "SideOfPier": pt.side, "SiderealTime": math.degrees(self.m.astro.last_rad(pt.when)) / 15,
                  "Slewing": self._slewing(), "Tracking": self.m.fresh().ra.tracking,
-                 "UTCDate": _iso(dt.datetime.now(dt.timezone.utc)),
-                 "TimeStamp": _iso(dt.datetime.now(dt.timezone.utc))}
+                 "UTCDate": _iso(self.m.clock.now()),
+                 "TimeStamp": _iso(self.m.clock.now())}
         return [{"Name": k, "Value": v} for k, v in names.items()]
 
     # ---- capabilities and static values ----
@@ -182,7 +221,7 @@ class TelescopeDevice:
         return math.degrees(self.m.pointing().az) % 360
 
     def get_siderealtime(self, p):
-        return math.degrees(self.m.astro.last_rad(dt.datetime.now(dt.timezone.utc))) / 15
+        return math.degrees(self.m.astro.last_rad(self.m.clock.now())) / 15
 
     def get_sideofpier(self, p):
         return self.m.pointing().side
@@ -201,7 +240,7 @@ class TelescopeDevice:
 
     def get_destinationsideofpier(self, p):
         ra, dec = self._radec(p)
-        when = dt.datetime.now(dt.timezone.utc)
+        when = self.m.clock.now()
         _, _, ha, d = self.m.astro.apparent_to_observed(math.radians(ra * 15), math.radians(dec), when)
         return self.m.destination_side(ha, d)
 
@@ -402,7 +441,7 @@ class TelescopeDevice:
         self.m.set_site(elevation_m=_check("SiteElevation", p.float_("SiteElevation"), -300, 10000, "m"))
 
     def get_utcdate(self, p):
-        return _iso(dt.datetime.now(dt.timezone.utc))
+        return _iso(self.m.clock.now())
 
 
 _NOT_IMPLEMENTED = {"synctoaltaz", "utcdate"}

@@ -4,7 +4,8 @@ A *point* pairs the observed (refracted) place of a star, from a Sync or a
 plate solve, with the axis angles the mount read at that moment.  The fit
 minimises the on-sky residuals (axis-1 rows weighted by cos of axis 2), gives
 each coefficient its standard error from the covariance, then selects terms:
-redundant ones (rank) and ones the data do not support (|c| < t_min * sigma)
+redundant ones (rank), ones the points cannot separate from another term
+(|correlation| > max_corr) and ones the data do not support (|c| < t_min * sigma)
 are dropped one at a time, least significant first, after points further than
 ``clip`` times a robust (median-based) scatter from the model have been rejected (a misidentified star must
 not poison the model).  The zero points (IH/ID, IA/IE) are always kept.
@@ -165,13 +166,17 @@ class PointingModel:
         dof = len(y) - a.shape[1]
         s2 = float(r @ r) / dof if dof > 0 else float("nan")
         try:
-            cov = np.linalg.inv(a.T @ a) * s2
-            sig = np.sqrt(np.abs(np.diag(cov)))
+            inv = np.linalg.inv(a.T @ a)
+            d = np.sqrt(np.abs(np.diag(inv)))
+            corr = inv / np.outer(d, d)
+            sig = d * math.sqrt(s2) if s2 == s2 else np.full(a.shape[1], np.nan)
         except np.linalg.LinAlgError:
             sig = np.full(a.shape[1], np.inf)
-        return coef, sig, r
+            corr = np.eye(a.shape[1])
+        return coef, sig, r, corr
 
-    def fit(self, points: list[Point], select: bool = True, t_min: float = 2.0, clip: float = 4.0) -> Fit:
+    def fit(self, points: list[Point], select: bool = True, t_min: float = 2.0, clip: float = 4.0,
+            max_corr: float = 0.98) -> Fit:
         if not points:
             raise ValueError("no pointing points to fit")
         names = list(self.requested)
@@ -186,6 +191,10 @@ class PointingModel:
                 names.remove(n)
                 dropped.append(f"{n} (too few points)")
             a, y = self._rows(pts, names)
+            raw = np.hypot(y[0::2], y[1::2])
+            if float(np.median(raw)) > 2 * 3600:
+                raise ValueError(f"the axis angles are {float(np.median(raw)) / 3600:.1f} deg (median) from the "
+                                 f"ideal {self.mount} axes of their stars: wrong mount type or axis convention?")
             # redundant terms: removing them leaves the rank unchanged
             rank = np.linalg.matrix_rank(a, tol=1e-9 * max(1.0, np.abs(a).max()))
             while rank < len(names):
@@ -198,7 +207,7 @@ class PointingModel:
                         break
                 else:
                     break
-            coef, sig, r = self._solve(a, y)
+            coef, sig, r, corr = self._solve(a, y)
             per_point = np.hypot(r[0::2], r[1::2])
             rms = float(math.sqrt(np.mean(per_point ** 2)))
             # outliers first (a wrong star would make real terms look insignificant), judged
@@ -211,6 +220,21 @@ class PointingModel:
                     continue
             if select and len(y) > len(names):
                 t = [abs(c) / s if s > 0 else math.inf for c, s in zip(coef, sig)]
+                # terms the points cannot tell apart (|correlation| > max_corr, e.g. IH, CH and NP
+                # from stars on one pier side over a small Dec range): keep the more significant
+                pair = None
+                for i in range(len(names)):
+                    for j in range(i + 1, len(names)):
+                        if abs(corr[i, j]) > max_corr and (names[i] not in ALWAYS or names[j] not in ALWAYS):
+                            cands = [k for k in (i, j) if names[k] not in ALWAYS]
+                            k = min(cands, key=lambda k: t[k])
+                            if pair is None or t[k] < pair[0]:
+                                pair = (t[k], names[k], names[j if k == i else i], corr[i, j])
+                if pair is not None:
+                    names.remove(pair[1])
+                    dropped.append(f"{pair[1]} (not separable from {pair[2]} on these points: "
+                                   f"correlation {pair[3]:+.3f})")
+                    continue
                 cand = [(t[k], n) for k, n in enumerate(names) if n not in ALWAYS and t[k] < t_min]
                 if cand:
                     _, n = min(cand)

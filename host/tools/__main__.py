@@ -10,13 +10,14 @@ import argparse
 import json
 import sys
 
-from host.tools import calibrate_tracking, guidelog, kx, pointing_errors, rates, sizing
+from host.tools import calibrate_tracking, guidelog, kx, pointing_errors, pointing_model, rates, sizing
 
 COMMANDS = {
     "sizing": sizing,
     "rates": rates,
     "kx": kx,
     "pointing-errors": pointing_errors,
+    "pointing-model": pointing_model,
     "guidelog": guidelog,
     "calibrate-tracking": calibrate_tracking,
 }

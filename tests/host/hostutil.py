@@ -23,12 +23,18 @@ def wait(pred, timeout_s, step_s=0.02):
 
 
 @contextlib.contextmanager
-def alpaca_stack(tmp_path, seed=11, speed=1.0):
-    """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected)."""
-    b = Board(link=True, seed=seed)
+def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, **mount_kw):
+    """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected).
+
+    utc0: run the bridge on the simulation's clock (SimUtcClock from this UTC), as a
+    faster-than-real-time run needs."""
+    b = board or Board(link=True, seed=seed)
     b.calibrate()                          # faster than real time, before the clock is paced
     srv = VirtualBoardServer(b, pty=True, speed=speed).start()
-    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    if utc0 is not None:
+        from sim.serve import SimUtcClock
+        mount_kw.update(clock=SimUtcClock(srv, utc0), time_check_s=0)
+    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"), **mount_kw)
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
     try:
         yield b, srv, mount, server, Telescope(f"127.0.0.1:{server.port}", 0)

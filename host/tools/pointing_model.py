@@ -1,0 +1,114 @@
+"""Fit a pointing model (TPOINT terms, seed 002 eqs 10-11) to a points file, save it, plot residuals.
+
+A points file is CSV, one star per row:
+  when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg[, label]
+ha/dec: the star's observed (refracted) hour angle and declination, degrees
+(from a plate solve or a catalogue place through ERFA); axis1/axis2: the axis
+angles the mount read at that moment, degrees (German equatorial: RA axis as an
+hour angle and Dec axis, 180 - Dec on the flipped side; alt-az: azimuth from
+north through east and altitude).  '#' starts a comment.  The bridge writes
+its Sync points in this form (Alpaca action skyaxis:pointing, docs/pointing.md).
+
+--simulate N makes N points on the simulated sky (sim/sky.py default errors,
+plate-solver noise 0.2") instead, to try the fit.  Coefficients are arcsec;
+each has its standard error; terms the data do not support are dropped
+(--no-select keeps all).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+from host.pointing.model import Point, PointingModel
+from host.pointing.terms import TERM_SETS
+
+
+def add_arguments(p) -> None:
+    p.add_argument("points", nargs="?", help="points CSV: when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg[, label]")
+    p.add_argument("--mount", choices=("equatorial", "altaz"), default="equatorial", help="mount type")
+    p.add_argument("--lat", type=float, default=44.7277, help="site latitude, degrees north (default CrAO)")
+    p.add_argument("--terms", help=f"comma-separated terms, or a set name: {', '.join(TERM_SETS)}")
+    p.add_argument("--no-select", action="store_true", help="keep every requested term")
+    p.add_argument("--save", metavar="JSON", help="write the fitted model")
+    p.add_argument("--plot", metavar="PNG", help="write a residual plot over the sky")
+    p.add_argument("--simulate", type=int, metavar="N", help="make N points on the simulated sky instead")
+    p.add_argument("--out", metavar="CSV", help="with --simulate: write the points file too")
+
+
+def read_points(path: str) -> list[Point]:
+    pts = []
+    with open(path, newline="", encoding="utf-8") as f:
+        for i, rec in enumerate(csv.reader(f), start=1):
+            if not rec or rec[0].strip().startswith("#") or rec[0].strip().lower() == "when_utc":
+                continue
+            try:
+                ha, dec, a1, a2 = (math.radians(float(x)) for x in rec[1:5])
+            except (ValueError, IndexError):
+                raise ValueError(f"{path} row {i}: expected when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg") from None
+            if not (-90 <= math.degrees(dec) <= 90):
+                raise ValueError(f"{path} row {i}: dec_deg {math.degrees(dec):g} outside -90..90")
+            pts.append(Point(ha, dec, a1, a2, rec[0].strip(), rec[5].strip() if len(rec) > 5 else ""))
+    if not pts:
+        raise ValueError(f"{path}: no points")
+    return pts
+
+
+def write_points(path: str, points: list[Point]) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["when_utc", "ha_deg", "dec_deg", "axis1_deg", "axis2_deg", "label"])
+        for p in points:
+            w.writerow([p.when] + [f"{math.degrees(v):.9f}" for v in (p.ha, p.dec, p.axis1, p.axis2)] + [p.label])
+
+
+def _terms(a) -> list[str] | None:
+    if not a.terms:
+        return None
+    if a.terms in TERM_SETS:
+        return TERM_SETS[a.terms]
+    return [t for t in a.terms.replace(" ", ",").split(",") if t]
+
+
+def run(a) -> dict:
+    if bool(a.points) == bool(a.simulate):
+        raise ValueError("give a points file or --simulate N (not both)")
+    if a.simulate:
+        if not 1 <= a.simulate <= 1000:
+            raise ValueError("--simulate N: N from 1 to 1000")
+        from sim.pointing_session import Session
+        s = Session(mount=a.mount)
+        s.sync(*s.star_at(math.pi, math.radians(50)))
+        pts = [s.point(r, d) for r, d in s.grid_stars(a.simulate)]
+        a.lat = s.site.latitude_deg
+        if a.out:
+            write_points(a.out, pts)
+    else:
+        pts = read_points(a.points)
+    m = PointingModel(a.mount, a.lat, _terms(a))
+    f = m.fit(pts, select=not a.no_select)
+    res = {"mount": a.mount, "points": f.n_points, "used": f.n_used, "rejected": f.rejected,
+           "rms_arcsec": f.rms_arcsec, "terms": {n: {"coef_arcsec": f.coef_arcsec[n], "sigma_arcsec": f.sigma_arcsec[n]}
+                                                 for n in f.terms}, "dropped": f.dropped}
+    if a.save:
+        m.save(a.save)
+        res["saved"] = a.save
+    if a.plot:
+        from host.pointing.plot import plot_residuals
+        res["plot"] = plot_residuals(m, pts, a.plot)
+    return res
+
+
+def report(r: dict) -> str:
+    lines = [f"Pointing model ({r['mount']}): {r['used']} of {r['points']} points used, "
+             f"residual RMS {r['rms_arcsec']:.3f}\""]
+    for n, t in r["terms"].items():
+        lines.append(f"  {n:5s} {t['coef_arcsec']:+10.3f}\"  +- {t['sigma_arcsec']:.3f}\"")
+    for d in r["dropped"]:
+        lines.append(f"  dropped {d}")
+    if r["rejected"]:
+        lines.append(f"  rejected points (rows, from 0): {r['rejected']}")
+    for k in ("saved", "plot"):
+        if k in r:
+            lines.append(f"  {k}: {r[k]}")
+    return "\n".join(lines)
