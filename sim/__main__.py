@@ -166,7 +166,8 @@ def start_bridge(pty_path: str, args):
     from host.ascom_bridge.telescope import TelescopeDevice
     mount = MountModel(port=pty_path, site=Site(longitude_deg=args.longitude),
                        state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
-                       pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"))
+                       pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
+                       track_correction="full")
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:
         server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host,

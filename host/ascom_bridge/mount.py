@@ -121,7 +121,8 @@ class MountModel:
     def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
                  unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
                  auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
-                 time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None):
+                 time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None,
+                 track_correction: str = "off", track_update_s: float = 10.0):
         self.port, self.tcp, self.unit_id = port, tcp, unit_id
         # the UTC clock: the wall clock, or a simulation's (faster than real time); its
         # .speed converts wall-clock delays (wire times) into its own seconds
@@ -134,6 +135,12 @@ class MountModel:
                 setattr(site, k, v)
         self.astro = Astrometry(site)
         self.pstate = PointingState(site.latitude_deg, pointing_path)
+        from host.ascom_bridge import tracking
+        if track_correction not in tracking.MODES:
+            raise ValueError(f"track_correction {track_correction!r}: one of {', '.join(tracking.MODES)}")
+        self.track_correction = track_correction
+        self.track_update_s = track_update_s
+        self.track_rates_rad_s: Optional[tuple[float, float]] = None   # what the last update set
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
         self.poll_s = 1.0 / poll_hz
@@ -217,11 +224,18 @@ class MountModel:
 
     def _poll_loop(self) -> None:
         last_time_check = time.monotonic()
+        last_rates = time.monotonic()
         while not self._stop.wait(self.poll_s):
             try:
-                self.refresh()
+                s = self.refresh()
                 if self.recovering is not None:
                     self._recover_step()
+                if self.track_correction != "off" and \
+                        time.monotonic() - last_rates > self.track_update_s / self.clock.speed:
+                    last_rates = time.monotonic()
+                    with self.lock:
+                        if self._corrected_rates_apply(s):
+                            self._apply_rates()
                 if self.time_check_s and time.monotonic() - last_time_check > self.time_check_s:
                     last_time_check = time.monotonic()
                     with self.lock:
@@ -512,6 +526,8 @@ class MountModel:
         err = math.hypot(wrap_pi(ha_axis - now_ha) * math.cos(dec), wrap_pi(dec_axis - now_dec)) * 206264.806
         if err <= self.landing_arcsec or n >= 3:
             self.goto_pending = None
+            if self._corrected_rates_apply(s):
+                self._apply_rates(s)          # from the landing on, follow the refracted path
             return
         self.goto_pending[3] = n + 1
         self._cmd(self._need().goto_hadec, _mas(ha_axis),
@@ -588,11 +604,33 @@ class MountModel:
         sign = -1 if self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST else 1
         return sign * Fraction(self.dec_rate) / 3600 * self._pulses_per_deg(s.dec)
 
-    def _apply_rates(self) -> None:
+    def _corrected_rates_apply(self, s: Status) -> bool:
+        """Refraction/model-corrected rates apply: correction on, sidereal rate, tracking, no slew or MoveAxis."""
+        return (self.track_correction != "off" and self.tracking_rate == 0 and s.ra.mode == C.MODE_TRACKING
+                and s.dec.mode == C.MODE_TRACKING and not any(self.moving) and self.goto_pending is None)
+
+    def _corrected_hz(self, s: Status) -> tuple[Fraction, Fraction]:
+        """Tracking rates (pulses/s) along the refracted, model-corrected path of where the mount points
+        (host/ascom_bridge/tracking.py), with RightAscensionRate/DeclinationRate moving the place."""
+        from host.ascom_bridge import tracking
+        pt = self.pointing(s)
+        ra_dot = self.ra_rate * 15 * 1.00273790935 / 206264.806   # s of RA per sidereal s -> rad/s
+        dec_dot = self.dec_rate / 206264.806
+        r1, r2 = tracking.axis_rates_rad_s(self.astro, self.pstate.model, pt.ra_app, pt.dec_app, ra_dot, dec_dot,
+                                           pt.when, pt.side, self.track_correction, self.track_update_s)
+        self.track_rates_rad_s = (r1, r2)
+        # the RA axis angle is an hour angle: it advances as the sky turns west
+        return (Fraction(r1 / (2 * math.pi)) * s.ra.ppr, Fraction(r2 / (2 * math.pi)) * s.dec.ppr)
+
+    def _apply_rates(self, s: Optional[Status] = None) -> None:
         b = self._need()
-        s = self.fresh(0)
-        self._cmd(b.set_track_rate, 0, self._ra_track_hz(s))
-        self._cmd(b.set_track_rate, 1, self._dec_track_hz(s))
+        s = s or self.fresh(0)
+        if self._corrected_rates_apply(s):
+            hz_ra, hz_dec = self._corrected_hz(s)
+        else:
+            hz_ra, hz_dec = self._ra_track_hz(s), self._dec_track_hz(s)
+        self._cmd(b.set_track_rate, 0, hz_ra)
+        self._cmd(b.set_track_rate, 1, hz_dec)
 
     def set_tracking_rate(self, rate: int) -> None:
         if rate not in DRIVE_RATES:

@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 
-from host.tools import calibrate_tracking, guidelog, kx, pointing_errors, pointing_model, rates, sizing
+from host.tools import axis_errors, calibrate_tracking, guidelog, kx, pointing_errors, pointing_model, rates, sizing
 
 COMMANDS = {
     "sizing": sizing,
@@ -18,6 +18,7 @@ COMMANDS = {
     "kx": kx,
     "pointing-errors": pointing_errors,
     "pointing-model": pointing_model,
+    "axis-errors": axis_errors,
     "guidelog": guidelog,
     "calibrate-tracking": calibrate_tracking,
 }
