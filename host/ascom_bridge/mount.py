@@ -141,6 +141,7 @@ class MountModel:
         self.track_correction = track_correction
         self.track_update_s = track_update_s
         self.track_rates_rad_s: Optional[tuple[float, float]] = None   # what the last update set
+        self.ephemeris = None              # a moving object being followed (host/ephemeris)
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
         self.poll_s = 1.0 / poll_hz
@@ -230,11 +231,13 @@ class MountModel:
                 s = self.refresh()
                 if self.recovering is not None:
                     self._recover_step()
-                if self.track_correction != "off" and \
+                if (self.track_correction != "off" or self.ephemeris is not None) and \
                         time.monotonic() - last_rates > self.track_update_s / self.clock.speed:
                     last_rates = time.monotonic()
                     with self.lock:
-                        if self._corrected_rates_apply(s):
+                        if self.ephemeris is not None:
+                            self._ephemeris_rates()
+                        if self._corrected_rates_apply(s) or self.ephemeris is not None:
                             self._apply_rates()
                 if self.time_check_s and time.monotonic() - last_time_check > self.time_check_s:
                     last_time_check = time.monotonic()
@@ -652,6 +655,39 @@ class MountModel:
                 raise E.InvalidOperation("RightAscensionRate needs TrackingRate = sidereal (0)")
             self.ra_rate = s_per_sidereal_s
             self._apply_rates()
+
+    # ---- moving objects (issue 7 item 7) ----
+
+    def follow_ephemeris(self, path: str) -> dict:
+        """Slew to a moving object's topocentric apparent place now and track it: the rates
+        (RightAscensionRate / DeclinationRate) follow its ephemeris, refreshed every update."""
+        from host.ephemeris.ephemeris import Ephemeris
+        from host.ephemeris.formats import read
+        eph = Ephemeris(read(path))
+        with self.lock:
+            now = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+            ra, dec = eph.apparent(now, self.astro.site)      # refuses a time outside the table
+            self.ephemeris = eph
+            self._ephemeris_rates()
+            self.slew_to_apparent(math.degrees(ra) / 15, math.degrees(dec))
+            self._apply_rates()
+            return {"object": eph.table.name, "ra_h": math.degrees(ra) / 15, "dec_deg": math.degrees(dec),
+                    "ra_rate": self.ra_rate, "dec_rate": self.dec_rate}
+
+    def stop_ephemeris(self) -> None:
+        with self.lock:
+            self.ephemeris = None
+            self.ra_rate = self.dec_rate = 0.0
+            if self.board is not None:
+                self._apply_rates()
+
+    def _ephemeris_rates(self) -> None:
+        try:
+            self.ra_rate, self.dec_rate = self.ephemeris.rates(self.clock.now(), self.astro.site)
+        except ValueError as e:                       # the table has run out: stop following, say so
+            log.error("moving object: %s; back to sidereal tracking", e)
+            self.ephemeris = None
+            self.ra_rate = self.dec_rate = 0.0
 
     def set_dec_rate(self, arcsec_s: float) -> None:
         lim = self.max_rate_deg_s() * 3600 / 2

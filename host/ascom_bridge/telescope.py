@@ -27,7 +27,7 @@ STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
 ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
            "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
-           "skyaxis:pointing.plot"]
+           "skyaxis:pointing.plot", "skyaxis:ephemeris"]
 
 
 def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -119,6 +119,15 @@ class TelescopeDevice:
                     "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
         if a.startswith("skyaxis:pointing"):
             return self._pointing_action(a, p.opt("Parameters").strip())
+        if a == "skyaxis:ephemeris":
+            path = p.opt("Parameters").strip()
+            if not path:
+                self.m.stop_ephemeris()
+                return json.dumps({"following": None})
+            try:
+                return json.dumps(self.m.follow_ephemeris(path))
+            except (OSError, ValueError) as e:
+                raise E.InvalidValue(f"ephemeris {path!r}: {e}") from None
         raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
 
     def _pointing_action(self, a, arg):

@@ -10,7 +10,8 @@ import argparse
 import json
 import sys
 
-from host.tools import axis_errors, calibrate_tracking, guidelog, kx, pointing_errors, pointing_model, rates, sizing
+from host.tools import (axis_errors, calibrate_tracking, drift_scan, ephemeris, guidelog, kx, pointing_errors,
+                        pointing_model, rates, sizing)
 
 COMMANDS = {
     "sizing": sizing,
@@ -19,6 +20,8 @@ COMMANDS = {
     "pointing-errors": pointing_errors,
     "pointing-model": pointing_model,
     "axis-errors": axis_errors,
+    "ephemeris": ephemeris,
+    "drift-scan": drift_scan,
     "guidelog": guidelog,
     "calibrate-tracking": calibrate_tracking,
 }

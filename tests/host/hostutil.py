@@ -22,6 +22,21 @@ def wait(pred, timeout_s, step_s=0.02):
     return False
 
 
+def fast_board(seed=4, clean_mechanics=True):
+    """A board whose axes slew as fast as the pulse output allows (about 1.7 deg/s of the
+    asked 4 deg/s) and accelerate at 3 deg/s^2; clean_mechanics: no backlash and no
+    periodic error (pointing tests: they are not pointing-model terms)."""
+    from sim.board import default_dec, default_ra
+    ra, dec = default_ra(), default_dec()
+    for a in (ra, dec):
+        a.profile["slew_mdeg_s"] = 4000
+        a.profile["accel_mdeg_s2"] = 3000
+        if clean_mechanics:
+            a.mech.backlash_arcsec = 0.0
+            a.mech.pe = []
+    return Board(ra, dec, link=True, seed=seed)
+
+
 @contextlib.contextmanager
 def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, **mount_kw):
     """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected).

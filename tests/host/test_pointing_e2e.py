@@ -17,23 +17,12 @@ import math
 
 import erfa
 
-from hostutil import alpaca_stack, wait
-from sim.board import Board, default_dec, default_ra
+from hostutil import alpaca_stack, fast_board, wait
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, PlateSolver, Sky, board_axes
 from host.ascom_bridge.astro import Site
 
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
-
-
-def fast_board():
-    ra, dec = default_ra(), default_dec()
-    for a in (ra, dec):
-        a.profile["slew_mdeg_s"] = 4000
-        a.profile["accel_mdeg_s2"] = 3000
-        a.mech.backlash_arcsec = 0.0
-        a.mech.pe = []
-    return Board(ra, dec, link=True, seed=4)
 
 
 def test_syncs_build_a_model_that_every_goto_uses(tmp_path):

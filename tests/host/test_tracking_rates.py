@@ -13,8 +13,7 @@ import math
 import erfa
 import pytest
 
-from hostutil import wait
-from sim.board import Board, default_dec, default_ra
+from hostutil import fast_board, wait
 from sim.serve import SimUtcClock, VirtualBoardServer
 from sim.sky import AS2R, MountErrors, Sky, board_axes
 from host.ascom_bridge.astro import Site
@@ -27,13 +26,7 @@ UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 
 
 def test_tracking_follows_the_refracted_path(tmp_path):
-    ra_a, dec_a = default_ra(), default_dec()
-    for a in (ra_a, dec_a):
-        a.profile["slew_mdeg_s"] = 4000
-        a.profile["accel_mdeg_s2"] = 3000
-        a.mech.backlash_arcsec = 0.0
-        a.mech.pe = []
-    b = Board(ra_a, dec_a, link=True, seed=6)
+    b = fast_board(seed=6)
     b.calibrate()
     srv = VirtualBoardServer(b, pty=True, speed=12.0).start()
     site = Site()
@@ -61,12 +54,19 @@ def test_tracking_follows_the_refracted_path(tmp_path):
             (x1, y1), t1 = error_vec()
             return math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
 
-        off = drift(120)
+        off = drift(80)
         with m.lock:
             m.track_correction = "refraction"
             m._apply_rates()
         assert m.track_rates_rad_s is not None
-        on = drift(120)
+        on = drift(80)
+        import json
+        import os
+        out = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                           "build", "artifacts")
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "tracking_rates.json"), "w") as f:
+            json.dump({"star_alt_deg": 18, "drift_sidereal_arcsec_s": off, "drift_corrected_arcsec_s": on}, f)
         assert off > 0.01, off                  # arcsec/s: sidereal tracking leaves the setting star
         assert on < 0.1 * off, (on, off)
     finally:
@@ -97,3 +97,47 @@ def test_corrected_rates_reproduce_king_high_up_and_depart_from_it_low_down():
         assert tracking.KING_ARCSEC_S - r > 0.02 and sign * d > 0.02, (az, r, d)
     with pytest.raises(ValueError, match="tracking correction"):
         tracking.axis_rates_rad_s(astro, model, 0, 0, 0, 0, UTC0, 0, "bogus")
+
+
+def test_following_a_moving_object_from_its_ephemeris(tmp_path):
+    """(94) Aurora from seed 002's Table 1 on 2005-03-10: goto through the Alpaca action, then the
+    true pointing stays on the object's topocentric place while it moves ~1" in 3 minutes."""
+    import json
+    import os
+    from hostutil import alpaca_stack
+    from host.ephemeris.ephemeris import Ephemeris
+    from host.ephemeris.formats import read
+    table = os.path.join(os.path.dirname(__file__), "data", "aurora_seed002.txt")
+    eph = Ephemeris(read(table))
+    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
+    site = Site()
+    sky = Sky(site, MountErrors.none())
+    with alpaca_stack(tmp_path, board=fast_board(seed=7), speed=12.0, utc0=utc0,
+                      track_correction="full") as (b, srv, mount, server, t):
+        t.Connected = True
+        t.Tracking = True
+        r = json.loads(t.Action("skyaxis:ephemeris", table))
+        assert r["object"] == "94 Aurora" and r["ra_rate"] < 0 < r["dec_rate"]
+        assert wait(lambda: not t.Slewing, 60)
+        assert t.RightAscensionRate == pytest.approx(r["ra_rate"], rel=0.05)
+
+        def error():
+            with srv.lock:
+                a, now = board_axes(srv.board), mount.clock.now()
+            tr, td = sky.tube_apparent(*a, now)
+            er, ed = eph.apparent(now, site)
+            return ((tr - er) * math.cos(ed) / AS2R, (td - ed) / AS2R), now
+
+        e0, n0 = error()
+        t_end = srv.board.clock.t_us + 180_000_000
+        assert wait(lambda: srv.board.clock.t_us >= t_end, 60)
+        e1, n1 = error()
+        moved = float(erfa.seps(*eph.apparent(n0, site), *eph.apparent(n1, site))) / AS2R
+        assert moved > 0.9                                    # the object moved on the sky ...
+        assert math.hypot(e1[0] - e0[0], e1[1] - e0[1]) < 0.2, (e0, e1)   # ... and the mount with it
+        # a time beyond the table is refused with a clear message and changes nothing
+        f = tmp_path / "short.txt"
+        f.write_text(open(table).read().split("2005 03 05.00")[0])
+        from alpaca.exceptions import InvalidValueException
+        with pytest.raises(InvalidValueException, match="outside the ephemeris"):
+            t.Action("skyaxis:ephemeris", str(f))

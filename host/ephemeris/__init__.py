@@ -1,0 +1,1 @@
+"""Ephemerides of moving objects: table formats, interpolation, topocentric apparent place."""
