@@ -76,6 +76,9 @@ def main(argv=None) -> int:
                     help="site longitude, degrees east (default 34.016: Crimean Astrophysical Observatory)")
     ap.add_argument("--no-bridge", action="store_true",
                     help="do not start the ASCOM Alpaca bridge (only the board and its Modbus link)")
+    ap.add_argument("--altaz", action="store_true",
+                    help="an alt-azimuth mount (azimuth and altitude axes, tracking by streamed rates) "
+                         "instead of the German equatorial MTM-500")
     ap.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
     ap.add_argument("--lan", action="store_true",
                     help="let the Alpaca bridge listen on every interface (anyone on the LAN can move the mount)")
@@ -93,8 +96,15 @@ def main(argv=None) -> int:
     if args.goto and args.cold:
         ap.error("--goto needs the start-up sequence: leave out --cold")
 
-    b = Board(link=True, unit_id=args.unit, baud=args.baud, config_dir=args.config_dir)
-    print("skyaxis virtual board: MTM-500 RA axis profile (seed 000), firmware unchanged", flush=True)
+    if args.altaz:
+        from sim.board import altaz_axes
+        if args.goto:
+            ap.error("--goto takes an hour angle: an equatorial mount's; leave it out with --altaz")
+        b = Board(*altaz_axes(), link=True, unit_id=args.unit, baud=args.baud, config_dir=args.config_dir)
+        print("skyaxis virtual board: alt-azimuth mount on MTM-500 drive trains, firmware unchanged", flush=True)
+    else:
+        b = Board(link=True, unit_id=args.unit, baud=args.baud, config_dir=args.config_dir)
+        print("skyaxis virtual board: MTM-500 RA axis profile (seed 000), firmware unchanged", flush=True)
     if not args.cold:
         print("calibrating from the 12-bit absolute encoders (simulated, faster than real time)...",
               flush=True)
@@ -167,7 +177,7 @@ def start_bridge(pty_path: str, args):
     mount = MountModel(port=pty_path, site=Site(longitude_deg=args.longitude),
                        state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
                        pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
-                       track_correction="full")
+                       track_correction="full", mount_type="altaz" if args.altaz else "german")
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:
         server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host,

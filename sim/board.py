@@ -46,6 +46,19 @@ def default_dec() -> AxisSim:
                    Mechanics(start_arcsec=145 * 3600.0, unbalance_worm_nm=0.2, pe=[]), 3.0, 357.0)
 
 
+def altaz_axes() -> tuple[AxisSim, AxisSim]:
+    """An alt-azimuth fork on the same drive trains: azimuth (the cable-wrap reference point, never
+    crossed, at north; travel 7.5..352.5 deg) and altitude (-5..90 deg); both axes track only at the
+    rates the host streams (tracks_sidereal = 0)."""
+    az = dict(fw_profile.RA_DEFAULT, ref_angle_mdeg=0, limit_min_mdeg=7500, limit_max_mdeg=352500,
+              tracks_sidereal=0)
+    alt = dict(fw_profile.DEC_DEFAULT, ref_angle_mdeg=-10000, limit_min_mdeg=5000, limit_max_mdeg=100000,
+               tracks_sidereal=0)
+    return (AxisSim(az, Mechanics(start_arcsec=180 * 3600.0, unbalance_worm_nm=0.0), 5.0, 355.0),
+            AxisSim(alt, Mechanics(start_arcsec=55 * 3600.0, unbalance_worm_nm=0.2, pe=[],
+                                   balance_angle_arcsec=100 * 3600.0), 3.0, 103.0))
+
+
 @dataclass
 class SimAxisParts:
     engine: SimPulseEngine
@@ -69,9 +82,12 @@ class Board:
         self.store = None
         self.flash = None
         if link:
-            # as on the board: the stored configuration (if valid) decides the profiles
+            # as on the board: the stored configuration (if valid) decides the profiles; with
+            # none stored, the profiles this board was built with (its firmware defaults)
             self._open_store(config_dir, flash)
-            self.ra_sim.profile, self.dec_sim.profile = self.store.load()
+            stored = self.store.load()
+            if not self.store.defaults:
+                self.ra_sim.profile, self.dec_sim.profile = stored
         self.parts = {}
         for i, (name, a) in enumerate((("ra", self.ra_sim), ("dec", self.dec_sim))):
             fw_profile.validate(a.profile, name)

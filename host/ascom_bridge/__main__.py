@@ -35,7 +35,9 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
         tcp = (host or "127.0.0.1", int(port))
     mount = MountModel(port=args.port, tcp=tcp, unit_id=args.unit, site=site, state_path=args.state,
                        auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt,
-                       pointing_path=args.pointing_model, track_correction=args.track_correction)
+                       pointing_path=args.pointing_model,
+                       track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
+                                         else args.track_correction), mount_type=args.mount_type)
     host = "0.0.0.0" if args.lan else args.host
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
                           discovery_port=None if args.no_discovery else args.discovery_port)
@@ -67,6 +69,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--min-alt", type=float, default=0.0, help="lowest altitude a slew may target, degrees")
     g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
                    help="file keeping the park position and site between runs")
+    g.add_argument("--mount-type", choices=("german", "altaz"), default="german",
+                   help="German equatorial (the board's RA/Dec axes) or alt-azimuth (azimuth/altitude axes; "
+                        "tracking by rates streamed every second)")
     g.add_argument("--track-correction", choices=("off", "refraction", "full"), default="full",
                    help="tracking rates along the refracted (and pointing-model corrected: full) path of "
                         "the target, updated every 10 s; off: the board's sidereal rate (docs/pointing.md)")

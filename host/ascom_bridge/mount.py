@@ -122,7 +122,8 @@ class MountModel:
                  unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
                  auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
                  time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None,
-                 track_correction: str = "off", track_update_s: float = 10.0):
+                 track_correction: str = "off", track_update_s: Optional[float] = None,
+                 mount_type: str = "german"):
         self.port, self.tcp, self.unit_id = port, tcp, unit_id
         # the UTC clock: the wall clock, or a simulation's (faster than real time); its
         # .speed converts wall-clock delays (wire times) into its own seconds
@@ -134,14 +135,23 @@ class MountModel:
             if hasattr(site, k):
                 setattr(site, k, v)
         self.astro = Astrometry(site)
-        self.pstate = PointingState(site.latitude_deg, pointing_path)
+        if mount_type not in ("german", "altaz"):
+            raise ValueError(f"mount type {mount_type!r}: 'german' (equatorial) or 'altaz'")
+        self.altaz = mount_type == "altaz"
+        self.pstate = PointingState(site.latitude_deg, pointing_path, "altaz" if self.altaz else "equatorial")
         from host.ascom_bridge import tracking
         if track_correction not in tracking.MODES:
             raise ValueError(f"track_correction {track_correction!r}: one of {', '.join(tracking.MODES)}")
+        if self.altaz and track_correction == "off":
+            raise ValueError("an alt-az mount tracks only by the host's streamed rates: "
+                             "track_correction 'refraction' or 'full'")
         self.track_correction = track_correction
-        self.track_update_s = track_update_s
+        # seed 002 P2-7: alt-az rates from a lead of one second; equatorial rates change slowly
+        self.track_update_s = track_update_s or (1.0 if self.altaz else 10.0)
+        self.reference_az = math.pi          # centre of the azimuth axis's travel (cable wrap)
         self.track_rates_rad_s: Optional[tuple[float, float]] = None   # what the last update set
         self.ephemeris = None              # a moving object being followed (host/ephemeris)
+        self.rates_hz: Optional[tuple[Fraction, Fraction]] = None   # the path rates last sent
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
         self.poll_s = 1.0 / poll_hz
@@ -411,9 +421,27 @@ class MountModel:
     axes_for = staticmethod(G.axes_for)
     sky_from_axes = staticmethod(G.sky_from_axes)
 
+    def ideal_axes(self, ha: float, dec: float, side: int = PIER_EAST) -> tuple[float, float]:
+        """Observed HA/Dec -> ideal axis angles: German (pier side) or alt-az (the azimuth nearest
+        the middle of the axis's travel: seed 002 P2-3 step 6 against a reference azimuth)."""
+        if self.altaz:
+            import erfa
+            az, alt = erfa.hd2ae(ha, dec, math.radians(self.astro.site.latitude_deg))
+            return G.near_azimuth(float(az), self.reference_az), float(alt)
+        return G.axes_for(ha, dec, side)
+
     def demand_axes(self, ha: float, dec: float, side: int) -> tuple[float, float]:
         """Observed HA/Dec -> the axis angles to drive to: ideal geometry, then the pointing model."""
-        return self.pstate.model.demand(*G.axes_for(ha, dec, side))
+        return self.pstate.model.demand(*self.ideal_axes(ha, dec, side))
+
+    def _sky_of_axes(self, a1: float, a2: float) -> tuple[float, float, int]:
+        """Axis angles -> observed HA, Dec and pier side (alt-az: PIER_UNKNOWN), through the model."""
+        i1, i2 = self.pstate.model.ideal_from_axis(a1, a2)
+        if self.altaz:
+            import erfa
+            ha, dec = erfa.ae2hd(i1, i2, math.radians(self.astro.site.latitude_deg))
+            return float(ha), float(dec), PIER_UNKNOWN
+        return self.sky_from_axes(i1, i2)
 
     def pointing(self, s: Optional[Status] = None) -> Pointing:
         """Where the mount points, at the instant of the status read (its counters' time)."""
@@ -421,7 +449,7 @@ class MountModel:
         when = self.status_utc
         ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
         dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
-        ha, dec, side = self.sky_from_axes(*self.pstate.model.ideal_from_axis(ha_axis, dec_axis))
+        ha, dec, side = self._sky_of_axes(ha_axis, dec_axis)
         ra_app, dec_app = self.astro.observed_hd_to_apparent(ha, dec, when)
         az, alt = self.astro.observed_hd_to_altaz(ha, dec)
         return Pointing(when, ha_axis, dec_axis, side, ha, dec, ra_app, dec_app, az, alt)
@@ -440,6 +468,8 @@ class MountModel:
 
     def destination_side(self, ha: float, dec: float, s: Optional[Status] = None) -> int:
         s = s or self.fresh()
+        if self.altaz:
+            return PIER_EAST if self._within(s, *self.demand_axes(ha, dec, PIER_EAST)) else PIER_UNKNOWN
         prefer = PIER_WEST if wrap_pi(ha) < 0 else PIER_EAST
         for side in (prefer, 1 - prefer):
             if self._within(s, *self.demand_axes(ha, dec, side)):
@@ -465,6 +495,10 @@ class MountModel:
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
             when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
+            if self.altaz:
+                # the object counters move with the target during the slew: its rates first
+                self._check_observed(s, ha, dec, 90 - math.degrees(zd), side)
+                self._send_rates(self._path_hz(math.radians(ra_h * 15), math.radians(dec_deg), when, PIER_EAST))
             side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side)
             self.target = (ra_h, dec_deg)
             self.goto_pending = [ra_h, dec_deg, side, 0]
@@ -498,6 +532,9 @@ class MountModel:
         else:
             side = self.destination_side(ha, dec, s)
         if side == PIER_UNKNOWN:
+            if self.altaz:
+                raise E.InvalidValue("target outside the alt-az mount's axis limits (the azimuth travel "
+                                     "around the cable-wrap point, the altitude range)")
             raise E.InvalidValue("target outside the mount's limits on both pier sides "
                                  "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
         return side
@@ -585,6 +622,8 @@ class MountModel:
             b = self._need()
             s = self.fresh()
             self._check_not_parked(s)
+            if on and self.altaz:
+                self._send_rates(self._corrected_hz(s))      # never a moment at a wrong (sidereal) rate
             self._cmd(b.set_tracking, on)
             if on:
                 self._apply_rates()
@@ -608,22 +647,39 @@ class MountModel:
         return sign * Fraction(self.dec_rate) / 3600 * self._pulses_per_deg(s.dec)
 
     def _corrected_rates_apply(self, s: Status) -> bool:
-        """Refraction/model-corrected rates apply: correction on, sidereal rate, tracking, no slew or MoveAxis."""
+        """Refraction/model-corrected rates apply: correction on, sidereal rate, tracking, no slew or MoveAxis
+        (alt-az: whenever the axes are not slewing - its tracking is nothing but these rates)."""
+        if self.altaz:
+            busy = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_PARKED, C.MODE_CALIBRATING, C.MODE_FAULT,
+                    C.MODE_UNCALIBRATED)
+            return (s.ra.mode not in busy and s.dec.mode not in busy and self.goto_pending is None
+                    and not any(self.moving) and s.ra.tracking)
         return (self.track_correction != "off" and self.tracking_rate == 0 and s.ra.mode == C.MODE_TRACKING
                 and s.dec.mode == C.MODE_TRACKING and not any(self.moving) and self.goto_pending is None)
 
-    def _corrected_hz(self, s: Status) -> tuple[Fraction, Fraction]:
-        """Tracking rates (pulses/s) along the refracted, model-corrected path of where the mount points
-        (host/ascom_bridge/tracking.py), with RightAscensionRate/DeclinationRate moving the place."""
+    def _path_hz(self, ra: float, dec: float, when: dt.datetime, side: int) -> tuple[Fraction, Fraction]:
+        """Axis rates (pulses/s) along the refracted, model-corrected path of an apparent place over the
+        next segment (host/ascom_bridge/tracking.py); RightAscensionRate/DeclinationRate move the place."""
         from host.ascom_bridge import tracking
-        pt = self.pointing(s)
+        s = self.status
         ra_dot = self.ra_rate * 15 * 1.00273790935 / 206264.806   # s of RA per sidereal s -> rad/s
         dec_dot = self.dec_rate / 206264.806
-        r1, r2 = tracking.axis_rates_rad_s(self.astro, self.pstate.model, pt.ra_app, pt.dec_app, ra_dot, dec_dot,
-                                           pt.when, pt.side, self.track_correction, self.track_update_s)
+        ideal = (lambda h, d: self.ideal_axes(h, d)) if self.altaz else None
+        r1, r2 = tracking.axis_rates_rad_s(self.astro, self.pstate.model, ra, dec, ra_dot, dec_dot, when, side,
+                                           self.track_correction, self.track_update_s, ideal)
         self.track_rates_rad_s = (r1, r2)
-        # the RA axis angle is an hour angle: it advances as the sky turns west
         return (Fraction(r1 / (2 * math.pi)) * s.ra.ppr, Fraction(r2 / (2 * math.pi)) * s.dec.ppr)
+
+    def _corrected_hz(self, s: Status) -> tuple[Fraction, Fraction]:
+        """The path rates for where the mount points now."""
+        pt = self.pointing(s)
+        return self._path_hz(pt.ra_app, pt.dec_app, pt.when, pt.side)
+
+    def _send_rates(self, hz: tuple[Fraction, Fraction]) -> None:
+        b = self._need()
+        self._cmd(b.set_track_rate, 0, hz[0])
+        self._cmd(b.set_track_rate, 1, hz[1])
+        self.rates_hz = hz
 
     def _apply_rates(self, s: Optional[Status] = None) -> None:
         b = self._need()
@@ -737,6 +793,9 @@ class MountModel:
                 raise E.InvalidOperation(f"PulseGuide refused: the mount is slewing ({what})")
             if duration_ms == 0:
                 return
+            if self.altaz:
+                raise E.InvalidOperation("PulseGuide on an alt-az mount is not implemented yet (issue 7): "
+                                         "guide through the camera or use an equatorial mount")
             d = direction
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
@@ -770,7 +829,10 @@ class MountModel:
             st = s.ra if axis == 0 else s.dec
             base = Fraction(0)
             if st.tracking:               # MoveAxis adds to the tracking motion
-                base = self._ra_track_hz(s) if axis == 0 else self._dec_track_hz(s)
+                if self.altaz:
+                    base = self.rates_hz[axis] if self.rates_hz else Fraction(0)
+                else:
+                    base = self._ra_track_hz(s) if axis == 0 else self._dec_track_hz(s)
             hz = base + Fraction(rate_deg_s) * self._pulses_per_deg(st)
             hz = Fraction(hz).limit_denominator(65536)
             whole = hz.numerator // hz.denominator

@@ -19,7 +19,7 @@ from host.ascom_bridge import errors as E
 from host.ascom_bridge.alpaca import Params, unique_id
 from host.ascom_bridge.mount import DRIVE_RATES, MountModel
 
-ALG_GERMAN_POLAR = 2
+ALG_ALTAZ, ALG_GERMAN_POLAR = 0, 2
 EQU_TOPOCENTRIC = 1
 # reachable without a connection (ASCOM: static information and capabilities)
 STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion", "interfaceversion",
@@ -27,7 +27,7 @@ STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
 ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
            "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
-           "skyaxis:pointing.plot", "skyaxis:ephemeris"]
+           "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation"]
 
 
 def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -119,6 +119,13 @@ class TelescopeDevice:
                     "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
         if a.startswith("skyaxis:pointing"):
             return self._pointing_action(a, p.opt("Parameters").strip())
+        if a == "skyaxis:fieldrotation":
+            pt = self.m.pointing()
+            q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
+            q1 = self.m.astro.parallactic_angle(pt.ha + 2 * math.pi / 86164.0905, pt.dec)   # one second on
+            rate = math.degrees(((q1 - q0 + math.pi) % (2 * math.pi)) - math.pi)
+            return json.dumps({"parallactic_angle_deg": math.degrees(q0), "rate_deg_s": rate,
+                               "field_rotates": self.m.altaz})
         if a == "skyaxis:ephemeris":
             path = p.opt("Parameters").strip()
             if not path:
@@ -183,7 +190,7 @@ class TelescopeDevice:
     # ---- capabilities and static values ----
 
     def get_alignmentmode(self, p):
-        return ALG_GERMAN_POLAR
+        return ALG_ALTAZ if self.m.altaz else ALG_GERMAN_POLAR
 
     def get_equatorialsystem(self, p):
         return EQU_TOPOCENTRIC
@@ -238,6 +245,8 @@ class TelescopeDevice:
     def put_sideofpier(self, p):
         """Flip to the given side, keeping the same sky position (a slew through the pole)."""
         side = p.int_("SideOfPier")
+        if self.m.altaz:
+            raise E.NotImplementedMember("SideOfPier cannot be set on an alt-az mount")
         if side not in (0, 1):
             raise E.InvalidValue(f"SideOfPier {side} invalid: 0 pierEast, 1 pierWest")
         pt = self.m.pointing()
@@ -250,6 +259,8 @@ class TelescopeDevice:
     def get_destinationsideofpier(self, p):
         ra, dec = self._radec(p)
         when = self.m.clock.now()
+        if self.m.altaz:
+            return -1                                   # pierUnknown: no pier side on an alt-az mount
         _, _, ha, d = self.m.astro.apparent_to_observed(math.radians(ra * 15), math.radians(dec), when)
         return self.m.destination_side(ha, d)
 
@@ -469,6 +480,9 @@ def _const(v):
 
 for _name, _value in CAPABILITIES.items():
     setattr(TelescopeDevice, "get_" + _name, _const(_value))
+# an alt-az mount has no pier side and (not yet) pulse guiding: say so truthfully
+for _name in ("canpulseguide", "cansetpierside"):
+    setattr(TelescopeDevice, "get_" + _name, lambda self, p: not self.m.altaz)
 STATIC.update(CAPABILITIES, {"canmoveaxis": 1, "axisrates": 1})
 
 

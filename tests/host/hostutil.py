@@ -23,13 +23,13 @@ def wait(pred, timeout_s, step_s=0.02):
 
 
 def fast_board(seed=4, clean_mechanics=True):
-    """A board whose axes slew as fast as the pulse output allows (about 1.7 deg/s of the
-    asked 4 deg/s) and accelerate at 3 deg/s^2; clean_mechanics: no backlash and no
-    periodic error (pointing tests: they are not pointing-model terms)."""
+    """A board whose axes slew at 2.5 deg/s (the pulse output allows 2.7) and accelerate at 3 deg/s^2, for tests where the slew
+    itself is not the subject; clean_mechanics: no backlash and no periodic error (pointing
+    tests: they are not pointing-model terms)."""
     from sim.board import default_dec, default_ra
     ra, dec = default_ra(), default_dec()
     for a in (ra, dec):
-        a.profile["slew_mdeg_s"] = 4000
+        a.profile["slew_mdeg_s"] = 2500
         a.profile["accel_mdeg_s2"] = 3000
         if clean_mechanics:
             a.mech.backlash_arcsec = 0.0

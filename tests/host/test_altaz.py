@@ -1,0 +1,90 @@
+"""An alt-azimuth mount end to end: the same firmware on azimuth/altitude axes, tracking only by the
+rates the bridge streams every second along the refracted path (seed 002 P2-7), against the true sky."""
+
+import datetime as dt
+import json
+import math
+
+import erfa
+import pytest
+from alpaca.exceptions import InvalidOperationException
+from alpaca.telescope import GuideDirections
+
+from hostutil import alpaca_stack, wait
+from sim.board import Board, altaz_axes
+from sim.pointing_session import separation_arcsec
+from sim.sky import MountErrors, Sky, board_axes
+from host.ascom_bridge.astro import Site
+
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+
+
+def altaz_board():
+    az, alt = altaz_axes()
+    for a in (az, alt):
+        a.profile["slew_mdeg_s"] = 2500
+        a.profile["accel_mdeg_s2"] = 3000
+        a.mech.backlash_arcsec = 0.0
+        a.mech.pe = []
+    return Board(az, alt, link=True, seed=9)
+
+
+def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
+    site = Site()
+    sky = Sky(site, MountErrors.none(), mount="altaz")
+    with alpaca_stack(tmp_path, board=altaz_board(), speed=10.0, utc0=UTC0, mount_type="altaz",
+                      track_correction="full") as (b, srv, mount, server, t):
+        t.Connected = True
+        assert t.AlignmentMode == 0                       # algAltAz, truthfully
+        assert not t.CanSetPierSide and not t.CanPulseGuide
+        t.Tracking = True
+        lat = math.radians(site.latitude_deg)
+
+        def star(az_deg, alt_deg):
+            ha, dec = erfa.ae2hd(math.radians(az_deg), math.radians(alt_deg), lat)
+            return mount.astro.observed_hd_to_apparent(float(ha), float(dec), mount.clock.now())
+
+        def error(ra, dec):
+            with srv.lock:
+                a, when = board_axes(srv.board), mount.clock.now()
+            tr, td = sky.tube_apparent(*a, when)
+            return separation_arcsec(ra, dec, tr, td)
+
+        def sim_s():
+            return srv.board.clock.t_us / 1e6
+
+        # the power-on calibration knows the axes to ~10" (12-bit absolute encoders): Sync once
+        ra, dec = star(150, 40)
+        t.SlewToCoordinatesAsync(math.degrees(ra) / 15, math.degrees(dec))
+        assert wait(lambda: not t.Slewing, 60)
+        with srv.lock:
+            a, when = board_axes(srv.board), mount.clock.now()
+        tr, td = sky.tube_apparent(*a, when)             # a noise-free plate solve
+        t.SyncToCoordinates(math.degrees(tr) / 15, math.degrees(td))
+        assert json.loads(t.Action("skyaxis:pointing", ""))["points"] == 1
+        figures = []
+        for az, alt, hold_s in ((120, 50, 120), (185, 80, 60)):      # the second one: azimuth rate 4x
+            ra, dec = star(az, alt)
+            t.SlewToCoordinatesAsync(math.degrees(ra) / 15, math.degrees(dec))
+            assert wait(lambda: not t.Slewing, 60)
+            landed = error(ra, dec)
+            t0 = sim_s()
+            worst = 0.0
+            while sim_s() - t0 < hold_s:
+                assert wait(lambda: sim_s() - t0 >= 0, 1)
+                worst = max(worst, error(ra, dec))
+                assert wait(lambda s=sim_s(): sim_s() - s >= 10, 10)
+            figures.append({"az_deg": az, "alt_deg": alt, "landed_arcsec": landed, "worst_tracking_arcsec": worst,
+                            "held_s": hold_s})
+            assert landed < 1.0 and worst < 1.5, (az, alt, landed, worst)
+            assert t.SideOfPier == -1                      # pierUnknown
+        import os
+        out = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                           "build", "artifacts")
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "altaz_tracking.json"), "w") as f:
+            json.dump(figures, f, indent=1)
+        rot = json.loads(t.Action("skyaxis:fieldrotation", ""))
+        assert rot["field_rotates"] and abs(rot["rate_deg_s"]) > 0
+        with pytest.raises(InvalidOperationException, match="alt-az"):
+            t.PulseGuide(GuideDirections.guideNorth, 500)
