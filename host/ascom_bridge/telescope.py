@@ -480,9 +480,8 @@ def _const(v):
 
 for _name, _value in CAPABILITIES.items():
     setattr(TelescopeDevice, "get_" + _name, _const(_value))
-# an alt-az mount has no pier side and (not yet) pulse guiding: say so truthfully
-for _name in ("canpulseguide", "cansetpierside"):
-    setattr(TelescopeDevice, "get_" + _name, lambda self, p: not self.m.altaz)
+# an alt-az mount has no pier side: say so truthfully
+TelescopeDevice.get_cansetpierside = lambda self, p: not self.m.altaz
 STATIC.update(CAPABILITIES, {"canmoveaxis": 1, "axisrates": 1})
 
 

@@ -7,7 +7,6 @@ import math
 
 import erfa
 import pytest
-from alpaca.exceptions import InvalidOperationException
 from alpaca.telescope import GuideDirections
 
 from hostutil import alpaca_stack, wait
@@ -36,7 +35,7 @@ def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
                       track_correction="full") as (b, srv, mount, server, t):
         t.Connected = True
         assert t.AlignmentMode == 0                       # algAltAz, truthfully
-        assert not t.CanSetPierSide and not t.CanPulseGuide
+        assert not t.CanSetPierSide
         t.Tracking = True
         lat = math.radians(site.latitude_deg)
 
@@ -86,5 +85,28 @@ def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
             json.dump(figures, f, indent=1)
         rot = json.loads(t.Action("skyaxis:fieldrotation", ""))
         assert rot["field_rotates"] and abs(rot["rate_deg_s"]) > 0
-        with pytest.raises(InvalidOperationException, match="alt-az"):
-            t.PulseGuide(GuideDirections.guideNorth, 500)
+        # guide pulses in sky directions move both axes so that the sky moves N/S/E/W; tested where the
+        # parallactic angle is large (about 40 deg), so that "north = up in altitude" would fail
+        assert t.CanPulseGuide
+        ra, dec = star(120, 50)
+        t.SlewToCoordinatesAsync(math.degrees(ra) / 15, math.degrees(dec))
+        assert wait(lambda: not t.Slewing, 60)
+        assert abs(json.loads(t.Action("skyaxis:fieldrotation", ""))["parallactic_angle_deg"]) > 25
+        rate = t.GuideRateDeclination * 3600                # arcsec/s (0.5x sidereal by default)
+        for direction, d_ra, d_dec in ((GuideDirections.guideNorth, 0, 1), (GuideDirections.guideEast, 1, 0),
+                                       (GuideDirections.guideSouth, 0, -1), (GuideDirections.guideWest, -1, 0)):
+            with srv.lock:
+                a, when = board_axes(srv.board), mount.clock.now()
+            r0, d0 = sky.tube_apparent(*a, when)
+            t.PulseGuide(direction, 2000)
+            s0 = sim_s()
+            assert wait(lambda: sim_s() - s0 >= 3.0, 5)
+            assert wait(lambda: not t.IsPulseGuiding, 5)
+            with srv.lock:
+                a, when = board_axes(srv.board), mount.clock.now()
+            r1, d1 = sky.tube_apparent(*a, when)
+            moved_ra = (r1 - r0) * math.cos(d0) * 206264.806
+            moved_dec = (d1 - d0) * 206264.806
+            want = 2.0 * rate
+            assert abs(moved_ra - d_ra * want) < 0.1 * want and abs(moved_dec - d_dec * want) < 0.1 * want, \
+                (direction, moved_ra, moved_dec, want)
