@@ -469,13 +469,16 @@ class Lx200Session:
         f = self.custom_freq_hz if self.custom else self._freq_of(self.m.tracking_rate)
         return f"{f:04.1f}#"
 
-    @cmd("AP", "nothing", "polar (equatorial) alignment: this mount is one; accepted")
+    @cmd("AP", "nothing", "polar (equatorial) alignment: accepted (the mount type is the bridge's "
+                          "--mount-type, not switched by LX200)")
     def _ap(self):
         return ""
 
-    @cmd("GW", "PT1# (polar, tracking) / PN1# (not tracking)", "alignment and tracking status")
+    @cmd("GW", "PT1# / PN1# (polar, tracking / not); AT1# / AN1# on an alt-az mount",
+         "alignment and tracking status")
     def _gw(self):
-        return ("PT1#" if self.m.fresh().ra.tracking else "PN1#")
+        kind = "A" if getattr(self.m, "altaz", False) else "P"
+        return kind + ("T1#" if self.m.fresh().ra.tracking else "N1#")
 
     # ---- park ----
 

@@ -36,7 +36,10 @@ def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
         t.Connected = True
         assert t.AlignmentMode == 0                       # algAltAz, truthfully
         assert not t.CanSetPierSide
+        from host.ascom_bridge.lx200 import Lx200Session
+        assert Lx200Session(mount).feed(b":GW#") == b"AN1#"            # LX200: alt-az, not tracking
         t.Tracking = True
+        assert Lx200Session(mount).feed(b":GW#") == b"AT1#"
         lat = math.radians(site.latitude_deg)
 
         def star(az_deg, alt_deg):
