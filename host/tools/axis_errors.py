@@ -14,8 +14,9 @@ Two models side by side:
 Table 2 (35 positions, alpha = 1.1", beta = 1.09", gamma = 0) is reproduced to
 0.003" RMS by both.  Tracking (Table 3): one 24-hour track per declination at
 latitude 40 deg, sampled every --step-s seconds; max and min of |Delta| - |Delta|
-at upper transit, and its standard deviation (the reading of the paper's "RMS"
-that reproduces the circumpolar rows; docs/axis-errors.md).
+at upper transit, and the standard deviation of |Delta| (the paper's "RMS"),
+also with the azimuth folded as arctan's principal value around the culmination
+point, the reading that reproduces the rows of setting stars (docs/axis-errors.md).
 """
 
 from __future__ import annotations
@@ -72,8 +73,14 @@ def rigorous_delta(a_deg: float, z_deg: float, alpha: float, beta: float, gamma_
     return math.acos(min(1.0, float(v @ ideal))) / AS2R
 
 
-def track(dec_deg: float, lat_deg: float, alpha, beta, gamma, t0_s=0.0, dur_s=86400.0, step_s=1.0):
-    """|Delta| along a star's diurnal path starting t0_s after upper transit (paper azimuth from north)."""
+def track(dec_deg: float, lat_deg: float, alpha, beta, gamma, t0_s=0.0, dur_s=86400.0, step_s=1.0,
+          folded: bool = False):
+    """|Delta| along a star's diurnal path starting t0_s after upper transit (paper azimuth from north).
+
+    folded: the azimuth as a principal value of arctan around the point where the star culminates
+    (north if Dec > latitude, else south) - what eqs (9)-(10) give when A is taken as
+    arctan(sin A / cos A) from that origin, and the reading under which Table 3's RMS column is
+    reproduced for the stars that set as well (docs/axis-errors.md)."""
     t = np.arange(0.0, dur_s, step_s) + t0_s
     h = np.radians(t * 15 / 3600 * SIDEREAL_PER_SOLAR)
     d, f = math.radians(dec_deg), math.radians(lat_deg)
@@ -81,6 +88,9 @@ def track(dec_deg: float, lat_deg: float, alpha, beta, gamma, t0_s=0.0, dur_s=86
     c_a = -np.sin(d) * math.cos(f) + np.cos(d) * math.sin(f) * np.cos(h)
     cz = math.sin(f) * math.sin(d) + math.cos(f) * math.cos(d) * np.cos(h)
     az = np.degrees(np.arctan2(s_a, c_a)) + 180.0              # from north
+    if folded:
+        origin = 0.0 if dec_deg > lat_deg else 180.0
+        az = origin + np.degrees(np.arctan(np.tan(np.radians(az - origin))))
     return paper_delta(az, np.degrees(np.arccos(np.clip(cz, -1, 1))), alpha, beta, gamma)
 
 
@@ -100,8 +110,10 @@ def run(a) -> dict:
     for dec, (pmax, pmin, prms) in PAPER_TABLE3.items():
         m = track(dec, a.lat, a.alpha, a.beta, a.gamma, step_s=a.step_s)
         x = np.abs(m - m[0])
+        mf = track(dec, a.lat, a.alpha, a.beta, a.gamma, step_s=a.step_s, folded=True)
         t3.append({"dec_deg": dec, "max": round(float(x.max()), 3), "min": round(float(x.min()), 3),
-                   "rms": round(float(np.std(m)), 3), "paper_max": pmax, "paper_min": pmin, "paper_rms": prms})
+                   "rms": round(float(np.std(m)), 3), "rms_folded_azimuth": round(float(np.std(mf)), 3),
+                   "paper_max": pmax, "paper_min": pmin, "paper_rms": prms})
     windows = {}
     for dur, paper in PAPER_WINDOWS.items():
         best = max(float(np.std(track(50, a.lat, a.alpha, a.beta, a.gamma, t0, dur, min(a.step_s, dur / 60))))
@@ -148,10 +160,10 @@ def report(r: dict) -> str:
     lines = [f"Seed 003 axis errors: alpha {r['alpha_arcsec']}\", beta {r['beta_arcsec']}\", gamma {r['gamma_deg']} deg",
              f"  Table 2 (35 positions): max {r['table2_max']:.2f}\" (paper 3.23, text 3.3); RMS difference from "
              f"the paper {r['table2_rms_diff_model']:.4f}\" (model), {r['table2_rms_diff_rigorous']:.4f}\" (rigorous)",
-             "  Table 3 (24 h track):  dec    max   (paper)   RMS   (paper)"]
+             "  Table 3 (24 h track):  dec    max   (paper)   RMS   folded-A RMS  (paper)"]
     for t in r["table3"]:
         lines.append(f"                        {t['dec_deg']:3d}  {t['max']:5.2f}  ({t['paper_max']:4.2f})  "
-                     f"{t['rms']:5.2f}  ({t['paper_rms']:4.2f})")
+                     f"{t['rms']:5.3f}  {t['rms_folded_azimuth']:5.3f}         ({t['paper_rms']:4.2f})")
     lines.append("  dec 50, open-loop windows (largest RMS over start times):")
     for dur, w in r["windows_dec50"].items():
         lines.append(f"    {int(dur):5d} s: {w['rms_max_over_starts']:.4f}\"  (paper {w['paper']})")

@@ -33,6 +33,11 @@ def test_table3_max_column_and_the_circumpolar_rms_rows(result):
             assert t["max"] == pytest.approx(t["paper_max"], abs=0.01), dec
     for dec in (50, 60, 70, 80):
         assert rows[dec]["rms"] == pytest.approx(rows[dec]["paper_rms"], abs=0.02), dec
+    # with the azimuth folded as arctan's principal value around the culmination point, the rows of
+    # the setting stars follow too (30 deg misses by 0.022", 40 deg - through the zenith - by 0.11")
+    for dec in (10, 20, 50, 60, 70, 80):
+        assert rows[dec]["rms_folded_azimuth"] == pytest.approx(rows[dec]["paper_rms"], abs=0.02), dec
+    assert abs(rows[10]["rms"] - rows[10]["paper_rms"]) > 0.05       # the unfolded reading does not
 
 
 def test_errors_scale_with_the_axis_errors():
