@@ -95,8 +95,7 @@ class Session:
     def sync(self, ra: float, dec: float) -> None:
         """Seed 000 P0-3 on a centred star: the zero constants that make the host see it there."""
         a = self.host_axes(ra, dec)
-        t = centred_axes(self.sky, ra, dec, self.when, self.true_of_host(a),
-                         G.side_of if self.mount == "equatorial" else (lambda a2: 0), G.axes_for)
+        t = self.true_of_host(self.centre(ra, dec))
         self.zero = (a[0] - t[0], a[1] - t[1])
 
     def point(self, ra: float, dec: float, side: Optional[int] = None) -> Point:

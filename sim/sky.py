@@ -23,6 +23,7 @@ import random
 from dataclasses import dataclass, replace
 from typing import Optional
 
+import erfa
 import numpy as np
 
 from host.ascom_bridge.astro import Astrometry, Site
@@ -120,7 +121,6 @@ class Sky:
         v = _droop(v, np.array([0.0, 0.0, 1.0]), e.tf * AS2R)
         az = math.atan2(v[1], v[0])
         alt = math.asin(max(-1.0, min(1.0, v[2])))
-        import erfa
         ha, dec = erfa.ae2hd(az, alt, lat)
         return float(ha), float(dec)
 
@@ -166,7 +166,6 @@ def centred_axes(sky: Sky, ra: float, dec: float, when: dt.datetime, first: tupl
     """The true axis angles that put a star on the optical axis, starting from a first guess:
     what an observer reaches by re-centring on a plate-solved frame (Newton steps on the
     bridge's own sky -> axis mapping)."""
-    import erfa  # noqa: F401
     a1, a2 = first
     side = side_of_axes(a2)
     _, _, ha_t, dec_t = Astrometry(sky.assumed_site).apparent_to_observed(ra, dec, when)
@@ -178,9 +177,8 @@ def centred_axes(sky: Sky, ra: float, dec: float, when: dt.datetime, first: tupl
             got = axes_for(h, dd, side)
             e1, e2 = want[0] - got[0], want[1] - got[1]
         else:
-            import erfa as _e
-            az_w, alt_w = _e.hd2ae(ha_t, dec_t, sky.lat)
-            az_g, alt_g = _e.hd2ae(h, dd, sky.lat)
+            az_w, alt_w = erfa.hd2ae(ha_t, dec_t, sky.lat)
+            az_g, alt_g = erfa.hd2ae(h, dd, sky.lat)
             e1, e2 = az_w - az_g, alt_w - alt_g
         e1 = (e1 + math.pi) % (2 * math.pi) - math.pi
         a1, a2 = a1 + e1, a2 + e2

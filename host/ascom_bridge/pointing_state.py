@@ -125,7 +125,7 @@ class PointingState:
 
     def import_points(self, path: str) -> int:
         """Add points from a points file (host.tools pointing-model format), in the current frame."""
-        from host.tools.pointing_model import read_points
+        from host.pointing.points_file import read_points
         pts = read_points(path)
         self.points.extend(pts)
         self.refit()

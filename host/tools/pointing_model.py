@@ -17,10 +17,10 @@ each has its standard error; terms the data do not support are dropped
 
 from __future__ import annotations
 
-import csv
 import math
 
-from host.pointing.model import Point, PointingModel
+from host.pointing.model import PointingModel
+from host.pointing.points_file import read_points, write_points
 from host.pointing.terms import TERM_SETS
 
 
@@ -34,32 +34,6 @@ def add_arguments(p) -> None:
     p.add_argument("--plot", metavar="PNG", help="write a residual plot over the sky")
     p.add_argument("--simulate", type=int, metavar="N", help="make N points on the simulated sky instead")
     p.add_argument("--out", metavar="CSV", help="with --simulate: write the points file too")
-
-
-def read_points(path: str) -> list[Point]:
-    pts = []
-    with open(path, newline="", encoding="utf-8") as f:
-        for i, rec in enumerate(csv.reader(f), start=1):
-            if not rec or rec[0].strip().startswith("#") or rec[0].strip().lower() == "when_utc":
-                continue
-            try:
-                ha, dec, a1, a2 = (math.radians(float(x)) for x in rec[1:5])
-            except (ValueError, IndexError):
-                raise ValueError(f"{path} row {i}: expected when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg") from None
-            if not (-90 <= math.degrees(dec) <= 90):
-                raise ValueError(f"{path} row {i}: dec_deg {math.degrees(dec):g} outside -90..90")
-            pts.append(Point(ha, dec, a1, a2, rec[0].strip(), rec[5].strip() if len(rec) > 5 else ""))
-    if not pts:
-        raise ValueError(f"{path}: no points")
-    return pts
-
-
-def write_points(path: str, points: list[Point]) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(["when_utc", "ha_deg", "dec_deg", "axis1_deg", "axis2_deg", "label"])
-        for p in points:
-            w.writerow([p.when] + [f"{math.degrees(v):.9f}" for v in (p.ha, p.dec, p.axis1, p.axis2)] + [p.label])
 
 
 def _terms(a) -> list[str] | None:
