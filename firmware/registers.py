@@ -110,14 +110,23 @@ class RegisterBank:
             f |= R.AXF_DRIVE_ALARM
         if ax.guide.remaining_us > 0:
             f |= R.AXF_GUIDING
+        pec = ax.pec
+        if pec.playing:
+            f |= R.AXF_PEC_PLAYING
+        if pec.applied:
+            f |= R.AXF_PEC_APPLIED
+        if ax.lash.pulses:
+            f |= R.AXF_BACKLASH
+        if ax.lash.taking_up:
+            f |= R.AXF_TAKING_UP
         s[base + R.AX_FLAGS] = f
         s[base + R.AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
         self._put32(base + R.AX_X, ax.x)
         self._put32(base + R.AX_XT, ax.obj.count)
         self._put32(base + R.AX_XD, ax.obj.count - ax.x)
-        self._put32(base + R.AX_RATE_HZ, ax.v_hz)
-        s[base + R.AX_RATE_FRAC] = ax.v_frac
-        s[base + R.AX_RATE_DEN_M1] = ax.v_den - 1
+        self._put32(base + R.AX_RATE_HZ, ax.out_hz)
+        s[base + R.AX_RATE_FRAC] = ax.out_frac
+        s[base + R.AX_RATE_DEN_M1] = ax.out_den - 1
         self._put32(base + R.AX_OBJ_HZ, ax.obj.hz)
         s[base + R.AX_OBJ_FRAC] = ax.obj.frac
         s[base + R.AX_OBJ_DEN_M1] = ax.obj.den - 1
@@ -129,6 +138,12 @@ class RegisterBank:
         w = self.ppr_words
         for j in range(6):
             s[base + R.AX_PPR_NUM + j] = w[ppr_off + j]
+        p = ax.motor_minus_x()
+        if p > 32767:
+            p = 32767
+        elif p < -32768:
+            p = -32768
+        s[base + R.AX_M_MINUS_X] = p & 0xFFFF
 
     def _fill_status(self):
         s = self.status
@@ -360,6 +375,19 @@ class RegisterBank:
         elif cmd == R.CMD_MOVE_AXIS:
             ax = self._axis(h[a])
             err = C.ERR_RANGE if ax is None else ax.move(self._s32(a + 1), h[a + 3], h[a + 4] + 1)
+        elif cmd == R.CMD_PEC_TERM:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.pec_term(h[a + 1], self._u32(a + 2), h[a + 4],
+                                                              _s16(h[a + 5]), _s16(h[a + 6]), h[a + 7])
+        elif cmd == R.CMD_PEC_CONFIG:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.pec_config(h[a + 1], h[a + 2])
+        elif cmd == R.CMD_PEC_CLEAR:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.pec_clear()
+        elif cmd == R.CMD_BACKLASH:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.set_backlash(h[a + 1], h[a + 2])
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

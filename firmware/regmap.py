@@ -59,6 +59,7 @@ AX_GUIDE_MS = const(22)       # u16 guide pulse time remaining, ms
 AX_GUIDE_DIR = const(23)      # s16 +1/-1 while a guide pulse runs
 AX_PPR_NUM = const(24)        # u64 pulses per axis revolution (K_x) = ppr_num / ppr_den
 AX_PPR_DEN = const(28)        # u32
+AX_M_MINUS_X = const(30)      # s16 motor coordinate M minus X: backlash take-up + PEC correction - bias, pulses
 
 FLAG_TIME_SET = const(1)
 FLAG_CONFIG_PENDING = const(2)    # a new configuration is stored, active after restart
@@ -72,6 +73,10 @@ AXF_LIMIT_POS = const(4)
 AXF_LIMIT_NEG = const(8)
 AXF_DRIVE_ALARM = const(16)
 AXF_GUIDING = const(32)
+AXF_PEC_PLAYING = const(64)       # PEC play on (applied while tracking)
+AXF_PEC_APPLIED = const(128)      # PEC modulating the rate now
+AXF_BACKLASH = const(256)         # backlash take-up configured
+AXF_TAKING_UP = const(512)        # crossing the dead zone now
 
 # ---- holding registers (FC 03, 06, 16, 23) ----
 HR_CMD = const(256)           # u16 command code; written last (or in the same FC16 as its args)
@@ -113,6 +118,10 @@ CMD_GOTO_AXES = const(17)     # x_ra s32, x_dec s32, track u16: machine coordina
 CMD_SYNC_DEC = const(18)      # dec_mas s32: the Dec axis now points at this axis angle
 CMD_SET_PARK = const(19)      # x_ra s32, x_dec s32: park position, machine coordinates
 CMD_MOVE_AXIS = const(20)     # axis u16, hz s32, frac u16, den_m1 u16: lock on here and move at this rate
+CMD_PEC_TERM = const(21)      # axis u16, slot u16, period_num u32, period_den u16, a s16, b s16, flags u16
+CMD_PEC_CONFIG = const(22)    # axis u16, shift u16, play u16
+CMD_PEC_CLEAR = const(23)     # axis u16
+CMD_BACKLASH = const(24)      # axis u16, pulses u16, rate_hz u16
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -150,6 +159,15 @@ COMMANDS = (
     (CMD_SET_PARK, "set_park", (("x_ra", "s32"), ("x_dec", "s32")), "park position (machine coordinates, within the limits)"),
     (CMD_MOVE_AXIS, "move_axis", (("axis", "u16"), ("hz", "s32"), ("frac", "u16"), ("den_m1", "u16")),
      "lock the axis on its position and move it at this rate (pulses/s); ends with another command"),
+    (CMD_PEC_TERM, "pec_term", (("axis", "u16"), ("slot", "u16"), ("period_num", "u32"), ("period_den", "u16"),
+                                ("a", "s16"), ("b", "s16"), ("flags", "u16")),
+     "PEC term in slot 0..11: period period_num/period_den pulses of the motor coordinate, "
+     "a*cos + b*sin in 2**-shift pulses; flags 1 = phase from the index sensor; period_num 0 empties the slot"),
+    (CMD_PEC_CONFIG, "pec_config", (("axis", "u16"), ("shift", "u16"), ("play", "u16")),
+     "PEC amplitude unit 2**-shift pulses (0..12) and play (1, applied while tracking) or not (0)"),
+    (CMD_PEC_CLEAR, "pec_clear", (("axis", "u16"),), "remove every PEC term and stop playing"),
+    (CMD_BACKLASH, "backlash", (("axis", "u16"), ("pulses", "u16"), ("rate_hz", "u16")),
+     "backlash taken up on every reversal at rate_hz pulses/s, not counted as motion; 0 pulses = off"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)
@@ -173,12 +191,13 @@ AFTER_AXES = (
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),
     ("reason", AX_REASON, "u16", "", "codes.REASON_* of a latched fault/limit/stop"),
-    ("flags", AX_FLAGS, "u16", "bits", "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, 32 guiding"),
+    ("flags", AX_FLAGS, "u16", "bits", "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, "
+     "32 guiding, 64 PEC playing, 128 PEC applied now, 256 backlash set, 512 taking up backlash"),
     ("torque", AX_TORQUE_MNM, "s16", "mN*m", "motor torque reported by the drive"),
     ("x", AX_X, "s32", "pulses", "machine coordinate X"),
     ("xt", AX_XT, "s32", "pulses", "object counter X_t"),
     ("xd", AX_XD, "s32", "pulses", "X_d = X_t - X"),
-    ("rate_hz", AX_RATE_HZ, "s32", "pulses/s", "commanded rate, whole part"),
+    ("rate_hz", AX_RATE_HZ, "s32", "pulses/s", "rate at the Step pin (motion + PEC + backlash take-up), whole part"),
     ("rate_frac", AX_RATE_FRAC, "u16", "", "commanded rate, fraction numerator"),
     ("rate_den_m1", AX_RATE_DEN_M1, "u16", "", "fraction denominator - 1"),
     ("obj_hz", AX_OBJ_HZ, "s32", "pulses/s", "object rate, whole part"),
@@ -190,6 +209,8 @@ AXIS_INPUTS = (
     ("guide_dir", AX_GUIDE_DIR, "s16", "", "+1/-1 while a guide pulse runs"),
     ("ppr_num", AX_PPR_NUM, "u64", "pulses", "pulses per axis revolution (K_x), numerator"),
     ("ppr_den", AX_PPR_DEN, "u32", "", "pulses per axis revolution, denominator"),
+    ("m_minus_x", AX_M_MINUS_X, "s16", "pulses", "motor coordinate M - X: backlash take-up and PEC correction in the pulse "
+     "train (neither is pointing); M is the PEC phase reference"),
 )
 HOLDINGS = (
     ("cmd", HR_CMD, "u16", "", "command code (COMMANDS); executes when written"),

@@ -4,7 +4,7 @@ Models what seed 000 §3 describes of the MTM-500 RA axis: the servo turns
 one motor revolution per C*k/j Step pulses (eq 13), follows the command with
 a first-order lag (the following error), drives the worm through the
 planetary gearbox; the worm pair has backlash and the drive train a periodic
-error (default 1" at a 55 s period while tracking, seed 000 §6).  The motor
+error (default 1" at a 55 s period, seed 000 §6, plus a worm-period component).  The motor
 torque comes from inertia, unbalance and friction (§3.2); above the peak
 torque for longer than the overload time the drive raises an alarm and stops.
 
@@ -30,8 +30,12 @@ class PeriodicTerm:
 
 
 def default_pe() -> list[PeriodicTerm]:
-    # 1" with a 55 s period at the sidereal rate (seed 000 §6)
-    return [PeriodicTerm(1.0, SIDEREAL_DAY_S / 55.0, 0.0)]
+    """Seed 000 §6's 1" at a 55 s period (a part the paper does not name: 55 s is neither the
+    worm's 254.9 s nor the motor's 25.5 s, docs/pec.md), plus the worm's own error, locked to
+    the worm (338 cycles per axis turn): 1.2" fundamental and 0.3" second harmonic."""
+    return [PeriodicTerm(1.0, SIDEREAL_DAY_S / 55.0, 0.0),
+            PeriodicTerm(1.2, 338.0, 0.7),
+            PeriodicTerm(0.3, 676.0, 2.1)]
 
 
 @dataclass

@@ -22,15 +22,26 @@ coupling, missed pulses or a dead encoder: X can no longer be trusted, and the
 software limits rest on X), the axis latches REASON_ENCODER and stops; only a
 new calibration clears it.
 
+Corrections that are not pointing motion (docs/pec.md, docs/backlash.md): the
+pulse train also carries the periodic-error correction (pec.py, while
+tracking) and the backlash take-up (lash.py, on every reversal).  Both are
+exact NCO counts, and X excludes them:
+    M = count + x_offset                 motor coordinate: the parts' phases
+    X = M + x_bias - L - P               L take-up state, P correction in the train
+so the position loop, the limits and the host see only the pointing.
+
 Hardware arrives through one duck-typed ``hal`` object: set_rate(hz, frac,
 den), count(), limit_pos(), limit_neg(), abs_code(), drive_alarm(),
-torque_mnm().  The tick allocates nothing (tests/mpy checks it).
+torque_mnm(), and optionally index() (a PEC index sensor's latched edge).
+The tick allocates nothing (tests/mpy checks it).
 """
 
 from axis import codes as C
 from axis.calibration import Calibrator
 from axis.config import AxisConfig
+from axis.lash import Lash
 from axis.nco import Nco
+from axis.pec import Pec
 from guide.pulse import GuideEngine
 
 try:
@@ -52,8 +63,16 @@ class Axis:
         self.mode = C.MODE_UNCALIBRATED
         self.reason = C.REASON_NONE
         self.calibrated = False
-        self.x_offset = 0                # X = hal.count() + x_offset
+        self.x_offset = 0                # motor coordinate M = hal.count() + x_offset
+        self.x_bias = 0                  # X = M + x_bias - L - P
         self.x = 0
+        self.count_prev = hal.count()
+        self.pec = Pec(self.cfg.tick_ms)
+        self.lash = Lash(self.cfg.tick_ms)
+        self.has_index = hasattr(hal, "index")
+        self.out_hz = 0                  # the rate at the Step pin: motion + PEC + take-up
+        self.out_frac = 0
+        self.out_den = 1
         self.xd = 0
         self.u_hz = 0                    # relative command, pulses/s
         self.v_hz = 0                    # commanded rate = v_hz + v_frac/v_den
@@ -210,6 +229,40 @@ class Axis:
             return C.OK
         return C.ERR_FAULT if self.mode == C.MODE_FAULT else C.OK
 
+    def pec_term(self, slot, pn, pd, a, b, flags):
+        """Load one PEC term (period pn/pd pulses of the motor coordinate, amplitudes
+        a cos + b sin in 2**-shift pulses); pn = 0 empties the slot."""
+        if not self.pec.set_term(slot, pn, pd, a, b, flags, self.hal.count() + self.x_offset):
+            return C.ERR_RANGE
+        return C.OK
+
+    def pec_config(self, shift, play):
+        """Units of the amplitudes (2**-shift pulses) and play on/off."""
+        if play not in (0, 1) or not self.pec.set_shift(shift):
+            return C.ERR_RANGE
+        if play and not self.pec.terms():
+            return C.ERR_RANGE
+        self.pec.playing = play == 1
+        return C.OK
+
+    def pec_clear(self):
+        """Remove every term and stop playing; a correction still in the pulse
+        train stays accounted (X does not move)."""
+        self.pec.clear()
+        return C.OK
+
+    def set_backlash(self, pulses, rate_hz):
+        """Backlash B and its take-up rate; X does not move (nothing moves physically)."""
+        d = self.lash.configure(pulses, rate_hz)
+        if d is None:
+            return C.ERR_RANGE
+        self.x_bias += d
+        return C.OK
+
+    def motor_minus_x(self):
+        """M - X: what the host adds to X for the motor coordinate (the PEC phase reference)."""
+        return self.lash.nco.count + self.pec.nco.count - self.x_bias
+
     def calibrate(self):
         if self.mode == C.MODE_FAULT:
             return C.ERR_FAULT
@@ -237,8 +290,17 @@ class Axis:
                 self.obj.count += self.guide.advance(dt_us)
             else:
                 self.guide.stop()
+        self.pec.nco.advance(dt_us)
+        self.lash.nco.advance(dt_us)
         count = hal.count()
-        x = count + self.x_offset
+        dx = count - self.count_prev
+        self.count_prev = count
+        pec = self.pec
+        if pec.n:
+            pec.advance(dx)
+        if self.has_index and hal.index():
+            pec.on_index()
+        x = count + self.x_offset + self.x_bias - self.lash.nco.count - pec.nco.count
         self.x = x
         self.torque_mnm = hal.torque_mnm()
         mode = self.mode
@@ -280,7 +342,27 @@ class Axis:
             self._set_int(self._toward(0))
         if self.calibrated:
             self._cap_at_limits(x)
-        hal.set_rate(self.v_hz, self.v_frac, self.v_den)
+        self._output()
+
+    def _output(self):
+        """Step-pin rate = pointing motion + PEC (tracking only) + backlash take-up."""
+        pec = self.pec
+        mode = self.mode
+        den = self.v_den
+        pec.update(pec.playing and mode == C.MODE_TRACKING, self.v_hz * self.cfg.tick_ms // 1000, den)
+        h = self.v_hz + pec.nco.hz
+        f = self.v_frac + pec.nco.frac
+        if f >= den:
+            f -= den
+            h += 1
+        if mode == C.MODE_CALIBRATING:
+            self.lash.nco.set_rate(0, 0, 1)       # calibration averages both flanks itself
+        else:
+            h += self.lash.update(1 if h > 0 or (h == 0 and f > 0) else (-1 if h < 0 else 0))
+        self.out_hz = h
+        self.out_frac = f
+        self.out_den = den
+        self.hal.set_rate(h, f, den)
 
     def _encoder_agrees(self, x):
         """Is X within the span of the code the absolute encoder reads, give or take two codes
@@ -296,6 +378,9 @@ class Axis:
         self.track_on = False
         self.v_hz, self.v_frac, self.v_den = 0, 0, 1
         self.u_hz = 0
+        self.pec.nco.set_rate(0, 0, 1)
+        self.lash.nco.set_rate(0, 0, 1)
+        self.out_hz, self.out_frac, self.out_den = 0, 0, 1
         self.hal.set_rate(0, 0, 1)
 
     def _toward(self, goal_hz):
@@ -436,13 +521,21 @@ class Axis:
             if self.v_hz == 0:
                 if self.calib.solve():
                     self.x_offset = self.calib.offset_pulses
+                    # the gear rests on the flank of the return pass; the calibration
+                    # found the centre of the dead zone (both flanks averaged)
+                    lash = self.lash
+                    lash.dir = -self.calib.direction
+                    lash.nco.reset(lash.pulses if lash.dir > 0 else 0)
+                    self.x_bias = lash.pulses // 2
+                    self.pec.nco.reset(0)     # M was measured anew: no correction in it yet
+                    self.pec.reseed(count + self.x_offset)
                     self.calibrated = True
                     self.enc_watch = True
                     self.enc_ticks = 0
                     self.enc_bad = 0
                     cfg = self.cfg
                     self.calib_sigma_mas = self.calib.sigma_pulses * 1296000000 * cfg.ppr_den // cfg.ppr_num
-                    x = count + self.x_offset
+                    x = count + self.x_offset + self.x_bias - lash.nco.count - self.pec.nco.count
                     self.x = x
                     self.obj.reset(x)
                     self.obj.set_rate(0, 0, 1)

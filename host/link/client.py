@@ -72,6 +72,7 @@ class AxisStatus:
     guide_ms: int
     guide_dir: int
     ppr: Fraction
+    m_minus_x: int = 0
 
     @property
     def mode_name(self) -> str:
@@ -82,11 +83,16 @@ class AxisStatus:
         return C.REASON_NAMES[self.reason] if self.reason < len(C.REASON_NAMES) else f"reason {self.reason}"
 
     calibrated = property(lambda s: bool(s.flags & R.AXF_CALIBRATED))
+    motor = property(lambda s: s.x + s.m_minus_x, doc="motor coordinate M, pulses: the PEC phase reference")
     tracking = property(lambda s: bool(s.flags & R.AXF_TRACKING))
     limit_pos = property(lambda s: bool(s.flags & R.AXF_LIMIT_POS))
     limit_neg = property(lambda s: bool(s.flags & R.AXF_LIMIT_NEG))
     drive_alarm = property(lambda s: bool(s.flags & R.AXF_DRIVE_ALARM))
     guiding = property(lambda s: bool(s.flags & R.AXF_GUIDING))
+    pec_playing = property(lambda s: bool(s.flags & R.AXF_PEC_PLAYING))
+    pec_applied = property(lambda s: bool(s.flags & R.AXF_PEC_APPLIED))
+    backlash_set = property(lambda s: bool(s.flags & R.AXF_BACKLASH))
+    taking_up = property(lambda s: bool(s.flags & R.AXF_TAKING_UP))
 
     def angle_mas(self, x: Optional[int] = None) -> Fraction:
         """Axis angle of machine coordinate x (default: X now), exact: zero + x * 360 deg / ppr."""
@@ -104,6 +110,7 @@ class AxisStatus:
             guide_ms=w[b + R.AX_GUIDE_MS], guide_dir=_s16(w[b + R.AX_GUIDE_DIR]),
             ppr=Fraction((_u32(w, b + R.AX_PPR_NUM) << 32) | _u32(w, b + R.AX_PPR_NUM + 2),
                          max(1, _u32(w, b + R.AX_PPR_DEN))),
+            m_minus_x=_s16(w[b + R.AX_M_MINUS_X]),
         )
 
 
@@ -377,6 +384,39 @@ class BoardClient:
         _check_range("direction", direction, 0, 3, "(0 N, 1 S, 2 E, 3 W)")
         _check_range("duration_ms", duration_ms, 1, 65535, "ms")
         self.command(R.CMD_PULSE_GUIDE, direction, duration_ms)
+
+    def pec_term(self, axis: int, slot: int, period_pulses: Fraction, a: int, b: int,
+                 index: bool = False) -> None:
+        """One PEC term: period in pulses of the motor coordinate (exact fraction, below 2**29
+        pulses, denominator up to 65535), amplitudes a (cos), b (sin) in 2**-shift pulses."""
+        _check_range("axis", axis, 0, 1, "")
+        _check_range("slot", slot, 0, 11, "")
+        _check_range("a", a, -32767, 32767, "units of 2**-shift pulses")
+        _check_range("b", b, -32767, 32767, "units of 2**-shift pulses")
+        p = Fraction(period_pulses)
+        if p < 2:
+            raise ValueError(f"PEC period {float(p):.3f} pulses must be at least 2 pulses")
+        p = p.limit_denominator(min(65535, max(1, ((1 << 29) - 1) // (p.numerator // p.denominator + 1))))
+        if p.numerator >= (1 << 29):
+            raise ValueError(f"PEC period {float(p):.0f} pulses exceeds 2**29 pulses")
+        self.command(R.CMD_PEC_TERM, axis, slot, p.numerator, p.denominator, a, b, int(bool(index)))
+
+    def pec_clear_slot(self, axis: int, slot: int) -> None:
+        self.command(R.CMD_PEC_TERM, _check_range("axis", axis, 0, 1, ""), _check_range("slot", slot, 0, 11, ""),
+                     0, 1, 0, 0, 0)
+
+    def pec_config(self, axis: int, shift: int, play: bool) -> None:
+        self.command(R.CMD_PEC_CONFIG, _check_range("axis", axis, 0, 1, ""),
+                     _check_range("shift", shift, 0, 12, ""), int(bool(play)))
+
+    def pec_clear(self, axis: int) -> None:
+        self.command(R.CMD_PEC_CLEAR, _check_range("axis", axis, 0, 1, ""))
+
+    def set_backlash(self, axis: int, pulses: int, rate_hz: int) -> None:
+        """Backlash B (pulses, 0 = off) taken up at rate_hz pulses/s on every reversal."""
+        self.command(R.CMD_BACKLASH, _check_range("axis", axis, 0, 1, ""),
+                     _check_range("backlash", pulses, 0, 65535, "pulses"),
+                     _check_range("take-up rate", rate_hz, 1 if pulses else 0, 65535, "pulses/s"))
 
     def park(self) -> None:
         self.command(R.CMD_PARK)

@@ -1,4 +1,5 @@
-"""Steady tracking allocates nothing: 1000 control ticks, 0 bytes (MicroPython lane).
+"""Steady tracking allocates nothing: 1000 control ticks, 0 bytes (MicroPython lane),
+with the periodic-error correction playing and backlash take-up configured.
 
 Under CPython the same ticks run and the lock is checked; the heap check
 needs MicroPython's gc.mem_alloc / micropython.heap_lock.
@@ -19,6 +20,13 @@ def test_tracking_ticks_allocate_nothing():
     hals = (ra_hal, dec_hal)
     step(m, clock, hals, 50)
     assert m.ra.mode == C.MODE_TRACKING
+    # periodic-error correction playing (three terms) and backlash set on both axes
+    for k, pn in enumerate((5152000, 2576000, 51520000)):
+        assert m.ra.pec_term(k, pn, 2021, 900, -700, 0) == C.OK
+    assert m.ra.pec_config(8, 1) == C.OK
+    assert m.ra.set_backlash(27, 2000) == C.OK and m.dec.set_backlash(27, 2000) == C.OK
+    step(m, clock, hals, 50)
+    assert m.ra.pec.applied
     # the Dec axis's encoder watch armed, its encoder agreeing: the watch runs 10 times below
     dec = m.dec
     dec.enc_watch = True

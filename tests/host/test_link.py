@@ -128,3 +128,30 @@ def test_configuration_round_trip_over_the_link(virtual_board):
         assert c.read_config()[0]["accel_mdeg_s2"] == 600
     with srv.lock:
         assert b.store.seq == 1
+
+
+def test_pec_and_backlash_commands_over_the_link(virtual_board):
+    b, srv = virtual_board
+    with BoardClient(srv.pty_path) as c:
+        with pytest.raises(CommandRefused) as e:
+            c.pec_config(0, 8, True)                 # nothing loaded: refused, named
+        assert e.value.err == C.ERR_RANGE
+        c.pec_term(0, 0, Fraction(112000 * 46, 2021), 5 * 256, 0)       # 5 pulses at the motor period
+        c.pec_config(0, 8, True)
+        c.set_backlash(1, 27, 2000)
+        c.set_tracking(True)
+        assert wait(lambda: c.read_status().ra.pec_applied, 3)
+        s = c.read_status()
+        assert s.ra.pec_playing and s.dec.backlash_set and not s.ra.backlash_set
+        with srv.lock:
+            m_ra = b.ra.hal.count() + b.ra.x_offset
+        assert abs(s.ra.motor - m_ra) <= 3           # M = X + (M - X) as the board keeps it
+        with pytest.raises(ValueError, match="slot"):
+            c.pec_term(0, 12, 5000, 1, 1)
+        with pytest.raises(ValueError, match="at least 2 pulses"):
+            c.pec_term(0, 0, Fraction(1, 2), 1, 1)
+        with pytest.raises(ValueError, match="take-up rate"):
+            c.set_backlash(1, 10, 0)
+        c.pec_clear(0)
+        assert wait(lambda: not c.read_status().ra.pec_playing, 3)
+        c.set_tracking(False)
