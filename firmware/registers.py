@@ -388,6 +388,9 @@ class RegisterBank:
         elif cmd == R.CMD_BACKLASH:
             ax = self._axis(h[a])
             err = C.ERR_RANGE if ax is None else ax.set_backlash(h[a + 1], h[a + 2])
+        elif cmd == R.CMD_AXIS_LIMITS:
+            ax = self._axis(h[a])
+            err = C.ERR_RANGE if ax is None else ax.set_limits(self._s32(a + 1), self._s32(a + 3))
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

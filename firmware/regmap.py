@@ -122,6 +122,7 @@ CMD_PEC_TERM = const(21)      # axis u16, slot u16, period_num u32, period_den u
 CMD_PEC_CONFIG = const(22)    # axis u16, shift u16, play u16
 CMD_PEC_CLEAR = const(23)     # axis u16
 CMD_BACKLASH = const(24)      # axis u16, pulses u16, rate_hz u16
+CMD_AXIS_LIMITS = const(25)   # axis u16, x_lo s32, x_hi s32: run-time software limits (0, 0: the profile's)
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -168,6 +169,9 @@ COMMANDS = (
     (CMD_PEC_CLEAR, "pec_clear", (("axis", "u16"),), "remove every PEC term and stop playing"),
     (CMD_BACKLASH, "backlash", (("axis", "u16"), ("pulses", "u16"), ("rate_hz", "u16")),
      "backlash taken up on every reversal at rate_hz pulses/s, not counted as motion; 0 pulses = off"),
+    (CMD_AXIS_LIMITS, "axis_limits", (("axis", "u16"), ("x_lo", "s32"), ("x_hi", "s32")),
+     "narrow the axis's software limits to x_lo..x_hi pulses inside the profile's (meridian and axis "
+     "limits; refused unless the axis stands inside); 0, 0 restores the profile's"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)

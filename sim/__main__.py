@@ -177,6 +177,7 @@ def start_bridge(pty_path: str, args):
     mount = MountModel(port=pty_path, site=Site(longitude_deg=args.longitude),
                        state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
                        pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
+                       pec_path=os.path.expanduser("~/.config/skyaxis/pec-sim.json"),
                        track_correction="full", mount_type="altaz" if args.altaz else "german")
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:

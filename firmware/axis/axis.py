@@ -259,6 +259,22 @@ class Axis:
         self.x_bias += d
         return C.OK
 
+    def set_limits(self, lo, hi):
+        """Narrow the software limits at run time (a meridian limit, an obstruction) to lo..hi
+        pulses, inside the profile's; the axis must stand inside the new window (no command
+        makes it move by itself).  lo = hi = 0 restores the profile's limits."""
+        cfg = self.cfg
+        if lo == 0 and hi == 0:
+            lo, hi = cfg.x_min_profile, cfg.x_max_profile
+        if lo < cfg.x_min_profile or hi > cfg.x_max_profile or lo >= hi:
+            return C.ERR_RANGE
+        if self.calibrated and (self.x < lo or self.x > hi or
+                                (self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) and
+                                 (self.obj.count < lo or self.obj.count > hi))):
+            return C.ERR_LIMIT
+        cfg.x_min, cfg.x_max = lo, hi
+        return C.OK
+
     def motor_minus_x(self):
         """M - X: what the host adds to X for the motor coordinate (the PEC phase reference)."""
         return self.lash.nco.count + self.pec.nco.count - self.x_bias

@@ -79,6 +79,8 @@ class AxisConfig:
         # software limits in machine coordinates (pulses past the reference point)
         self.x_min = self.mdeg_to_pulses(p["limit_min_mdeg"])
         self.x_max = self.mdeg_to_pulses(p["limit_max_mdeg"])
+        self.x_min_profile = self.x_min  # the run-time window (meridian, axis limits) stays inside these
+        self.x_max_profile = self.x_max
         self.x_rev = self.ppr_num // self.ppr_den
         room = self.brake_max_pulses + self.fine_pulses
         if self.x_min < room or self.x_rev - self.x_max < room:

@@ -33,11 +33,18 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
     if args.tcp:
         host, _, port = args.tcp.rpartition(":")
         tcp = (host or "127.0.0.1", int(port))
+    from host.ascom_bridge.limits import Horizon, Limits
+    limits = Limits(min_alt_deg=args.min_alt, horizon=Horizon.load(args.horizon) if args.horizon else None,
+                    max_alt_deg=args.max_alt, meridian_past_deg=args.meridian_past,
+                    meridian_before_deg=args.meridian_before)
+    limits.validate()
     mount = MountModel(port=args.port, tcp=tcp, unit_id=args.unit, site=site, state_path=args.state,
                        auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt,
                        pointing_path=args.pointing_model,
                        track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
-                                         else args.track_correction), mount_type=args.mount_type)
+                                         else args.track_correction), mount_type=args.mount_type,
+                       pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
+                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits)
     host = "0.0.0.0" if args.lan else args.host
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
                           discovery_port=None if args.no_discovery else args.discovery_port)
@@ -66,7 +73,6 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--temperature", type=float, default=5.0, help="air temperature, deg C")
     g.add_argument("--humidity", type=float, default=0.6, help="relative humidity, 0..1")
     g.add_argument("--dut1", type=float, default=0.0, help="UT1 - UTC, s (IERS Bulletin A; |DUT1| < 0.9)")
-    g.add_argument("--min-alt", type=float, default=0.0, help="lowest altitude a slew may target, degrees")
     g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
                    help="file keeping the park position and site between runs")
     g.add_argument("--mount-type", choices=("german", "altaz"), default="german",
@@ -77,6 +83,33 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                         "the target, updated every 10 s; off: the board's sidereal rate (docs/pointing.md)")
     g.add_argument("--pointing-model", default=os.path.expanduser("~/.config/skyaxis/pointing.json"),
                    help="file keeping the pointing model and its Sync points (docs/pointing.md)")
+    g = ap.add_argument_group("limits (docs/limits.md)")
+    g.add_argument("--min-alt", type=float, default=0.0,
+                   help="lowest altitude a goto may target and tracking may reach, degrees (default 0)")
+    g.add_argument("--horizon", metavar="FILE",
+                   help="horizon profile: one 'azimuth altitude' pair of degrees per line (azimuth from north "
+                        "through east), linear between points; gotos below it are refused, tracking stops at it")
+    g.add_argument("--max-alt", type=float, default=90.0,
+                   help="overhead limit: highest altitude allowed, degrees (default 90: none)")
+    g.add_argument("--meridian-past", type=float, metavar="DEG",
+                   help="German mount: how far past the meridian (degrees of hour angle, 15 per hour) it may track "
+                        "on the flipped side before the board stops it (default: no limit); a new goto flips")
+    g.add_argument("--meridian-before", type=float, metavar="DEG",
+                   help="German mount: how far before the meridian it may point on the normal side, degrees "
+                        "(default: no limit)")
+    g = ap.add_argument_group("periodic error and backlash (docs/pec.md, docs/backlash.md)")
+    g.add_argument("--pec-model", default=os.path.expanduser("~/.config/skyaxis/pec.json"),
+                   help="file keeping the learned RA periodic-error correction (reloaded after a board restart)")
+    g.add_argument("--pec-parts", default="",
+                   help="extra rotating parts as name:turns_per_axis_turn, comma separated (a gearbox stage, "
+                        "a belt pulley); the worm and the motor come from the board's profile")
+    g.add_argument("--backlash-ra", type=float, default=0.0,
+                   help="RA backlash taken up by the board on every reversal, arcsec of axis (default 0: off)")
+    g.add_argument("--backlash-dec", type=float, default=0.0,
+                   help="Dec backlash taken up on every reversal, arcsec of axis (default 0: off; measure it "
+                        "with python -m host.tools backlash; do not also enable PHD2's backlash compensation)")
+    g.add_argument("--backlash-rate", type=float, default=150.0,
+                   help="backlash take-up speed, arcsec of axis per second (default 150)")
     add_lx200_arguments(ap)
 
 

@@ -286,7 +286,8 @@ class Lx200Session:
         self.target_az = v
         return "1"
 
-    @cmd("MS", "0 slewing; 1<msg># below the horizon limit; 2<msg># refused (limits, parked, no target)",
+    @cmd("MS", "0 slewing; 1<msg># below the horizon limit; 2<msg># refused (overhead, meridian or axis "
+               "limits, parked, no target)",
              "slew to the target RA/Dec (starts tracking if it was off)", fail="2{msg}#")
     def _ms(self):
         if self.target_ra is None or self.target_dec is None:
@@ -479,6 +480,49 @@ class Lx200Session:
     def _gw(self):
         kind = "A" if getattr(self.m, "altaz", False) else "P"
         return kind + ("T1#" if self.m.fresh().ra.tracking else "N1#")
+
+    # ---- periodic-error correction (OnStep's :$QZ commands, docs/pec.md) ----
+
+    @cmd("$QZ+", "nothing", "PEC play: learn from the record first if one is running, then play the RA model")
+    def _pec_play(self):
+        pec = self.m.pec
+        with self.m.lock:
+            if pec.recorder.active:
+                pec.learn()
+            else:
+                pec.set_play(True)
+        return ""
+
+    @cmd("$QZ-", "nothing", "PEC stop playing (the model is kept)")
+    def _pec_stop(self):
+        with self.m.lock:
+            self.m.pec.set_play(False)
+        return ""
+
+    @cmd("$QZ/", "nothing", "PEC record: start recording the guide corrections (guide for 5 worm periods)")
+    def _pec_record(self):
+        with self.m.lock:
+            self.m.pec.record(True)
+        return ""
+
+    @cmd("$QZZ", "nothing", "PEC clear: forget the model and stop playing")
+    def _pec_clear(self):
+        with self.m.lock:
+            self.m.pec.clear()
+        return ""
+
+    @cmd("$QZ!", "nothing", "PEC save: write the model to the bridge's --pec-model file")
+    def _pec_save(self):
+        with self.m.lock:
+            self.m.pec.save("")
+        return ""
+
+    @cmd("$QZ?", "I# idle, R# recording, P# playing", "PEC status (OnStep's letters)", fail="I#")
+    def _pec_status(self):
+        pec = self.m.pec
+        if pec.recorder.active:
+            return "R#"
+        return "P#" if self.m.refresh().ra.pec_playing else "I#"
 
     # ---- park ----
 

@@ -123,7 +123,9 @@ class MountModel:
                  auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
                  time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None,
                  track_correction: str = "off", track_update_s: Optional[float] = None,
-                 mount_type: str = "german"):
+                 mount_type: str = "german", pec_path: Optional[str] = None,
+                 backlash_arcsec: tuple[float, float] = (0.0, 0.0), backlash_rate_arcsec_s: float = 150.0,
+                 pec_parts: str = "", limits=None):
         self.port, self.tcp, self.unit_id = port, tcp, unit_id
         # the UTC clock: the wall clock, or a simulation's (faster than real time); its
         # .speed converts wall-clock delays (wire times) into its own seconds
@@ -139,6 +141,8 @@ class MountModel:
             raise ValueError(f"mount type {mount_type!r}: 'german' (equatorial) or 'altaz'")
         self.altaz = mount_type == "altaz"
         self.pstate = PointingState(site.latitude_deg, pointing_path, "altaz" if self.altaz else "equatorial")
+        from host.ascom_bridge.pec_state import PecState
+        self.pec = PecState(self, pec_path, backlash_arcsec, backlash_rate_arcsec_s, pec_parts)
         from host.ascom_bridge import tracking
         if track_correction not in tracking.MODES:
             raise ValueError(f"track_correction {track_correction!r}: one of {', '.join(tracking.MODES)}")
@@ -154,6 +158,11 @@ class MountModel:
         self.rates_hz: Optional[tuple[Fraction, Fraction]] = None   # the path rates last sent
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
+        from host.ascom_bridge.limits import Limits
+        self.limits = limits if limits is not None else Limits(min_alt_deg=min_altitude_deg)
+        self.limits.validate()
+        self.limit_latched: Optional[str] = None   # why tracking was stopped at a limit
+        self._window_zero: Optional[int] = None    # RA zero the board's meridian window was computed for
         self.poll_s = 1.0 / poll_hz
         self.time_check_s = time_check_s   # re-check the board's clock this often (0: never; a faster-
                                            # than-real-time simulation must not be "corrected")
@@ -220,6 +229,8 @@ class MountModel:
                 self._wait_calibrated(300)
             if self.state.park_ha_axis_mas is not None and self.status.ra.calibrated:
                 self._send_park()
+            self.pec.apply()
+            self._arm_meridian_window(self.status)
         self._stop.clear()
         self._poller = threading.Thread(target=self._poll_loop, name="status-poller", daemon=True)
         self._poller.start()
@@ -241,6 +252,10 @@ class MountModel:
                 s = self.refresh()
                 if self.recovering is not None:
                     self._recover_step()
+                else:
+                    with self.lock:
+                        self._arm_meridian_window(s)
+                        self._watch_limits(s)
                 if (self.track_correction != "off" or self.ephemeris is not None) and \
                         time.monotonic() - last_rates > self.track_update_s / self.clock.speed:
                     last_rates = time.monotonic()
@@ -286,9 +301,16 @@ class MountModel:
                             "before precise work.", "calibration" if self.auto_calibrate else "no auto-calibration")
             # the instant the board read its counters: the answer's wire time before its arrival
             self.status_utc = self.clock.at_wall(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT))
+            self.pec.on_status(self.status_utc.timestamp(), s)
             if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
                     and s.dec.mode == C.MODE_TRACKING:
                 self._land(s)
+            elif self.goto_pending is not None and (s.ra.mode in (C.MODE_LIMIT, C.MODE_FAULT, C.MODE_IDLE)
+                                                    or s.dec.mode in (C.MODE_LIMIT, C.MODE_FAULT)):
+                # the slew ended short: its moving target ran into a limit (or a fault, an abort)
+                log.warning("goto ended before landing: RA %s (%s), Dec %s (%s)", s.ra.mode_name,
+                            s.ra.reason_name, s.dec.mode_name, s.dec.reason_name)
+                self.goto_pending = None
             return s
 
     @staticmethod
@@ -320,6 +342,8 @@ class MountModel:
             if self.recovering == "park":
                 if self.state.park_ha_axis_mas is not None and s.ra.calibrated:
                     self._send_park()
+                if s.ra.calibrated and s.dec.calibrated:
+                    self.pec.apply()
                 self.recovering = None
                 log.info("recovered from the board restart")
 
@@ -491,7 +515,8 @@ class MountModel:
             b = self._need()
             s = self.fresh()
             self._check_not_parked(s)
-            if not s.ra.tracking:
+            at_limit = s.ra.mode == C.MODE_LIMIT or s.dec.mode == C.MODE_LIMIT
+            if not s.ra.tracking and not at_limit:      # at a limit tracking cannot run: a goto is the way out
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
             when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
@@ -522,10 +547,68 @@ class MountModel:
             ha, dec = self.astro.altaz_to_observed_hd(math.radians(az_deg), math.radians(alt_deg))
             self._slew_observed(b, s, ha, dec, alt_deg, track=False)
 
+    # ---- limits (docs/limits.md) ----
+
+    def _arm_meridian_window(self, s: Status) -> None:
+        """Send the meridian limits to the board as RA run-time limits; again after a Sync or
+        restart (the machine coordinate of the meridian moves with the zero)."""
+        w = None if self.altaz else self.limits.ra_axis_window_rad()
+        if w is None or s is None or not s.ra.calibrated or self._window_zero == s.ra.zero_mas:
+            return
+        lo_rad, hi_rad = w
+        cfg = self.cfg[0]
+        lo = cfg.x_min_profile if lo_rad is None else max(cfg.x_min_profile, self._x_of(s.ra, lo_rad * MAS_PER_RAD))
+        hi = cfg.x_max_profile if hi_rad is None else min(cfg.x_max_profile, self._x_of(s.ra, hi_rad * MAS_PER_RAD))
+        try:
+            self._cmd(self._need().set_axis_limits, 0, lo, hi)
+        except E.MountError as e:
+            if self._window_zero != -1:
+                log.warning("meridian limits not armed (%s): the RA axis stands outside them; slew inside", e)
+            self._window_zero = -1
+            return
+        cfg.x_min, cfg.x_max = lo, hi
+        self._window_zero = s.ra.zero_mas
+        log.info("meridian limits armed: RA axis %d..%d pulses", lo, hi)
+
+    def _watch_limits(self, s: Status) -> None:
+        """While tracking, stop before the pointing crosses the horizon or the overhead limit:
+        checked now and lead_s ahead (the pointing's own motion), latched and reported."""
+        if s.ra.mode != C.MODE_TRACKING and s.dec.mode != C.MODE_TRACKING:
+            return
+        why = self._limit_ahead(self.pointing(s))
+        if why is not None:
+            self._cmd(self._need().abort)
+            self.goto_pending = None
+            self.moving = [0.0, 0.0]
+            self.limit_latched = f"tracking stopped: {why}"
+            log.error("limit: %s", self.limit_latched)
+
+    def _limit_ahead(self, pt) -> Optional[str]:
+        """The limit the pointing violates now, or would within lead_s of tracking."""
+        why = self.limits.violation(math.degrees(pt.az), math.degrees(pt.alt))
+        if why is None:
+            later = pt.when + dt.timedelta(seconds=self.limits.lead_s)
+            az, zd, _, _ = self.astro.apparent_to_observed(pt.ra_app, pt.dec_app, later)
+            why = self.limits.violation(math.degrees(az), 90 - math.degrees(zd))
+            if why is not None:
+                why = f"within {self.limits.lead_s:g} s of tracking " + why
+        return why
+
+    def limit_report(self) -> dict:
+        s = self.fresh()
+        pt = self.pointing(s)
+        board = {n: st.reason_name for n, st in (("ra", s.ra), ("dec", s.dec))
+                 if st.reason in (C.REASON_SOFT_MAX, C.REASON_SOFT_MIN, C.REASON_SWITCH_POS, C.REASON_SWITCH_NEG)}
+        meridian = None
+        if s.ra.reason == C.REASON_SOFT_MAX and self._window_zero not in (None, -1):
+            meridian = "the RA axis stopped at the meridian limit: slew to the target again (it flips)"
+        return dict(self.limits.report(), latched=self.limit_latched, board_limits=board, meridian=meridian,
+                    meridian_armed=self._window_zero not in (None, -1),
+                    pointing_violates=self.limits.violation(math.degrees(pt.az), math.degrees(pt.alt)))
+
     def _check_observed(self, s, ha, dec, alt_deg, side=None) -> int:
-        if alt_deg < self.min_altitude_deg:
-            raise E.BelowHorizon(f"target altitude {alt_deg:.2f} deg is below the minimum "
-                                 f"{self.min_altitude_deg:.1f} deg")
+        az, _ = self.astro.observed_hd_to_altaz(ha, dec)
+        self.limits.check_altaz(math.degrees(az), alt_deg)
         if side is not None:
             if not self._within(s, *self.demand_axes(ha, dec, side)):
                 raise E.InvalidValue("the requested pier side is outside the mount's limits for this target")
@@ -545,6 +628,7 @@ class MountModel:
         self.moving = [0.0, 0.0]
         self.goto_pending = None
         self._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
+        self.limit_latched = None              # a legal target: moving away from the limit
         self.at_home = False
         self.refresh()
         return side
@@ -622,6 +706,10 @@ class MountModel:
             b = self._need()
             s = self.fresh()
             self._check_not_parked(s)
+            if on:
+                why = self._limit_ahead(self.pointing(s))
+                if why is not None:
+                    raise E.InvalidOperation(f"tracking refused: {why}; slew away from the limit first")
             if on and self.altaz:
                 self._send_rates(self._corrected_hz(s))      # never a moment at a wrong (sidereal) rate
             self._cmd(b.set_tracking, on)
@@ -807,6 +895,7 @@ class MountModel:
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
             self._cmd(b.pulse_guide, d, duration_ms)
+            self.pec.on_pulse(self.clock.now().timestamp(), d, duration_ms)
             # IsPulseGuiding is true from the moment this returns: until a status read taken
             # after the command can show the board's own guide flag
             self.guide_confirm_after = time.monotonic()

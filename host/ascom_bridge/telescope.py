@@ -27,7 +27,9 @@ STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
 ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
            "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
-           "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation"]
+           "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
+           "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
+           "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits"]
 
 
 def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -119,6 +121,10 @@ class TelescopeDevice:
                     "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
         if a.startswith("skyaxis:pointing"):
             return self._pointing_action(a, p.opt("Parameters").strip())
+        if a == "skyaxis:limits":
+            return json.dumps(self.m.limit_report())
+        if a.startswith("skyaxis:pec") or a == "skyaxis:backlash":
+            return self._pec_action(a, p.opt("Parameters").strip())
         if a == "skyaxis:fieldrotation":
             pt = self.m.pointing()
             q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
@@ -170,6 +176,59 @@ class TelescopeDevice:
             elif a != "skyaxis:pointing":
                 raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
             return json.dumps(ps.report())
+
+    def _pec_action(self, a, arg):
+        """Periodic-error correction and backlash (docs/pec.md): report, record start|stop, learn,
+        play on|off, clear, save/load PATH, plot PATH; backlash 'ra|dec ARCSEC [RATE_ARCSEC_S]'."""
+        pec = self.m.pec
+        with self.m.lock:
+            if a == "skyaxis:pec":
+                r = pec.report()
+            elif a == "skyaxis:pec.record":
+                if arg.startswith("save "):
+                    r = pec.save_record(arg[5:].strip())
+                elif arg in ("", "start", "stop"):
+                    r = pec.record(arg != "stop")
+                else:
+                    raise E.InvalidValue(f"PEC record {arg!r}: 'start' (default), 'stop' or 'save PATH'")
+            elif a == "skyaxis:pec.learn":
+                r = pec.learn()
+            elif a == "skyaxis:pec.play":
+                if arg not in ("on", "off"):
+                    raise E.InvalidValue(f"PEC play {arg!r}: 'on' or 'off'")
+                r = pec.set_play(arg == "on")
+            elif a == "skyaxis:pec.clear":
+                r = pec.clear()
+            elif a == "skyaxis:pec.save":
+                r = pec.save(arg)
+            elif a == "skyaxis:pec.load":
+                if not arg:
+                    raise E.InvalidValue("PEC load needs the model file's path as Parameters")
+                r = pec.load(arg)
+            elif a == "skyaxis:pec.plot":
+                if not arg:
+                    raise E.InvalidValue("PEC plot needs a PNG path as Parameters")
+                from host.pec.plot import plot_record
+                t, mm, y = pec.recorder.series()
+                if len(t) < 2 or pec.model is None:
+                    raise E.InvalidOperation("nothing to plot: record while guiding and learn first")
+                try:
+                    plot_record(t, mm, y, pec.model, arg)
+                except OSError as e:
+                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
+                r = pec.report()
+            elif a == "skyaxis:backlash":
+                parts = arg.replace(",", " ").split()
+                try:
+                    axis = ("ra", "dec").index(parts[0].lower())
+                    val = float(parts[1])
+                    rate = float(parts[2]) if len(parts) > 2 else None
+                except (IndexError, ValueError):
+                    raise E.InvalidValue(f"backlash {arg!r}: 'ra|dec ARCSEC [TAKE_UP_ARCSEC_S]'") from None
+                r = pec.set_backlash(axis, val, rate)
+            else:
+                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+            return json.dumps(r)
 
     def put_commandblind(self, p):
         raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")

@@ -168,6 +168,17 @@ def _words(kind: str, v: int) -> list[int]:
     raise ValueError(kind)
 
 
+def pec_period_words(period_pulses) -> tuple[int, int]:
+    """A PEC period (pulses) as the firmware's pn/pd: pn < 2**29, pd <= 65535, closest fraction."""
+    p = Fraction(period_pulses)
+    if p < 2:
+        raise ValueError(f"PEC period {float(p):.3f} pulses must be at least 2 pulses")
+    if p >= (1 << 29) - 1:
+        raise ValueError(f"PEC period {float(p):.0f} pulses exceeds 2**29 pulses")
+    p = p.limit_denominator(min(65535, max(1, ((1 << 29) - 1) // (p.numerator // p.denominator + 1))))
+    return p.numerator, p.denominator
+
+
 class BoardClient:
     """One board on one serial line (or RTU-over-TCP), addressed by its unit id."""
 
@@ -393,13 +404,8 @@ class BoardClient:
         _check_range("slot", slot, 0, 11, "")
         _check_range("a", a, -32767, 32767, "units of 2**-shift pulses")
         _check_range("b", b, -32767, 32767, "units of 2**-shift pulses")
-        p = Fraction(period_pulses)
-        if p < 2:
-            raise ValueError(f"PEC period {float(p):.3f} pulses must be at least 2 pulses")
-        p = p.limit_denominator(min(65535, max(1, ((1 << 29) - 1) // (p.numerator // p.denominator + 1))))
-        if p.numerator >= (1 << 29):
-            raise ValueError(f"PEC period {float(p):.0f} pulses exceeds 2**29 pulses")
-        self.command(R.CMD_PEC_TERM, axis, slot, p.numerator, p.denominator, a, b, int(bool(index)))
+        pn, pd = pec_period_words(period_pulses)
+        self.command(R.CMD_PEC_TERM, axis, slot, pn, pd, a, b, int(bool(index)))
 
     def pec_clear_slot(self, axis: int, slot: int) -> None:
         self.command(R.CMD_PEC_TERM, _check_range("axis", axis, 0, 1, ""), _check_range("slot", slot, 0, 11, ""),
@@ -417,6 +423,12 @@ class BoardClient:
         self.command(R.CMD_BACKLASH, _check_range("axis", axis, 0, 1, ""),
                      _check_range("backlash", pulses, 0, 65535, "pulses"),
                      _check_range("take-up rate", rate_hz, 1 if pulses else 0, 65535, "pulses/s"))
+
+    def set_axis_limits(self, axis: int, x_lo: int, x_hi: int) -> None:
+        """Run-time software limits in machine coordinates (0, 0: the profile's)."""
+        self.command(R.CMD_AXIS_LIMITS, _check_range("axis", axis, 0, 1, ""),
+                     _check_range("x_lo", x_lo, -(1 << 31), (1 << 31) - 1, "pulses"),
+                     _check_range("x_hi", x_hi, -(1 << 31), (1 << 31) - 1, "pulses"))
 
     def park(self) -> None:
         self.command(R.CMD_PARK)

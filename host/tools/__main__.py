@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 
-from host.tools import (axis_errors, calibrate_tracking, drift_scan, ephemeris, guidelog, kx, pointing_errors,
+from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, guidelog, kx, pec, pointing_errors,
                         pointing_model, rates, sizing)
 
 COMMANDS = {
@@ -24,6 +24,8 @@ COMMANDS = {
     "drift-scan": drift_scan,
     "guidelog": guidelog,
     "calibrate-tracking": calibrate_tracking,
+    "pec": pec,
+    "backlash": backlash,
 }
 
 

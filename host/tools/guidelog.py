@@ -61,8 +61,38 @@ def lomb_scargle(t: np.ndarray, y: np.ndarray, periods: np.ndarray) -> np.ndarra
     return amps
 
 
+def guided_rows(sec) -> list:
+    return [r for r in sec.rows if not r.dropped and r.ra_raw_px is not None and r.dec_raw_px is not None]
+
+
+def unguided(sec, rows):
+    """Guide rates (px/s) and their source, and the unguided RA/Dec paths (px) at each row.
+
+    The rates are the logged guide speeds if known, else the calibration rates.  The
+    unguided path is the offset plus every correction sent before the frame (PHD2 signs:
+    W and N pulses move the RA/Dec offsets by -rate*t and +rate*t respectively)."""
+    scale = sec.pixel_scale or float("nan")
+    rates, sources = {}, {}
+    for axis in ("ra", "dec"):
+        sp = sec.guide_speed_arcsec_s(axis)
+        rates[axis] = (sp / scale) if sp else sec.rate_px_s(axis)
+        sources[axis] = "guide speed" if sp else "calibration rate"
+    corr_ra = np.zeros(len(rows))
+    corr_dec = np.zeros(len(rows))
+    acc_ra = acc_dec = 0.0
+    for i, r in enumerate(rows):
+        corr_ra[i], corr_dec[i] = acc_ra, acc_dec
+        if rates["ra"] and r.ra_ms:
+            acc_ra += (1 if r.ra_dir == "W" else -1) * rates["ra"] * r.ra_ms / 1000
+        if rates["dec"] and r.dec_ms:
+            acc_dec += (-1 if r.dec_dir == "N" else 1) * rates["dec"] * r.dec_ms / 1000
+    ra = np.array([r.ra_raw_px for r in rows])
+    dec = np.array([r.dec_raw_px for r in rows])
+    return rates, sources, ra + corr_ra, dec + corr_dec
+
+
 def analyse_section(sec, parts, index: int) -> dict:
-    rows = [r for r in sec.rows if not r.dropped and r.ra_raw_px is not None and r.dec_raw_px is not None]
+    rows = guided_rows(sec)
     scale = sec.pixel_scale or float("nan")
     out = {"section": index, "started": sec.started, "ended": sec.ended, "frames": len(sec.rows),
            "dropped": sum(r.dropped for r in sec.rows),
@@ -77,25 +107,10 @@ def analyse_section(sec, parts, index: int) -> dict:
     out["duration_s"] = float(t[-1] - t[0])
     out["ra_rms_px"], out["dec_rms_px"] = float(np.sqrt(np.mean(ra ** 2))), float(np.sqrt(np.mean(dec ** 2)))
     out["ra_rms_arcsec"], out["dec_rms_arcsec"] = out["ra_rms_px"] * scale, out["dec_rms_px"] * scale
-    # guide rates in px/s: the logged speed if known, else the calibration rates
-    rates = {}
+    rates, sources, u_ra, u_dec = unguided(sec, rows)
     for axis in ("ra", "dec"):
-        sp = sec.guide_speed_arcsec_s(axis)
-        rates[axis] = (sp / scale) if sp else sec.rate_px_s(axis)
         out[f"{axis}_guide_rate_px_s"] = rates[axis]
-        out[f"{axis}_rate_source"] = "guide speed" if sp else "calibration rate"
-    # unguided path: offset + every correction sent before the frame (PHD2 signs: W and N
-    # pulses move the RA/Dec offsets by -rate*t and +rate*t respectively)
-    corr_ra = np.zeros(len(rows))
-    corr_dec = np.zeros(len(rows))
-    acc_ra = acc_dec = 0.0
-    for i, r in enumerate(rows):
-        corr_ra[i], corr_dec[i] = acc_ra, acc_dec
-        if rates["ra"] and r.ra_ms:
-            acc_ra += (1 if r.ra_dir == "W" else -1) * rates["ra"] * r.ra_ms / 1000
-        if rates["dec"] and r.dec_ms:
-            acc_dec += (-1 if r.dec_dir == "N" else 1) * rates["dec"] * r.dec_ms / 1000
-    u_ra, u_dec = ra + corr_ra, dec + corr_dec
+        out[f"{axis}_rate_source"] = sources[axis]
     for axis, u in (("ra", u_ra), ("dec", u_dec)):
         slope, icept = np.polyfit(t, u, 1)
         out[f"{axis}_drift_px_s"] = float(slope)

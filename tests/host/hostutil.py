@@ -22,6 +22,16 @@ def wait(pred, timeout_s, step_s=0.02):
     return False
 
 
+def wait_camera(srv, cam, t_s, step_s=0.002):
+    """Wait until the simulated guide camera has sampled up to t_s (simulated seconds)."""
+    while True:
+        with srv.lock:
+            last = cam.samples[-1][0] if cam.samples else -1
+        if last >= t_s:
+            return
+        time.sleep(step_s)
+
+
 def fast_board(seed=4, clean_mechanics=True):
     """A board whose axes slew at 2.5 deg/s (the pulse output allows 2.7) and accelerate at 3 deg/s^2, for tests where the slew
     itself is not the subject; clean_mechanics: no backlash and no periodic error (pointing

@@ -12,14 +12,15 @@ from alpaca.telescope import PierSide, Telescope, TelescopeAxes
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, fast_board, wait
 
 SPEED = 10
 
 
 @pytest.fixture
 def fast(tmp_path):
-    with alpaca_stack(tmp_path, seed=41, speed=SPEED) as st:
+    # the slews are not the subject: the fast-slewing board (2.5 deg/s), its mechanics kept
+    with alpaca_stack(tmp_path, seed=41, speed=SPEED, board=fast_board(seed=41, clean_mechanics=False)) as st:
         st[4].Connected = True
         yield st
 

@@ -16,11 +16,11 @@ import time
 import pytest
 from alpaca.telescope import GuideDirections
 
-from hostutil import alpaca_stack
+from hostutil import alpaca_stack, fast_board, wait_camera
 from sim.guide_camera import GuideCamera
 from sim.guider import Guider, PredictiveGuider
 
-SPEED = 10
+SPEED = 20
 EXPOSURE_S = 2.0
 GUIDED_S = 480.0
 ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -28,7 +28,9 @@ ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 
 def run_guiding(tmp_path, predictive=False):
-    with alpaca_stack(tmp_path, seed=31, speed=SPEED) as (b, srv, mount, server, T):
+    # the slew is not the subject: the fast-slewing board, its mechanics (PE, backlash) kept
+    with alpaca_stack(tmp_path, seed=31, speed=SPEED, board=fast_board(seed=31, clean_mechanics=False)) \
+            as (b, srv, mount, server, T):
         T.Connected = True
         T.Tracking = True
         dec = 30.0
@@ -36,7 +38,7 @@ def run_guiding(tmp_path, predictive=False):
         t_end = time.monotonic() + 60
         while T.Slewing and time.monotonic() < t_end:
             time.sleep(0.05)
-        time.sleep(1.0)                                   # 10 s simulated: settled
+        time.sleep(0.5)                                   # 10 s simulated: settled
         with srv.lock:
             cam = GuideCamera(b, dec, side_sign=1 if T.SideOfPier == 0 else -1, dec_drift_arcsec_s=0.01)
         rate = T.GuideRateRightAscension * 3600
@@ -45,12 +47,7 @@ def run_guiding(tmp_path, predictive=False):
         n = int(GUIDED_S / EXPOSURE_S)
         for i in range(n):
             t0, t1 = i * EXPOSURE_S, (i + 1) * EXPOSURE_S
-            while True:
-                with srv.lock:
-                    last = cam.samples[-1][0] if cam.samples else -1
-                if last >= t1:
-                    break
-                time.sleep(0.005)
+            wait_camera(srv, cam, t1)
             with srv.lock:
                 ra_off, dec_off = cam.expose(t0, t1)
             pulses = g.corrections(ra_off, dec_off)

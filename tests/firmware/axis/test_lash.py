@@ -72,3 +72,18 @@ def test_bad_backlash_settings_refused():
     assert m.dec.set_backlash(70000, 100) == C.ERR_RANGE
     assert m.dec.set_backlash(10, 0) == C.ERR_RANGE
     assert m.dec.set_backlash(0, 0) == C.OK
+
+
+def test_move_axis_reversal_takes_up_too():
+    m, clock, hals = _mount()
+    dec = m.dec
+    assert dec.set_backlash(B, 2000) == C.OK
+    for rate, want_extra in ((1000, B), (-1000, -B), (-2000, 0), (1500, B)):
+        c0, x0 = hals[1].count(), dec.x
+        assert dec.move(rate, 0, 1) == C.OK
+        step(m, clock, hals, 200)
+        assert dec.abort() == C.OK
+        step(m, clock, hals, 100)
+        assert dec.mode == C.MODE_IDLE
+        emitted, moved = hals[1].count() - c0, dec.x - x0
+        assert emitted - moved == want_extra, (rate, emitted, moved)
