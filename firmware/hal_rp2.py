@@ -9,7 +9,7 @@ as main.py expects.  Only this file, hal_rp2_axis.py and hal_rp2_pio.py import
 import machine
 from time import ticks_diff, ticks_ms
 
-from hal_rp2_axis import Debounced, PioStepAxis, SsiEncoder
+from hal_rp2_axis import Debounced, IndexSensor, PioStepAxis, SsiEncoder
 
 # GPIO numbers (docs/wiring.md).  State machines 0..3 are PIO0's.
 PINS = {
@@ -20,6 +20,7 @@ PINS = {
     "ra_ssi_spi": 0, "ra_ssi_sck": 18, "ra_ssi_data": 16,
     "dec_ssi_spi": 1, "dec_ssi_sck": 14, "dec_ssi_data": 12,
     "ra_torque_adc": 26, "dec_torque_adc": 27,
+    "ra_index": 19, "dec_index": 20,            # optional PEC index sensors (None: not fitted)
     "led": 25,
 }
 
@@ -86,10 +87,12 @@ def _axis(prefix, profile, sm_step, sm_count, pins):
     enc = SsiEncoder(pins[prefix + "_ssi_spi"], pins[prefix + "_ssi_sck"], pins[prefix + "_ssi_data"],
                      profile["abs_encoder_bits"])
     adc = machine.ADC(pins[prefix + "_torque_adc"])
+    idx_pin = pins.get(prefix + "_index")
+    index = IndexSensor(idx_pin) if idx_pin is not None else None
     return PioStepAxis(sm_step, sm_count, pins[prefix + "_step"], pins[prefix + "_dir"],
                        profile["tick_ms"] * 1000, profile["pulse_max_hz"],
                        STEP_TIMING["min_pulse_us"], STEP_TIMING["dir_setup_us"], False,
-                       lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM)
+                       lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM, index)
 
 
 def build(ra_profile, dec_profile, baud, pins=PINS):

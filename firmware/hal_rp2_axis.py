@@ -72,6 +72,23 @@ class Debounced:
         return self.state
 
 
+class IndexSensor:
+    """A PEC index sensor (a Hall sensor and a magnet on the worm shaft): ``edge()`` is True
+    once per debounced rising edge, polled every control tick (the magnet passes in far
+    more than one tick).  None of it is needed without a sensor: the PEC phase comes from
+    the pulse count (docs/pec.md)."""
+
+    def __init__(self, pin_no, active_high=True):
+        self.input = Debounced(pin_no, active_high, 2, 20, machine.Pin.PULL_UP)
+        self.last = self.input.state
+
+    def edge(self):
+        s = self.input.active()
+        rising = s == 1 and self.last == 0
+        self.last = s
+        return rising
+
+
 class SsiEncoder:
     """Absolute encoder over SSI, read with the hardware SPI (clock idles high,
     data sampled on the rising edge): ``bits`` data bits after ``lead`` leading
@@ -108,7 +125,7 @@ class SsiEncoder:
 class PioStepAxis:
     def __init__(self, sm_step, sm_count, step_pin, dir_pin, tick_us, max_hz, min_pulse_us=3,
                  dir_setup_us=5, dir_invert=False, limit_pos=None, limit_neg=None, alarm=None,
-                 encoder=None, torque_adc=None, torque_full_mnm=0):
+                 encoder=None, torque_adc=None, torque_full_mnm=0, index=None):
         self.tick_us = tick_us
         self.nco = Nco()
         self.backlog = 0                        # signed pulses owed to the output
@@ -143,6 +160,7 @@ class PioStepAxis:
         self.encoder = encoder
         self.torque_adc = torque_adc
         self.torque_full_mnm = torque_full_mnm
+        self.index_sensor = index
 
     # ---- pulses ----
 
@@ -195,6 +213,9 @@ class PioStepAxis:
 
     def abs_code(self):
         return self.encoder.read() if self.encoder is not None else 0
+
+    def index(self):
+        return self.index_sensor is not None and self.index_sensor.edge()
 
     def torque_mnm(self):
         if self.torque_adc is None:

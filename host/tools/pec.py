@@ -52,6 +52,9 @@ def add_arguments(p) -> None:
     p.add_argument("--cycles", type=float, default=5.0,
                    help="--simulate: guided worm periods to learn from (default 5)")
     p.add_argument("--save", help="write the learned model (JSON) here")
+    p.add_argument("--bridge", metavar="HOST:PORT",
+                   help="send the saved model to a running bridge (Alpaca action skyaxis:pec.load), which loads "
+                        "it into the board and plays it; needs --save")
     p.add_argument("--plot-dir", help="write the record/model and before/after plots (PNG) here")
 
 
@@ -156,11 +159,32 @@ def run(a) -> dict:
                              "bridge's --record of the same night to save a loadable model")
         model.save(a.save)
         out["saved"] = a.save
+    if a.bridge:
+        out["bridge"] = _send_to_bridge(a, a.save)
     if a.plot_dir:
         from host.pec.plot import plot_record
         os.makedirs(a.plot_dir, exist_ok=True)
         out["plots"] = [plot_record(t, m, y, model, os.path.join(a.plot_dir, "pec_record.png"))]
     return out
+
+
+def _send_to_bridge(a, path) -> dict:
+    if not path:
+        raise ValueError("--bridge needs --save PATH: the bridge loads the model from that file")
+    import json
+
+    from alpaca.exceptions import AlpacaRequestException, DriverException
+    from alpaca.telescope import Telescope
+    host, _, port = a.bridge.rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"--bridge {a.bridge!r}: expected HOST:PORT, e.g. 127.0.0.1:11111")
+    try:
+        r = json.loads(Telescope(f"{host}:{port}", 0).Action("skyaxis:pec.load", os.path.abspath(path)))
+    except (DriverException, AlpacaRequestException, OSError) as e:
+        raise ValueError(f"the bridge at {a.bridge} did not load the model: {e}") from None
+    except Exception as e:                      # alpyca raises its own classes for ASCOM errors
+        raise ValueError(f"the bridge at {a.bridge} refused the model: {e}") from None
+    return {"playing": r.get("playing"), "components": len((r.get("model") or {}).get("components", []))}
 
 
 def _summary(model, got, parts) -> dict:
@@ -241,6 +265,9 @@ def report(r: dict) -> str:
     for k in ("saved",):
         if k in r:
             lines.append(f"  model written to {r[k]}")
+    if "bridge" in r:
+        lines.append(f"  loaded into the board through the bridge: {r['bridge']['components']} terms, "
+                     f"playing {r['bridge']['playing']}")
     for p in r.get("plots", []):
         lines.append(f"  plot: {p}")
     return "\n".join(lines)

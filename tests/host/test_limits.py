@@ -96,6 +96,14 @@ def test_horizon_and_overhead_limits_through_alpaca_and_lx200(tmp_path):
         assert _slewed(T)
         T.Tracking = True
         assert T.Tracking and json.loads(T.Action("skyaxis:limits", ""))["latched"] is None
+        # a rising star just under the overhead limit: tracking stops before it passes 80 deg
+        ra, dec = _radec_of(mount, 100, 79.85, later_s=20)
+        T.SlewToCoordinatesAsync(ra, dec)
+        assert _slewed(T)
+        assert wait(lambda: not T.Tracking, 400 / SPEED), "tracking never stopped at the overhead limit"
+        time.sleep(0.3)
+        assert math.degrees(mount.pointing().alt) <= 80.005
+        assert "overhead limit" in json.loads(T.Action("skyaxis:limits", ""))["latched"]
 
 
 def test_meridian_limit_stops_tracking_on_the_board(tmp_path):

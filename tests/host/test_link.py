@@ -141,11 +141,13 @@ def test_pec_and_backlash_commands_over_the_link(virtual_board):
         c.set_backlash(1, 27, 2000)
         c.set_tracking(True)
         assert wait(lambda: c.read_status().ra.pec_applied, 3)
-        s = c.read_status()
-        assert s.ra.pec_playing and s.dec.backlash_set and not s.ra.backlash_set
         with srv.lock:
-            m_ra = b.ra.hal.count() + b.ra.x_offset
-        assert abs(s.ra.motor - m_ra) <= 3           # M = X + (M - X) as the board keeps it
+            m0 = b.ra.hal.count() + b.ra.x_offset
+        s = c.read_status()
+        with srv.lock:
+            m1 = b.ra.hal.count() + b.ra.x_offset
+        assert s.ra.pec_playing and s.dec.backlash_set and not s.ra.backlash_set
+        assert m0 - 1 <= s.ra.motor <= m1 + 1        # M = X + (M - X), bracketed: the axis moves on
         with pytest.raises(ValueError, match="slot"):
             c.pec_term(0, 12, 5000, 1, 1)
         with pytest.raises(ValueError, match="at least 2 pulses"):

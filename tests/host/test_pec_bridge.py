@@ -117,9 +117,15 @@ def test_record_learn_play_through_alpaca(tmp_path):
             T.Action("skyaxis:backlash", "dec")
         with pytest.raises(InvalidValueException, match="out of range"):
             T.Action("skyaxis:backlash", "ra 1000")
-    # the tool learns from the saved record as the bridge did
-    from host.tools.__main__ import main
-    assert main(["pec", "--record", str(rec_path), "--json"]) == 0
+        # the tool learns from the saved record as the bridge did, and loads it through the bridge
+        from host.tools.__main__ import main
+        T.Action("skyaxis:pec.clear", "")
+        assert wait(lambda: not mount.fresh().ra.pec_playing, 3)
+        tool_model = tmp_path / "tool.json"
+        assert main(["pec", "--record", str(rec_path), "--save", str(tool_model),
+                     "--bridge", f"127.0.0.1:{server.port}", "--json"]) == 0
+        assert wait(lambda: mount.fresh().ra.pec_playing, 3)
+        assert main(["pec", "--record", str(rec_path), "--bridge", f"127.0.0.1:{server.port}"]) == 2
     from host.pec.record import Recorder
     rec = Recorder.load(str(rec_path))
     assert rec.meta["worm_ratio"] == 338 and Fraction(rec.meta["ppr"]) > 0 and len(rec.pulses) > 20

@@ -277,7 +277,8 @@ def test_build_uses_the_documented_pins(emu):
     reg = fake_machine.Pin.registry
     for name in ("ra_step", "ra_dir", "dec_step", "dec_dir", "rs485_de", "led"):
         assert reg[P[name]].mode == fake_machine.Pin.OUT, name
-    for name in ("ra_lim_pos", "ra_lim_neg", "dec_lim_pos", "dec_lim_neg", "ra_alarm", "dec_alarm"):
+    for name in ("ra_lim_pos", "ra_lim_neg", "dec_lim_pos", "dec_lim_neg", "ra_alarm", "dec_alarm",
+                 "ra_index", "dec_index"):
         assert reg[P[name]].mode == fake_machine.Pin.IN, name
     assert ra.gen.config["sideset_base"] == P["ra_step"] and ra.gen.config["out_base"] == P["ra_dir"]
     assert ra.cnt.config["in_base"] == P["ra_step"] and ra.cnt.config["jmp_pin"] == P["ra_dir"]
@@ -333,3 +334,21 @@ def test_boot_path(emu, tmp_path, monkeypatch, capsys):
 def hal_pins():
     import hal_rp2
     return hal_rp2.PINS
+
+
+def test_pec_index_sensor_reports_each_rising_edge_once(emu):
+    import hal_rp2_axis
+    emu.set_pin(19, 0)
+    idx = hal_rp2_axis.IndexSensor(19)
+    assert fake_machine.Pin.registry[19].mode == fake_machine.Pin.IN
+    seen = 0
+    for _ in range(3):                           # three passes of the magnet
+        emu.set_pin(19, 1)
+        for _ in range(30):                      # 300 ms under the sensor, polled every 10 ms
+            emu.run_us(10_000)
+            seen += idx.edge()
+        emu.set_pin(19, 0)
+        for _ in range(30):
+            emu.run_us(10_000)
+            seen += idx.edge()
+    assert seen == 3
