@@ -10,7 +10,8 @@ import argparse
 import json
 import sys
 
-from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, guidelog, kx, pec, pointing_errors,
+from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guidelog, kx, pec,
+                        pointing_errors,
                         pointing_model, rates, sizing)
 
 COMMANDS = {
@@ -26,6 +27,7 @@ COMMANDS = {
     "calibrate-tracking": calibrate_tracking,
     "pec": pec,
     "backlash": backlash,
+    "fast-nodes": fast_nodes,
 }
 
 
