@@ -181,13 +181,16 @@ def start_bridge(pty_path: str, args):
                        track_correction="full", mount_type="altaz" if args.altaz else "german")
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:
-        server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host,
+        from host.ascom_bridge.dome import DomeDevice, DomeModel
+        server = AlpacaServer({("telescope", 0): TelescopeDevice(mount),
+                               ("dome", 0): DomeDevice(DomeModel(mount))}, host=host,
                               port=args.alpaca_port).start()
     except OSError as e:
         print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
               "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
         return None
     where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
+    print(f"ASCOM Alpaca dome (simulated, slavable) at http://127.0.0.1:{server.port}/api/v1/dome/0", flush=True)
     print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
           f"UDP discovery on {server.discovery_port})", flush=True)
     print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"

@@ -30,6 +30,19 @@ log = logging.getLogger("skyaxis.alpaca")
 DISCOVERY_PORT = 32227
 
 
+def member_function(device, method: str, member: str, kind: str, not_implemented=()):
+    """The device's handler for GET/PUT member: ``get_<member>``/``put_<member>``.  A member that
+    exists only the other way, or is listed as not implemented, is an ASCOM not-implemented error
+    (0x400); an unknown one is a malformed request (HTTP 400)."""
+    fn = getattr(device, f"{method.lower()}_{member}", None)
+    if fn is None:
+        other = "put" if method == "GET" else "get"
+        if getattr(device, f"{other}_{member}", None) is not None or member in not_implemented:
+            raise E.NotImplementedMember(f"{method} {member} is not implemented by this {kind}")
+        raise E.BadRequest(f"unknown {kind} member {member!r}")
+    return fn
+
+
 class Params:
     """Alpaca parameters: names case-insensitive, values strings until asked for a type."""
 

@@ -16,7 +16,7 @@ import math
 import time
 
 from host.ascom_bridge import errors as E
-from host.ascom_bridge.alpaca import Params, unique_id
+from host.ascom_bridge.alpaca import Params, member_function, unique_id
 from host.ascom_bridge.mount import DRIVE_RATES, MountModel
 
 ALG_ALTAZ, ALG_GERMAN_POLAR = 0, 2
@@ -58,12 +58,7 @@ class TelescopeDevice:
                 "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
 
     def handle(self, method: str, member: str, p: Params):
-        fn = getattr(self, f"{method.lower()}_{member}", None)
-        if fn is None:
-            other = "put" if method == "GET" else "get"
-            if getattr(self, f"{other}_{member}", None) is not None or member in _NOT_IMPLEMENTED:
-                raise E.NotImplementedMember(f"{method} {member} is not implemented by this mount")
-            raise E.BadRequest(f"unknown telescope member {member!r}")
+        fn = member_function(self, method, member, "telescope", _NOT_IMPLEMENTED)
         if member not in STATIC and not self.m.connected:
             raise E.NotConnected(f"{member}: not connected (set Connected = true first)")
         return fn(p)

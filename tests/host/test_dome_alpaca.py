@@ -1,0 +1,86 @@
+"""The Alpaca Dome device through alpyca: capabilities, shutter states, azimuth slews and sync,
+park and home, refusals, and slaving to the telescope on the virtual board."""
+
+import datetime as dt
+import json
+import time
+
+import pytest
+from alpaca.dome import Dome
+from alpaca.exceptions import InvalidOperationException, InvalidValueException, NotImplementedException
+
+from host.ascom_bridge.alpaca import AlpacaServer
+from host.ascom_bridge.dome import DomeDevice, DomeModel
+from host.ascom_bridge.telescope import TelescopeDevice
+from hostutil import alpaca_stack, fast_board, wait
+
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+SPEED = 20
+
+
+def test_dome_members_and_slaving(tmp_path):
+    with alpaca_stack(tmp_path, speed=SPEED, board=fast_board(seed=8), utc0=UTC0) as (b, srv, mount, server, T):
+        dm = DomeModel(mount)
+        dsrv = AlpacaServer({("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(dm)},
+                            port=0, discovery_port=0).start()
+        try:
+            D = Dome(f"127.0.0.1:{dsrv.port}", 0)
+            assert D.CanSlave and D.CanSetAzimuth and D.CanSetShutter and D.CanPark and D.CanFindHome
+            assert D.CanSyncAzimuth and D.CanSetPark and not D.CanSetAltitude
+            D.Connected = True
+            with pytest.raises(NotImplementedException):
+                D.Altitude
+            with pytest.raises(NotImplementedException):
+                D.SlewToAltitude(30)
+            # the shutter: closed -> opening -> open
+            assert D.ShutterStatus.value == 1
+            D.OpenShutter()
+            assert D.ShutterStatus.value == 2
+            assert wait(lambda: D.ShutterStatus.value == 0, 30 / SPEED + 3)
+            # azimuth slews, the short way round, and their refusals
+            D.SlewToAzimuth(90.0)
+            assert D.Slewing
+            assert wait(lambda: not D.Slewing, 100 / SPEED + 3) and abs(D.Azimuth - 90.0) < 0.1
+            with pytest.raises(InvalidValueException, match="0 <= Azimuth < 360"):
+                D.SlewToAzimuth(400.0)
+            D.SyncToAzimuth(100.0)
+            assert abs(D.Azimuth - 100.0) < 1e-6
+            D.Park()
+            assert wait(lambda: D.AtPark, 100 / SPEED + 3) and abs(D.Azimuth - 180.0) < 0.1
+            D.FindHome()
+            assert wait(lambda: D.AtHome, 100 / SPEED + 3)
+            # slaved: the telescope slews, the dome follows to the slit the mount geometry needs
+            T.Connected = True
+            T.Tracking = True
+            D.Slaved = True
+            with pytest.raises(InvalidOperationException, match="slaved"):
+                D.SlewToAzimuth(10.0)
+            T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 30.0)     # east, HA -2 h
+            assert wait(lambda: not T.Slewing, 60)
+
+            def aligned():
+                r = json.loads(D.Action("skyaxis:dome", ""))
+                return abs(r["error_deg"]) < r["clearance_deg"] and not D.Slewing
+            assert wait(aligned, 200 / SPEED + 5), json.loads(D.Action("skyaxis:dome", ""))
+            r = json.loads(D.Action("skyaxis:dome", ""))
+            star_az = T.Azimuth
+            assert 60 < star_az < 140                          # the target is in the east...
+            # ...and the slit near it, off by the 0.6 m Dec-axis offset seen from the 3.5 m dome
+            assert 2 < abs(r["slit_azimuth_deg"] - star_az) < 20
+            # tracking on for a while: the light path stays clear
+            worst = 0.0
+            t_end = time.monotonic() + 240 / SPEED                # 4 simulated minutes
+            while time.monotonic() < t_end:
+                r = json.loads(D.Action("skyaxis:dome", ""))
+                worst = max(worst, abs(r["error_deg"]) / r["clearance_deg"])
+                time.sleep(0.05)
+            assert worst < 1.0
+            states = {s["Name"]: s["Value"] for s in D.DeviceState}
+            assert set(states) >= {"Azimuth", "ShutterStatus", "Slewing", "AtPark", "AtHome"}
+            D.Slaved = False
+            D.CloseShutter()
+            assert wait(lambda: D.ShutterStatus.value == 1, 30 / SPEED + 3)
+            D.Connected = False
+        finally:
+            dsrv.stop()
+            dm.disconnect()
