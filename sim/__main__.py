@@ -40,12 +40,19 @@ def fmt_deg(mas: float) -> str:
     return f"{sign}{int(d):03d}d{int(d * 60 % 60):02d}'{d * 3600 % 60:04.1f}\""
 
 
-def status(b: Board) -> str:
+def status(b: Board, altaz: bool = False) -> str:
+    """One console line: per axis its mode, counters, rate, angle, torque and true error.  On an
+    alt-az board the axes are azimuth and altitude (axis angles in degrees)."""
     m = b.mount
     parts = [f"t={b.elapsed_s:8.1f}s LST {fmt_ha(m.lst_mas()).lstrip('+')}"]
-    for name, ax, conv in (("RA", m.ra, lambda x: fmt_ha(m.x_to_ha(x))),
-                           ("Dec", m.dec, lambda x: fmt_deg(m.x_to_dec(x)))):
-        err = b.machine_arcsec(name.lower()) - b.true_angle_arcsec(name.lower())
+    if altaz:
+        axes = (("Az", "ra", m.ra, lambda x: fmt_deg(m.x_to_angle(m.ra, x, m.ha_zero_mas) % 1296000000)),
+                ("Alt", "dec", m.dec, lambda x: fmt_deg(m.x_to_dec(x))))
+    else:
+        axes = (("RA", "ra", m.ra, lambda x: fmt_ha(m.x_to_ha(x))),
+                ("Dec", "dec", m.dec, lambda x: fmt_deg(m.x_to_dec(x))))
+    for name, key, ax, conv in axes:
+        err = b.machine_arcsec(key) - b.true_angle_arcsec(key)
         reason = f"({C.REASON_NAMES[ax.reason]})" if ax.reason else ""
         parts.append(f"{name} {C.MODE_NAMES[ax.mode]:<8}{reason} X={ax.x:>8} Xt={ax.obj.count:>8} "
                      f"Xd={ax.xd:>+7} v={ax.v_hz + ax.v_frac / ax.v_den:>9.2f}Hz "
@@ -149,7 +156,7 @@ def main(argv=None) -> int:
             print(f"goto HA {ha} h Dec {dec} deg: {C.ERR_NAMES[err]}", flush=True)
             state["goto"] = None
         if args.every and elapsed >= state["next"]:
-            print(status(bd), flush=True)
+            print(status(bd, args.altaz), flush=True)
             state["next"] += args.every
 
     srv.on_second = each_second

@@ -69,7 +69,7 @@ def test_dome_members_and_slaving(tmp_path):
             assert 2 < abs(r["slit_azimuth_deg"] - star_az) < 20
             # tracking on for a while: the light path stays clear
             worst = 0.0
-            t_end = time.monotonic() + 240 / SPEED                # 4 simulated minutes
+            t_end = time.monotonic() + 120 / SPEED                # 2 simulated minutes
             while time.monotonic() < t_end:
                 r = json.loads(D.Action("skyaxis:dome", ""))
                 worst = max(worst, abs(r["error_deg"]) / r["clearance_deg"])

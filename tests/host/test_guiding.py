@@ -12,14 +12,16 @@ import pytest
 from alpaca import exceptions as AE
 from alpaca.telescope import GuideDirections as G
 
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, fast_board, wait
 
 SPEED = 10
 
 
 @pytest.fixture
 def fast_stack(tmp_path):
-    with alpaca_stack(tmp_path, seed=21, speed=SPEED) as (b, srv, mount, server, T):
+    # the slews to the test positions are not the subject: the fast-slewing board, mechanics kept
+    with alpaca_stack(tmp_path, seed=21, speed=SPEED, board=fast_board(seed=21, clean_mechanics=False)) \
+            as (b, srv, mount, server, T):
         T.Connected = True
         T.Tracking = True
         yield b, srv, mount, T
