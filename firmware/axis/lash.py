@@ -46,21 +46,14 @@ class Lash:
         if motion_dir:
             self.dir = motion_dir
         nco = self.nco
-        if self.pulses == 0:
-            if nco.count == 0:
-                nco.set_rate(0, 0, 1)
-                self.taking_up = False
-                return 0
-            goal = 0
-        else:
-            goal = self.pulses if self.dir > 0 else 0
+        goal = self.pulses if self.dir > 0 else 0      # B = 0: always 0 (configure reset it)
         d = goal - nco.count
         if d == 0:
             nco.set_rate(0, 0, 1)
             self.taking_up = False
             return 0
         hz = d * 1000 // self.tick_ms
-        r = self.rate_hz if self.rate_hz > 0 else 1000
+        r = self.rate_hz                               # >= 1 whenever B > 0 (configure)
         if hz > r:
             hz = r
         elif hz < -r:

@@ -24,7 +24,7 @@ from host.ascom_bridge.alpaca import Params, member_function, unique_id
 from host.dome.geometry import DomeGeometry
 from host.dome.slaving import DomeSlaver, _near
 
-SHUTTER_CLOSED, SHUTTER_ERROR = 1, 4          # ASCOM ShutterState (0 open, 2 opening, 3 closing)
+SHUTTER_ERROR = 4                       # ASCOM ShutterState (0 open, 1 closed, 2 opening, 3 closing)
 
 log = logging.getLogger("skyaxis.dome")
 STATIC = {"connected", "connect", "disconnect", "connecting", "description", "driverinfo", "driverversion",
@@ -288,9 +288,7 @@ class DomeDevice:
         self.dm.d.open_shutter()
 
     def put_closeshutter(self, p):
-        if self.dm.d.shutter == SHUTTER_ERROR:
-            self.dm.d.shutter = SHUTTER_CLOSED if not self.dm.d.shutter_jammed else SHUTTER_ERROR
-        self.dm.d.close_shutter()
+        self.dm.d.close_shutter()             # also the way out of an error: the driver tries again
 
     def put_findhome(self, p):
         self.dm.slew_to(self.dm.home_deg)

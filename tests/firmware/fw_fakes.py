@@ -85,6 +85,19 @@ def make_mount(calibrated=True):
     return m, ra_hal, dec_hal
 
 
+def tracking_mount():
+    """A calibrated mount with its clock set, tracking for 0.5 s: (mount, clock, hals)."""
+    m, ra_hal, dec_hal = make_mount()
+    clock = FakeClock()
+    m.tick(clock.now)
+    m.set_ut1(9843, 64800000, 122457600)
+    assert m.set_tracking(True) == 0
+    hals = (ra_hal, dec_hal)
+    step(m, clock, hals, 50)
+    assert m.ra.mode == 4                # codes.MODE_TRACKING
+    return m, clock, hals
+
+
 def step(m, clock, hals, n, dt_us=10000):
     for _ in range(n):
         clock.advance(dt_us)

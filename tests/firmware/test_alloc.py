@@ -8,18 +8,12 @@ needs MicroPython's gc.mem_alloc / micropython.heap_lock.
 import gc
 
 from axis import codes as C
-from fw_fakes import FakeClock, make_mount, step
+from fw_fakes import step, tracking_mount
 
 
 def test_tracking_ticks_allocate_nothing():
-    m, ra_hal, dec_hal = make_mount()
-    clock = FakeClock()
-    m.tick(clock.now)
-    m.set_ut1(9843, 64800000, 122457600)
-    assert m.set_tracking(True) == C.OK
-    hals = (ra_hal, dec_hal)
-    step(m, clock, hals, 50)
-    assert m.ra.mode == C.MODE_TRACKING
+    m, clock, hals = tracking_mount()
+    ra_hal, dec_hal = hals
     # periodic-error correction playing (three terms) and backlash set on both axes
     for k, pn in enumerate((5152000, 2576000, 51520000)):
         assert m.ra.pec_term(k, pn, 2021, 900, -700, 0) == C.OK

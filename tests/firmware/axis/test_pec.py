@@ -3,26 +3,15 @@ modulation, X unaffected, play/hold/clear, refusals, index sensor (both lanes)."
 
 from axis import codes as C
 from axis.pec import MAX_HZ
-from fw_fakes import FakeClock, FakeHal, make_mount, step
+from fw_fakes import FakeHal, step, tracking_mount
 
 # the MTM-500 motor: C*k/j = 112000*46/2021 pulses per motor revolution
 MOTOR_PN = 5152000
 MOTOR_PD = 2021
 
 
-def _tracking_mount():
-    m, ra_hal, dec_hal = make_mount()
-    clock = FakeClock()
-    m.tick(clock.now)
-    m.set_ut1(9843, 64800000, 122457600)
-    assert m.set_tracking(True) == C.OK
-    step(m, clock, (ra_hal, dec_hal), 50)
-    assert m.ra.mode == C.MODE_TRACKING
-    return m, clock, (ra_hal, dec_hal)
-
-
 def test_correction_rides_in_the_pulse_train_and_x_stays_on_the_sky():
-    m, clock, hals = _tracking_mount()
+    m, clock, hals = tracking_mount()
     ra = m.ra
     # 5 pulses (0.75") at the motor period, in 1/256 pulse
     assert ra.pec_term(0, MOTOR_PN, MOTOR_PD, 5 * 256, -3 * 256, 0) == C.OK
@@ -52,7 +41,7 @@ def test_phase_comes_from_the_motor_coordinate_not_from_power_on():
     motor coordinate compute the same correction."""
     vals = []
     for start in (0, 12345):
-        m, clock, hals = _tracking_mount()
+        m, clock, hals = tracking_mount()
         ra = m.ra
         hals[0].nco.count += start            # the counter began elsewhere at power-on
         ra.count_prev += start
@@ -63,7 +52,7 @@ def test_phase_comes_from_the_motor_coordinate_not_from_power_on():
 
 
 def test_play_off_holds_the_correction_and_clear_keeps_x():
-    m, clock, hals = _tracking_mount()
+    m, clock, hals = tracking_mount()
     ra = m.ra
     ra.pec_term(0, MOTOR_PN // 4, MOTOR_PD, 6 * 256, 0, 0)     # quarter motor period: 6.4 s
     ra.pec_config(8, 1)
@@ -82,7 +71,7 @@ def test_play_off_holds_the_correction_and_clear_keeps_x():
 
 
 def test_correction_is_rate_limited_and_paused_outside_tracking():
-    m, clock, hals = _tracking_mount()
+    m, clock, hals = tracking_mount()
     ra = m.ra
     ra.pec_term(0, MOTOR_PN, MOTOR_PD, 32000, 0, 0)    # 125 pulses at shift 8
     ra.pec_config(8, 1)
@@ -97,7 +86,7 @@ def test_correction_is_rate_limited_and_paused_outside_tracking():
 
 
 def test_refusals_change_nothing():
-    m, clock, hals = _tracking_mount()
+    m, clock, hals = tracking_mount()
     ra = m.ra
     assert ra.pec_term(12, MOTOR_PN, MOTOR_PD, 1, 1, 0) == C.ERR_RANGE          # no slot 12
     assert ra.pec_term(0, 1 << 29, 1, 1, 1, 0) == C.ERR_RANGE                   # period too long
