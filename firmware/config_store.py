@@ -5,7 +5,9 @@ Owns the record format and the slot choice.  A record is
 Saving writes the *older* slot with sequence+1; loading takes the valid slot
 (magic, length, CRC) with the higher sequence.  A power cut in the middle of
 a save leaves a slot that fails its CRC, so the previous configuration is
-loaded at the next start.  Storage arrives injected: ``fs.read(name)`` ->
+loaded at the next start.  A record written before the newest profile fields
+existed (fewer fields) loads with those fields at their LEGACY values
+(profiles.py), so a firmware update keeps the stored configuration.  Storage arrives injected: ``fs.read(name)`` ->
 bytes or None, ``fs.write(name, data)``; ``FileFs`` is the board's (plain
 files on the flash filesystem), the simulator injects faults into its own.
 Runs on configuration commands only, never in a tick.
@@ -46,8 +48,12 @@ def encode(seq, ra, dec):
 def decode(data):
     """(seq, ra, dec) from a record, or None if it is not a complete valid record."""
     names = field_names()
-    n = 2 * len(names)
-    if data is None or len(data) != _HEAD_LEN + 4 * n + 2:
+    if data is None or len(data) < _HEAD_LEN + 2:
+        return None
+    # a record from before the newest fields holds fewer; they load with their LEGACY values
+    n = (len(data) - _HEAD_LEN - 2) // 4
+    if n % 2 or n > 2 * len(names) or n < 2 * (len(names) - len(profiles.LEGACY)) or \
+            len(data) != _HEAD_LEN + 4 * n + 2:
         return None
     c = crc16(data, len(data) - 2)
     if c != (data[-2] | (data[-1] << 8)):
@@ -59,9 +65,12 @@ def decode(data):
     dec = {}
     off = _HEAD_LEN
     for p in (ra, dec):
-        for name in names:
+        for name in names[:n // 2]:
             p[name] = struct.unpack_from(">i", data, off)[0]
             off += 4
+        for name, v in profiles.LEGACY:
+            if name not in p:
+                p[name] = v
     return seq, ra, dec
 
 

@@ -38,6 +38,7 @@ class Mount:
         den = 2 * ra_c.ppr_num * dec_c.ppr_den
         hz = num // den
         self.dec.guide.set_rate(hz, (num - hz * den) * 65536 // den, 65536)
+        self.dec.guide2.set_rate(hz, (num - hz * den) * 65536 // den, 65536)
 
     @staticmethod
     def _wrap(ha_mas):
@@ -193,6 +194,38 @@ class Mount:
             return self.ra.pulse_guide(1, duration_ms)
         return C.ERR_RANGE
 
+    def pulse_axis(self, axis, channel, direction, duration_ms):
+        """A guide pulse on one machine axis and channel (alt-az sky pulses; machine sense +1/-1)."""
+        ax = self.ra if axis == 0 else (self.dec if axis == 1 else None)
+        if ax is None or channel < 0 or channel > 1:
+            return C.ERR_RANGE
+        return ax.pulse_guide(direction, duration_ms, channel)
+
+    def segment(self, axis, t_ms, x, xf, hz, frac, den, g_ref):
+        """Seed 002 P2-7 streamed: at board UT1 t_ms (ms of day) X_t = x + xf/65536 pulses, then
+        the rate hz + frac/den (the sub-pulse phase too: a segment a second must not lose it).
+        The lead time: t_ms at most 1 s in the past (applied at once, as if on time) and at
+        most 10 s ahead."""
+        ax = self.ra if axis == 0 else (self.dec if axis == 1 else None)
+        if ax is None or t_ms < 0 or t_ms >= 86400000:
+            return C.ERR_RANGE
+        if not self.clock.time_set:
+            return C.ERR_NO_TIME
+        ahead = self._ms_after(t_ms, self.clock.ms)
+        if ahead < -1000 or ahead > 10000:
+            return C.ERR_RANGE
+        return ax.set_segment(t_ms, x, xf, hz, frac, den, g_ref)
+
+    @staticmethod
+    def _ms_after(a_ms, b_ms):
+        """a - b for two ms-of-day values, across midnight: in -43200000..43199999."""
+        d = a_ms - b_ms
+        if d >= 43200000:
+            d -= 86400000
+        elif d < -43200000:
+            d += 86400000
+        return d
+
     def abort(self):
         self.ra.abort()
         self.dec.abort()
@@ -235,3 +268,13 @@ class Mount:
         self.clock.tick(dt)
         self.ra.tick(dt)
         self.dec.tick(dt)
+        if self.ra.seg_pending:
+            self._segment_due(self.ra)
+        if self.dec.seg_pending:
+            self._segment_due(self.dec)
+
+    def _segment_due(self, ax):
+        clock = self.clock
+        late = self._ms_after(clock.ms, ax.seg_t_ms)
+        if late >= 0:
+            ax.start_segment(late * 1000 + clock._us)

@@ -36,7 +36,13 @@ FIELDS = (
     ("calib_mdeg_s", 1, 5000, "calibration rotation speed, mdeg/s"),
     ("calib_edges", 1, 16, "absolute-encoder edges measured per direction during calibration"),
     ("tracks_sidereal", 0, 1, "1 for the RA (hour-angle) axis, 0 for Dec"),
+    ("follow_k_milli", 0, 10000, "seed 002 eq 19 working-off coefficient k while tracking, 1/1000 s^-1 "
+                                 "(alt-az: A 750, Z 500); 0: seed 000's capture law"),
 )
+
+# Fields added after the first stored-record format, with the value that keeps the behaviour
+# a board had before the field existed: a record written then loads with these (config_store).
+LEGACY = (("follow_k_milli", 0),)
 
 # seed 000: MTM-500 RA axis.  j/k = 2021/46 makes F*j/k = 4393.478 = W of
 # eq (17) for i = 3380 and C = 112000 at F = 100 Hz (relative error 1.5e-7).
@@ -66,6 +72,7 @@ RA_DEFAULT = {
     "calib_mdeg_s": 50,
     "calib_edges": 4,
     "tracks_sidereal": 1,
+    "follow_k_milli": 0,
 }
 
 # Dec axis: same drive train; mechanical angle counted from -100 deg so the
@@ -77,6 +84,17 @@ DEC_DEFAULT.update({
     "limit_max_mdeg": 355000,
     "tracks_sidereal": 0,
 })
+
+# An alt-azimuth fork on the same drive trains: azimuth (the cable-wrap reference point, never
+# crossed, at north; travel 7.5..352.5 deg) and altitude (-5..90 deg).  Both track only at the
+# rates the host streams (tracks_sidereal = 0) and follow them by seed 002's law (P2-7, eq 19:
+# k_A = 0.75 /s, k_Z = 0.5 /s).
+AZ_DEFAULT = dict(RA_DEFAULT)
+AZ_DEFAULT.update({"ref_angle_mdeg": 0, "limit_min_mdeg": 7500, "limit_max_mdeg": 352500,
+                   "tracks_sidereal": 0, "follow_k_milli": 750})
+ALT_DEFAULT = dict(DEC_DEFAULT)
+ALT_DEFAULT.update({"ref_angle_mdeg": -10000, "limit_min_mdeg": 5000, "limit_max_mdeg": 100000,
+                    "tracks_sidereal": 0, "follow_k_milli": 500})
 
 
 def validate(profile, axis_name="axis"):

@@ -108,7 +108,7 @@ class RegisterBank:
             f |= R.AXF_LIMIT_NEG
         if hal.drive_alarm():
             f |= R.AXF_DRIVE_ALARM
-        if ax.guide.remaining_us > 0:
+        if ax.guiding():
             f |= R.AXF_GUIDING
         pec = ax.pec
         if pec.playing:
@@ -133,8 +133,10 @@ class RegisterBank:
         self._put32(base + R.AX_ZERO_MAS, zero_mas)
         self._put32(base + R.AX_CALIB_SIGMA_MAS, ax.calib_sigma_mas)
         g = ax.guide
-        s[base + R.AX_GUIDE_MS] = (g.remaining_us + 999) // 1000
-        s[base + R.AX_GUIDE_DIR] = g.direction & 0xFFFF
+        g2 = ax.guide2
+        r = g.remaining_us if g.remaining_us > g2.remaining_us else g2.remaining_us
+        s[base + R.AX_GUIDE_MS] = (r + 999) // 1000 if r > 0 else 0
+        s[base + R.AX_GUIDE_DIR] = (g.direction if g.direction else g2.direction) & 0xFFFF
         w = self.ppr_words
         for j in range(6):
             s[base + R.AX_PPR_NUM + j] = w[ppr_off + j]
@@ -171,8 +173,11 @@ class RegisterBank:
         ms = clock.ms
         day = clock.day
         us = clock._us
+        age = 0
         if m.last_us is not None:
-            us += self.ticks_diff(self.ticks_us(), m.last_us)
+            age = self.ticks_diff(self.ticks_us(), m.last_us)
+            us += age
+        s[R.IN_TICK_AGE_US] = age if 0 <= age <= 65535 else 65535
         ms += us // 1000
         us = us % 1000
         if ms >= 86400000:
@@ -190,6 +195,10 @@ class RegisterBank:
         s[R.IN_FRAMES_OK] = self.frames_ok & 0xFFFF
         self._fill_axis(R.IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
         self._fill_axis(R.IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
+        self._put32(R.IN_GUIDE_RA, m.ra.guide_count())
+        self._put32(R.IN_GUIDE_DEC, m.dec.guide_count())
+        s[R.IN_XT_FRAC_RA] = m.ra.obj.phase16()
+        s[R.IN_XT_FRAC_DEC] = m.dec.obj.phase16()
 
     firmware_code = 0
 
@@ -364,7 +373,8 @@ class RegisterBank:
             err = C.OK
         elif cmd == R.CMD_GUIDE_RATE:
             ax = self._axis(h[a])
-            ok = ax is not None and ax.guide.set_rate(h[a + 1], h[a + 2], h[a + 3] + 1)
+            g = None if ax is None else ax.guide_channel(h[a + 4])
+            ok = g is not None and g.set_rate(h[a + 1], h[a + 2], h[a + 3] + 1)
             err = C.OK if ok else C.ERR_RANGE
         elif cmd == R.CMD_GOTO_AXES:
             err = m.goto_axes(self._s32(a), self._s32(a + 2), h[a + 4] != 0)
@@ -391,6 +401,11 @@ class RegisterBank:
         elif cmd == R.CMD_AXIS_LIMITS:
             ax = self._axis(h[a])
             err = C.ERR_RANGE if ax is None else ax.set_limits(self._s32(a + 1), self._s32(a + 3))
+        elif cmd == R.CMD_PULSE_AXIS:
+            err = m.pulse_axis(h[a], h[a + 1], _s16(h[a + 2]), h[a + 3])
+        elif cmd == R.CMD_SEGMENT:
+            err = m.segment(h[a], self._u32(a + 1), self._s32(a + 3), h[a + 5], self._s32(a + 6), h[a + 8],
+                            h[a + 9] + 1, self._s32(a + 10))
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

@@ -34,10 +34,15 @@ IN_LST_MS = const(11)         # u32 local sidereal time, ms
 IN_RT_MS = const(13)          # u32 R_t: ms since the time was set (seed 000 eq 10)
 IN_CMD_SEQ = const(15)        # u16 commands executed, wraps
 IN_FRAMES_OK = const(79)      # u16 valid frames addressed to this unit, wraps
+IN_GUIDE_RA = const(80)       # s32 guide displacement of the RA/azimuth object counter, all pulses so far
+IN_GUIDE_DEC = const(82)      # s32 the same for the Dec/altitude axis
+IN_XT_FRAC_RA = const(84)     # u16 sub-pulse phase of the RA object counter X_t, 1/65536 pulse
+IN_XT_FRAC_DEC = const(85)    # u16 the same for Dec
+IN_TICK_AGE_US = const(86)    # u16 time from the last control tick (when X, X_t were taken) to this read, us
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
-STATUS_COUNT = const(80)      # registers 0..79: the whole status in one read
+STATUS_COUNT = const(87)      # registers 0..86: the whole status in one read
 
 # offsets inside an axis block
 AX_MODE = const(0)            # u16 codes.MODE_*
@@ -123,6 +128,8 @@ CMD_PEC_CONFIG = const(22)    # axis u16, shift u16, play u16
 CMD_PEC_CLEAR = const(23)     # axis u16
 CMD_BACKLASH = const(24)      # axis u16, pulses u16, rate_hz u16
 CMD_AXIS_LIMITS = const(25)   # axis u16, x_lo s32, x_hi s32: run-time software limits (0, 0: the profile's)
+CMD_PULSE_AXIS = const(26)    # axis u16, channel u16, direction s16, duration_ms u16: one axis, one channel
+CMD_SEGMENT = const(27)       # axis u16, t_ms u32, x s32, x_frac u16, hz s32, frac u16, den_m1 u16, g_ref s32
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -152,8 +159,9 @@ COMMANDS = (
     (CMD_SET_KX, "set_kx", (("ppr_num", "u64"), ("ppr_den", "u32")),
      "K_x: RA pulses per revolution as ppr_num/ppr_den (seed 000 eq 19)"),
     (CMD_STOP_SLEW, "stop_slew", (), "stop a slew with normal braking, keep tracking"),
-    (CMD_GUIDE_RATE, "guide_rate", (("axis", "u16"), ("hz", "u16"), ("frac", "u16"), ("den_m1", "u16")),
-     "guide rate of an axis, pulses/s"),
+    (CMD_GUIDE_RATE, "guide_rate", (("axis", "u16"), ("hz", "u16"), ("frac", "u16"), ("den_m1", "u16"),
+                                    ("channel", "u16")),
+     "guide rate of an axis's guide channel 0 or 1, pulses/s"),
     (CMD_GOTO_AXES, "goto_axes", (("x_ra", "s32"), ("x_dec", "s32"), ("track", "u16")),
      "slew to machine coordinates (pulses)"),
     (CMD_SYNC_DEC, "sync_dec", (("dec_mas", "s32"),), "the current Dec-axis X now points at this axis angle"),
@@ -172,6 +180,15 @@ COMMANDS = (
     (CMD_AXIS_LIMITS, "axis_limits", (("axis", "u16"), ("x_lo", "s32"), ("x_hi", "s32")),
      "narrow the axis's software limits to x_lo..x_hi pulses inside the profile's (meridian and axis "
      "limits; refused unless the axis stands inside); 0, 0 restores the profile's"),
+    (CMD_PULSE_AXIS, "pulse_axis", (("axis", "u16"), ("channel", "u16"), ("direction", "s16"),
+                                    ("duration_ms", "u16")),
+     "guide pulse on one axis and guide channel (0, 1: pulses on different channels overlap and add), "
+     "direction +1/-1 in machine sense, 1..65535 ms"),
+    (CMD_SEGMENT, "segment", (("axis", "u16"), ("t_ms", "u32"), ("x", "s32"), ("x_frac", "u16"), ("hz", "s32"),
+                              ("frac", "u16"), ("den_m1", "u16"), ("g_ref", "s32")),
+     "seed 002 P2-7 streamed tracking: at board UT1 t_ms (ms of day, -1 s..+10 s from now) the object "
+     "counter becomes x + x_frac/65536 plus the guide displacement since the host read g_ref (guide_ra/guide_dec), then "
+     "moves at hz + frac/(den_m1+1) pulses/s; replaces a segment not yet started; tracking axes only"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)
@@ -191,6 +208,11 @@ INPUTS = (
 )
 AFTER_AXES = (
     ("frames_ok", IN_FRAMES_OK, "u16", "", "valid frames to this unit, wraps"),
+    ("guide_ra", IN_GUIDE_RA, "s32", "pulses", "guide displacement of the RA (azimuth) object counter so far, both channels"),
+    ("guide_dec", IN_GUIDE_DEC, "s32", "pulses", "the same for the Dec (altitude) axis"),
+    ("xt_frac_ra", IN_XT_FRAC_RA, "u16", "1/65536 pulse", "sub-pulse phase of the RA (azimuth) object counter X_t"),
+    ("xt_frac_dec", IN_XT_FRAC_DEC, "u16", "1/65536 pulse", "the same for the Dec (altitude) axis"),
+    ("tick_age_us", IN_TICK_AGE_US, "u16", "us", "time from the last control tick (the counters' instant) to this read"),
 )
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),

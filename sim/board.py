@@ -49,11 +49,10 @@ def default_dec() -> AxisSim:
 def altaz_axes() -> tuple[AxisSim, AxisSim]:
     """An alt-azimuth fork on the same drive trains: azimuth (the cable-wrap reference point, never
     crossed, at north; travel 7.5..352.5 deg) and altitude (-5..90 deg); both axes track only at the
-    rates the host streams (tracks_sidereal = 0)."""
-    az = dict(fw_profile.RA_DEFAULT, ref_angle_mdeg=0, limit_min_mdeg=7500, limit_max_mdeg=352500,
-              tracks_sidereal=0)
-    alt = dict(fw_profile.DEC_DEFAULT, ref_angle_mdeg=-10000, limit_min_mdeg=5000, limit_max_mdeg=100000,
-               tracks_sidereal=0)
+    rates the host streams (tracks_sidereal = 0), following them by seed 002's law (firmware
+    profiles AZ_DEFAULT / ALT_DEFAULT)."""
+    az = dict(fw_profile.AZ_DEFAULT)
+    alt = dict(fw_profile.ALT_DEFAULT)
     return (AxisSim(az, Mechanics(start_arcsec=180 * 3600.0, unbalance_worm_nm=0.0), 5.0, 355.0),
             AxisSim(alt, Mechanics(start_arcsec=55 * 3600.0, unbalance_worm_nm=0.2, pe=[],
                                    balance_angle_arcsec=100 * 3600.0), 3.0, 103.0))

@@ -39,6 +39,7 @@ The tick allocates nothing (tests/mpy checks it).
 from axis import codes as C
 from axis.calibration import Calibrator
 from axis.config import AxisConfig
+from axis.follow import Follow
 from axis.lash import Lash
 from axis.nco import Nco
 from axis.pec import Pec
@@ -96,6 +97,19 @@ class Axis:
         # default guide rate: half the tracking rate (0.5x sidereal on the RA axis)
         th = self.cfg.track_hz
         self.guide = GuideEngine(th >> 1, th & 1, 2)
+        # a second channel: on an alt-az mount RA-sky and Dec-sky pulses both move this axis and
+        # may overlap in time; each runs on its own channel and their motions add
+        self.guide2 = GuideEngine(th >> 1, th & 1, 2)
+        self.follow = Follow(self.cfg)   # seed 002 eqs 18-20 while tracking (profile follow_k_milli)
+        # the next position-and-rate segment (seed 002 P2-7 streamed with a lead time)
+        self.seg_pending = False
+        self.seg_t_ms = 0                # board UT1 ms of day at which it starts
+        self.seg_x = 0                   # X_t at that moment, pulses
+        self.seg_xf = 0                  # and its sub-pulse phase, 1/65536 pulse
+        self.seg_hz = 0
+        self.seg_frac = 0
+        self.seg_den = 1
+        self.seg_g = 0                   # guide displacement the host's position already contains
         hal.set_rate(0, 0, 1)
 
     # ---- commands (outside the tick; may allocate; return C.OK or C.ERR_*) ----
@@ -126,6 +140,8 @@ class Axis:
            (self.reason == C.REASON_SWITCH_NEG and not toward_pos):
             return C.ERR_TOWARD_LIMIT
         base_old = self.v_hz
+        self.follow.reset()
+        self.seg_pending = False
         self.obj.reset(x_target)
         self.obj.set_rate(hz, frac, den)
         self.u_hz = base_old - hz        # keep the commanded speed continuous
@@ -175,16 +191,62 @@ class Axis:
             return C.ERR_BUSY
         return self.goto(self.x, hz, frac, den, C.MODE_TRACKING)
 
-    def pulse_guide(self, direction, duration_ms):
-        """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1)."""
+    def pulse_guide(self, direction, duration_ms, channel=0):
+        """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1) on guide
+        channel 0 or 1 (pulses on different channels run at the same time and add)."""
         if self.mode == C.MODE_FAULT:
             return C.ERR_FAULT
         if self.mode != C.MODE_TRACKING:
             return C.ERR_BUSY if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) else C.ERR_NOT_TRACKING
-        if not self.guide.start(direction, duration_ms):
+        g = self.guide if channel == 0 else (self.guide2 if channel == 1 else None)
+        if g is None or not g.start(direction, duration_ms):
             return C.ERR_RANGE
         self.capture = True
         return C.OK
+
+    def guide_channel(self, channel):
+        return self.guide if channel == 0 else (self.guide2 if channel == 1 else None)
+
+    def guide_count(self):
+        """Every guide pulse's displacement of the object counter so far, both channels, pulses."""
+        return self.guide.nco.count + self.guide2.nco.count
+
+    def guiding(self):
+        return self.guide.remaining_us > 0 or self.guide2.remaining_us > 0
+
+    def set_segment(self, t_ms, x, xf, hz, frac, den, g_ref):
+        """Schedule the next segment: X_t = x + xf/65536 at board time t_ms (UT1 ms of day), then the rate
+        hz + frac/den; guide pulses after the host read g_ref (guide_count) are kept on top.
+        Replaces a segment not yet started.  Only while tracking (or slewing onto a tracked target)."""
+        if self.mode == C.MODE_FAULT:
+            return C.ERR_FAULT
+        if not (self.mode == C.MODE_TRACKING or
+                (self.mode == C.MODE_SLEWING and self.after == C.MODE_TRACKING)):
+            return C.ERR_NOT_TRACKING
+        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536 or \
+                xf < 0 or xf > 65535:
+            return C.ERR_RANGE
+        if x < self.cfg.x_min or x > self.cfg.x_max:
+            return C.ERR_LIMIT
+        self.seg_t_ms, self.seg_x, self.seg_xf, self.seg_g = t_ms, x, xf, g_ref
+        self.seg_hz, self.seg_frac, self.seg_den = hz, frac, den
+        self.seg_pending = True
+        return C.OK
+
+    def start_segment(self, late_us):
+        """The pending segment's time came late_us ago (0 <= late_us, within a tick): X_t and the
+        object rate from it, as if set exactly then.  Dropped if the axis stopped tracking."""
+        self.seg_pending = False
+        if not (self.mode == C.MODE_TRACKING or
+                (self.mode == C.MODE_SLEWING and self.after == C.MODE_TRACKING)):
+            return
+        obj = self.obj
+        base_old = obj.hz
+        obj.reset_phase(self.seg_x + self.guide_count() - self.seg_g, self.seg_xf)
+        obj.set_rate(self.seg_hz, self.seg_frac, self.seg_den)
+        obj.advance(late_us)
+        self.track_hz, self.track_frac, self.track_den = self.seg_hz, self.seg_frac, self.seg_den
+        self.u_hz += base_old - self.seg_hz      # the commanded speed stays continuous
 
     def abort(self):
         """Stop any motion with normal braking; tracking off."""
@@ -306,6 +368,11 @@ class Axis:
                 self.obj.count += self.guide.advance(dt_us)
             else:
                 self.guide.stop()
+        if self.guide2.remaining_us > 0:
+            if self.mode == C.MODE_TRACKING:
+                self.obj.count += self.guide2.advance(dt_us)
+            else:
+                self.guide2.stop()
         self.pec.nco.advance(dt_us)
         self.lash.nco.advance(dt_us)
         count = hal.count()
@@ -447,7 +514,26 @@ class Axis:
         e = obj.count - x
         self.xd = e
         ae = e if e >= 0 else -e
-        if self.capture and ae == 0 and self.guide.remaining_us <= 0:
+        base = obj.hz
+        fol = self.follow
+        if fol.on and self.mode == C.MODE_TRACKING:
+            if ae > cfg.fine_pulses:
+                # seed 002 P2-7 step 5: the mismatch outgrew the following phase: slew onto the object
+                self.mode = C.MODE_SLEWING
+                self.after = C.MODE_TRACKING
+                self.settled = 0
+                fol.reset()
+            else:
+                # eq (18): the guide rate is part of the object's base speed (fed forward, whole
+                # pulses/s); V_mism + V_corr work off the rest
+                ff = 0
+                if self.guide.remaining_us > 0:
+                    ff += self.guide.nco.hz
+                if self.guide2.remaining_us > 0:
+                    ff += self.guide2.nco.hz
+                self._command(ff + fol.step(e, base + ff), base, ae)
+                return
+        if self.capture and ae == 0 and self.guide.remaining_us <= 0 and self.guide2.remaining_us <= 0:
             self.capture = False         # reached the target with no guide pulse still moving it
         if self.mode == C.MODE_TRACKING and not self.capture and ae <= cfg.deadband_pulses:
             want = 0
@@ -461,16 +547,18 @@ class Axis:
                 want -= cfg.dv_tick_hz      # one tick of command delay (seed 002 eq 17: tau*a)
                 if want < cfg.fine_hz:
                     want = cfg.fine_hz
-        base = obj.hz
-        if e < 0:
-            want = -want
-            lo = -cfg.slew_hz - base
-            if want < lo:
-                want = lo
-        else:
-            hi = cfg.slew_hz - base
-            if want > hi:
-                want = hi
+        self._command(want if e >= 0 else -want, base, ae)
+
+    def _command(self, want, base, ae):
+        """Relative command u -> want (signed), within the slew speed and a*T per tick; settle."""
+        cfg = self.cfg
+        obj = self.obj
+        lo = -cfg.slew_hz - base
+        hi = cfg.slew_hz - base
+        if want < lo:
+            want = lo
+        elif want > hi:
+            want = hi
         u = self.u_hz
         dv = cfg.dv_tick_hz
         if want > u + dv:

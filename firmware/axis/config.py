@@ -87,6 +87,22 @@ class AxisConfig:
             self._bad("software limits %d..%d mdeg leave less than the braking distance from the "
                       "reference point (%d pulses = %d mdeg needed each side)"
                       % (p["limit_min_mdeg"], p["limit_max_mdeg"], room, self.pulses_to_mdeg(room)))
+        # seed 002 P2-7 following law (axis/follow.py): k, and a/k of eq (19) in pulses/s
+        self.follow_k_milli = p["follow_k_milli"]
+        if self.follow_k_milli:
+            a = self.brake_hz_s
+            self.follow_c_hz = a * 1000 // self.follow_k_milli
+            if self.follow_c_hz >= (1 << 18) or 2 * a * self.fine_pulses >= _SMALL:
+                self._bad("follow_k_milli = %d: a/k = %d pulses/s and 2a*K = %d pulses^2/s^2 must stay below "
+                          "2**18 and 2**29 (raise k or lower the acceleration or the fine zone)"
+                          % (self.follow_k_milli, self.follow_c_hz, 2 * a * self.fine_pulses))
+            # eq (20)'s step (seed 002 eq 15: 0.01"/s), the 0.35" change limit, in mHz and pulses
+            self.follow_step_mhz = max(1, 10000 * self.ppr_num // (1296000000 * self.ppr_den))
+            self.follow_change_pulses = max(1, 350 * self.ppr_num // (1296000000 * self.ppr_den))
+        else:
+            self.follow_c_hz = 0
+            self.follow_step_mhz = 0
+            self.follow_change_pulses = 0
         self.abs_bits = p["abs_encoder_bits"]
         self.abs_codes = 1 << self.abs_bits
         self.abs_zero_pulses = self.mdeg_to_pulses(p["abs_zero_mdeg"])

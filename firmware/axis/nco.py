@@ -71,3 +71,13 @@ class Nco:
         self.count = count
         self._acc_up = 0
         self._acc_frac = 0
+
+    def phase16(self):
+        """The sub-pulse phase, 1/65536 pulse (0..65535): acc * 65536 / 1e6 = acc * 1024 / 15625."""
+        return (self._acc_up << 10) // 15625
+
+    def reset_phase(self, count, phase16):
+        """Re-seat count and sub-pulse phase (1/65536 pulse, 0..65535) exactly to 2**-16 pulse."""
+        self.count = count
+        self._acc_up = (phase16 * 15625) >> 10
+        self._acc_frac = 0

@@ -31,6 +31,7 @@ from typing import Optional
 import regmap as R
 from axis import codes as C
 
+from host.ascom_bridge import altaz_stream
 from host.ascom_bridge import errors as E
 from host.ascom_bridge.astro import Astrometry, Site
 from host.ascom_bridge.pointing_state import PointingState
@@ -772,6 +773,9 @@ class MountModel:
     def _apply_rates(self, s: Optional[Status] = None) -> None:
         b = self._need()
         s = s or self.fresh(0)
+        if self.altaz and self._corrected_rates_apply(s):
+            altaz_stream.send_segments(self, s)      # position-and-rate segments (seed 002 P2-7)
+            return
         if self._corrected_rates_apply(s):
             hz_ra, hz_dec = self._corrected_hz(s)
         else:
@@ -888,7 +892,7 @@ class MountModel:
             if duration_ms == 0:
                 return
             if self.altaz:
-                self._pulse_guide_altaz(b, s, direction, duration_ms)
+                altaz_stream.pulse_guide(self, b, s, direction, duration_ms)
                 self.guide_confirm_after = time.monotonic()
                 return
             d = direction
@@ -899,31 +903,6 @@ class MountModel:
             # IsPulseGuiding is true from the moment this returns: until a status read taken
             # after the command can show the board's own guide flag
             self.guide_confirm_after = time.monotonic()
-
-    def _pulse_guide_altaz(self, b, s: Status, direction: int, duration_ms: int) -> None:
-        """A sky-direction pulse on an alt-az mount: both axes move at once, for the same time, at the
-        rates that make the sky move north/south/east/west at the guide rate (the local Jacobian of
-        ERFA's hd -> ae at the current pointing: the parallactic angle's rotation, with 1/cos(alt)
-        in azimuth).  A later pulse replaces an earlier one still running on the same axes."""
-        import erfa
-        pt = self.pointing(s)
-        lat = math.radians(self.astro.site.latitude_deg)
-        if math.degrees(pt.alt) > 88.0:
-            raise E.InvalidOperation("PulseGuide refused within 2 deg of the zenith on an alt-az mount "
-                                     "(the azimuth would need an unbounded rate)")
-        eps = 1e-6
-        sky_step = {0: (0.0, eps), 1: (0.0, -eps), 2: (-eps / math.cos(pt.dec), 0.0),
-                    3: (eps / math.cos(pt.dec), 0.0)}[direction]     # (dHA, dDec): east = HA decreasing
-        a0 = erfa.hd2ae(pt.ha, pt.dec, lat)
-        a1 = erfa.hd2ae(pt.ha + sky_step[0], pt.dec + sky_step[1], lat)
-        rate_deg_s = self.guide_rate_dec_deg_s if direction in (0, 1) else self.guide_rate_ra_deg_s
-        for axis, st, d_ang, codes in ((0, s.ra, wrap_pi(a1[0] - a0[0]), (3, 2)),
-                                       (1, s.dec, a1[1] - a0[1], (0, 1))):
-            hz = Fraction(abs(d_ang) / eps * rate_deg_s) * self._pulses_per_deg(st)
-            if hz < Fraction(1, 16):               # this axis hardly moves for this direction
-                continue
-            self._cmd(b.set_guide_rate, axis, hz)
-            self._cmd(b.pulse_guide, codes[0] if d_ang > 0 else codes[1], duration_ms)
 
     def is_pulse_guiding(self) -> bool:
         """True while the board's guide engine still runs a pulse."""

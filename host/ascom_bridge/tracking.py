@@ -35,22 +35,29 @@ KING_ARCSEC_S = 15.0369
 SIDEREAL_ARCSEC_S = 15.041067178669
 
 
-def axis_rates_rad_s(astro, model, ra: float, dec: float, ra_dot: float, dec_dot: float,
-                     when: dt.datetime, side: int, mode: str, seg_s: float = 10.0,
-                     ideal_axes=None) -> tuple[float, float]:
-    """Axis rates (rad/s) over the next segment for an apparent place moving at (ra_dot, dec_dot) rad/s.
-
-    ideal_axes(ha, dec) -> ideal axis angles (default: German equatorial on this pier side;
-    an alt-az mount passes its own)."""
+def axis_path(astro, model, ra: float, dec: float, ra_dot: float, dec_dot: float,
+              when: dt.datetime, offsets_s, side: int, mode: str, ideal_axes=None) -> list[tuple[float, float]]:
+    """Demanded axis angles (rad) at when + each offset for an apparent place moving at
+    (ra_dot, dec_dot) rad/s: ERFA's observed place (refraction), ideal geometry, and in mode
+    "full" the pointing model.  ideal_axes(ha, dec) -> ideal axis angles (default: German
+    equatorial on this pier side; an alt-az mount passes its own)."""
     if mode not in MODES[1:]:
         raise ValueError(f"tracking correction {mode!r}: one of {', '.join(MODES[1:])}")
     ideal_axes = ideal_axes or (lambda h, d: G.axes_for(h, d, side))
     out = []
-    for k in (0, 1):
-        t = when + dt.timedelta(seconds=k * seg_s)
-        _, _, ha, d = astro.apparent_to_observed(ra + ra_dot * k * seg_s, dec + dec_dot * k * seg_s, t)
+    for k in offsets_s:
+        t = when + dt.timedelta(seconds=k)
+        _, _, ha, d = astro.apparent_to_observed(ra + ra_dot * k, dec + dec_dot * k, t)
         a = ideal_axes(ha, d)
         out.append(model.demand(*a) if mode == "full" else a)
+    return out
+
+
+def axis_rates_rad_s(astro, model, ra: float, dec: float, ra_dot: float, dec_dot: float,
+                     when: dt.datetime, side: int, mode: str, seg_s: float = 10.0,
+                     ideal_axes=None) -> tuple[float, float]:
+    """Axis rates (rad/s) over the next segment: the secant of axis_path over seg_s."""
+    out = axis_path(astro, model, ra, dec, ra_dot, dec_dot, when, (0.0, seg_s), side, mode, ideal_axes)
     return G.wrap_pi(out[1][0] - out[0][0]) / seg_s, (out[1][1] - out[0][1]) / seg_s
 
 

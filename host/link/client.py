@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import datetime as dt
 import logging
+import math
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Optional, Sequence
 
@@ -73,6 +74,12 @@ class AxisStatus:
     guide_dir: int
     ppr: Fraction
     m_minus_x: int = 0
+    xt_frac: int = 0           # X_t's sub-pulse phase, 1/65536 pulse
+
+    @property
+    def xt_exact(self) -> Fraction:
+        """X_t with its sub-pulse phase, pulses."""
+        return self.xt + Fraction(self.xt_frac, 65536)
 
     @property
     def mode_name(self) -> str:
@@ -130,6 +137,10 @@ class Status:
     frames_ok: int
     ra: AxisStatus
     dec: AxisStatus
+    guide_ra: int = 0          # guide displacement of each object counter so far, pulses
+    guide_dec: int = 0
+    ut1_us: int = 0            # us within ut1_ms at the read
+    tick_age_us: int = 0       # the counters were taken this long before the read (the last tick)
 
     time_set = property(lambda s: bool(s.flags & R.FLAG_TIME_SET))
     config_pending = property(lambda s: bool(s.flags & R.FLAG_CONFIG_PENDING))
@@ -145,7 +156,10 @@ class Status:
             flags=w[R.IN_FLAGS], last_cmd=w[R.IN_LAST_CMD], last_result=w[R.IN_LAST_RESULT],
             ut1_day=_s32(w, R.IN_UT1_DAY), ut1_ms=_u32(w, R.IN_UT1_MS), lst_ms=_u32(w, R.IN_LST_MS),
             rt_ms=_u32(w, R.IN_RT_MS), cmd_seq=w[R.IN_CMD_SEQ], frames_ok=w[R.IN_FRAMES_OK],
-            ra=AxisStatus.decode(w, R.IN_AXIS_RA), dec=AxisStatus.decode(w, R.IN_AXIS_DEC),
+            ra=replace(AxisStatus.decode(w, R.IN_AXIS_RA), xt_frac=w[R.IN_XT_FRAC_RA]),
+            dec=replace(AxisStatus.decode(w, R.IN_AXIS_DEC), xt_frac=w[R.IN_XT_FRAC_DEC]),
+            guide_ra=_s32(w, R.IN_GUIDE_RA), guide_dec=_s32(w, R.IN_GUIDE_DEC),
+            ut1_us=w[R.IN_UT1_US], tick_age_us=w[R.IN_TICK_AGE_US],
         )
 
 
@@ -379,9 +393,32 @@ class BoardClient:
         hz, frac, den = self._rate_words("rate_hz", rate_hz, -65536, 65535)
         self.command(R.CMD_TRACK_RATE, _check_range("axis", axis, 0, 1, ""), hz, frac, den - 1)
 
-    def set_guide_rate(self, axis: int, rate_hz: Fraction) -> None:
+    def set_guide_rate(self, axis: int, rate_hz: Fraction, channel: int = 0) -> None:
         hz, frac, den = self._rate_words("guide rate", rate_hz, 0, 65535)
-        self.command(R.CMD_GUIDE_RATE, _check_range("axis", axis, 0, 1, ""), hz, frac, den - 1)
+        self.command(R.CMD_GUIDE_RATE, _check_range("axis", axis, 0, 1, ""), hz, frac, den - 1,
+                     _check_range("channel", channel, 0, 1, ""))
+
+    def pulse_axis(self, axis: int, channel: int, direction: int, duration_ms: int) -> None:
+        """A guide pulse on one axis's guide channel; direction +1/-1 in machine sense."""
+        _check_range("axis", axis, 0, 1, "")
+        _check_range("channel", channel, 0, 1, "")
+        if direction not in (1, -1):
+            raise ValueError(f"direction {direction!r}: +1 or -1 (machine sense)")
+        _check_range("duration_ms", duration_ms, 1, 65535, "ms")
+        self.command(R.CMD_PULSE_AXIS, axis, channel, direction, duration_ms)
+
+    def segment(self, axis: int, t_ms: int, x: Fraction, rate_hz: Fraction, g_ref: int) -> None:
+        """Seed 002 P2-7 streamed: at board UT1 t_ms (ms of day) the axis's object counter is x
+        (pulses, to 1/65536; plus the guide displacement since the status that gave g_ref), then
+        moves at rate_hz."""
+        _check_range("axis", axis, 0, 1, "")
+        _check_range("t_ms", t_ms, 0, 86399999, "ms of day")
+        x16 = math.floor(Fraction(x) * 65536)
+        xi, xf = x16 >> 16, x16 & 0xFFFF
+        _check_range("x", xi, -(1 << 31), (1 << 31) - 1, "pulses")
+        _check_range("g_ref", g_ref, -(1 << 31), (1 << 31) - 1, "pulses")
+        hz, frac, den = self._rate_words("segment rate", rate_hz, -65536, 65535)
+        self.command(R.CMD_SEGMENT, axis, t_ms, xi, xf, hz, frac, den - 1, g_ref)
 
     @staticmethod
     def _rate_words(name: str, rate: Fraction, lo: int, hi: int) -> tuple[int, int, int]:

@@ -69,13 +69,17 @@ class FakeHal:
         return self.torque
 
 
-def make_mount(calibrated=True):
-    """A Mount on fake hardware; optionally marked calibrated at X = 90 deg."""
+def make_mount(calibrated=True, altaz=False):
+    """A Mount on fake hardware (equatorial or alt-az profiles); optionally marked calibrated at
+    X = 90 deg."""
     import profiles as profile
     from mount import Mount
     ra_hal = FakeHal()
     dec_hal = FakeHal()
-    m = Mount(profile.RA_DEFAULT, profile.DEC_DEFAULT, ra_hal, dec_hal, ticks_diff)
+    if altaz:
+        m = Mount(profile.AZ_DEFAULT, profile.ALT_DEFAULT, ra_hal, dec_hal, ticks_diff)
+    else:
+        m = Mount(profile.RA_DEFAULT, profile.DEC_DEFAULT, ra_hal, dec_hal, ticks_diff)
     if calibrated:
         for ax in (m.ra, m.dec):
             ax.calibrated = True
@@ -85,9 +89,9 @@ def make_mount(calibrated=True):
     return m, ra_hal, dec_hal
 
 
-def tracking_mount():
+def tracking_mount(altaz=False):
     """A calibrated mount with its clock set, tracking for 0.5 s: (mount, clock, hals)."""
-    m, ra_hal, dec_hal = make_mount()
+    m, ra_hal, dec_hal = make_mount(altaz=altaz)
     clock = FakeClock()
     m.tick(clock.now)
     m.set_ut1(9843, 64800000, 122457600)

@@ -48,3 +48,29 @@ def test_tracking_ticks_allocate_nothing():
         micropython.heap_unlock()
     assert m.ra.mode == C.MODE_TRACKING and -1 <= m.ra.xd <= 1
     assert dec.mode != C.MODE_FAULT and dec.enc_bad == 0
+
+
+def test_altaz_following_with_segments_and_overlapping_pulses_allocates_nothing():
+    """Seed 002's following law, a segment starting inside the locked ticks, and guide pulses on
+    both channels of both axes at once."""
+    m, clock, hals = tracking_mount(altaz=True)
+    az, alt = m.ra, m.dec
+    assert az.set_track_rate(150, 1, 3) == C.OK and alt.set_track_rate(-40, 5, 7) == C.OK
+    step(m, clock, hals, 300)
+    t = (m.clock.ms + 3000) % 86400000
+    assert m.segment(0, t, az.obj.count + 450 + 7, 0, 150, 2, 3, az.guide_count()) == C.OK
+    assert m.segment(1, t, alt.obj.count - 120 - 3, 0, -40, 1, 7, alt.guide_count()) == C.OK
+    for ax in (az, alt):
+        assert ax.pulse_guide(1, 4000, 0) == C.OK and ax.pulse_guide(-1, 2500, 1) == C.OK
+    if not hasattr(gc, "mem_alloc"):
+        step(m, clock, hals, 1000)
+    else:
+        import micropython
+        micropython.heap_lock()
+        try:
+            step(m, clock, hals, 1000)
+        finally:
+            micropython.heap_unlock()
+    assert not az.seg_pending and not alt.seg_pending
+    assert az.mode == C.MODE_TRACKING and alt.mode == C.MODE_TRACKING
+    assert abs(az.xd) <= 3 and abs(alt.xd) <= 3

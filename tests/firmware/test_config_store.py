@@ -48,3 +48,36 @@ def test_corrupt_or_foreign_records_are_refused():
     rec[20] ^= 1
     assert decode(bytes(rec)) is None
     assert decode(b"SKYC") is None and decode(None) is None
+
+
+def _old_record(seq, ra, dec, drop=0):
+    """A record as the firmware wrote it before the LEGACY fields existed (fewer fields)."""
+    import struct
+    from modbus.crc import crc16
+    names = [f[0] for f in profiles.FIELDS][:len(profiles.FIELDS) - len(profiles.LEGACY) - drop]
+    n = 2 * len(names)
+    buf = bytearray(12 + 4 * n + 2)
+    struct.pack_into(">4sHIH", buf, 0, b"SKYC", 1, seq, n)
+    off = 12
+    for p in (ra, dec):
+        for name in names:
+            struct.pack_into(">i", buf, off, p[name])
+            off += 4
+    c = crc16(buf, off)
+    buf[off] = c & 0xFF
+    buf[off + 1] = c >> 8
+    return bytes(buf)
+
+
+def test_a_record_from_before_the_newest_fields_loads_with_their_legacy_values():
+    ra = dict(profiles.RA_DEFAULT)
+    ra["track_hz"] = 140
+    fs = MemFs()
+    fs.files["cfg_a.bin"] = _old_record(3, ra, profiles.DEC_DEFAULT)
+    st = ConfigStore(fs)
+    ra2, dec2 = st.load()
+    assert not st.defaults and ra2["track_hz"] == 140
+    for name, v in profiles.LEGACY:
+        assert ra2[name] == v and dec2[name] == v
+    # a record missing more than the LEGACY fields is not ours
+    assert decode(_old_record(3, ra, profiles.DEC_DEFAULT, drop=1)) is None

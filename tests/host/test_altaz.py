@@ -113,3 +113,21 @@ def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
             want = 2.0 * rate
             assert abs(moved_ra - d_ra * want) < 0.1 * want and abs(moved_dec - d_dec * want) < 0.1 * want, \
                 (direction, moved_ra, moved_dec, want)
+        # a guider's RA and Dec pulses overlapping in time (issue 7): each runs on its own guide
+        # channel of both axes and both displacements arrive in full
+        with srv.lock:
+            a, when = board_axes(srv.board), mount.clock.now()
+        r0, d0 = sky.tube_apparent(*a, when)
+        t.PulseGuide(GuideDirections.guideNorth, 3000)
+        t.PulseGuide(GuideDirections.guideWest, 2000)        # starts while north still runs
+        assert t.IsPulseGuiding
+        s0 = sim_s()
+        assert wait(lambda: sim_s() - s0 >= 4.0, 5)
+        assert wait(lambda: not t.IsPulseGuiding, 5)
+        with srv.lock:
+            a, when = board_axes(srv.board), mount.clock.now()
+        r1, d1 = sky.tube_apparent(*a, when)
+        moved_ra = (r1 - r0) * math.cos(d0) * 206264.806
+        moved_dec = (d1 - d0) * 206264.806
+        assert abs(moved_dec - 3.0 * rate) < 0.1 * rate and abs(moved_ra + 2.0 * rate) < 0.1 * rate, \
+            (moved_ra, moved_dec, rate)

@@ -1,0 +1,97 @@
+"""Alt-azimuth tracking and guiding on the board: streamed segments and sky-direction pulses.
+
+Owns what the bridge sends an alt-az mount while it tracks (seed 002 P2-7):
+
+  segments   every ``track_update_s`` (1 s of board time) one position-and-rate
+             segment per axis, scheduled half a segment ahead on the board's UT1
+             clock (the lead time: the board starts it exactly then, whatever the
+             link's latency; one that arrives late starts at once as if on time).
+             Position: the object counter X_t as read (with its sub-pulse phase:
+             dropping it would lose half a pulse a segment), plus the demanded path's
+             increment from the read to the segment's start (ERFA's observed place,
+             refraction, the pointing model, the azimuth nearest the reference
+             azimuth); rate: the path's secant over the segment (eq 13's base speed
+             from a one-second lead).  Anchoring on X_t, not on the ideal path, keeps
+             every guide pulse and every offset: the board adds the guide motion
+             since the read (g_ref), and the host never pulls the axes back.
+  pulses     a north/south/east/west pulse moves both axes at once at the rates
+             that move the sky at the guide rate (the local Jacobian of hd -> ae);
+             N/S pulses run on guide channel 1 and E/W on channel 0, so a guider's
+             RA and Dec pulses overlap and add as on an equatorial mount.
+
+The board follows X_t by seed 002's law (firmware axis/follow.py: eqs 18-20,
+k_A = 0.75 /s, k_Z = 0.5 /s).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+from fractions import Fraction
+
+from host.ascom_bridge import errors as E
+from host.ascom_bridge import tracking
+from host.pointing.geometry import wrap_pi
+
+MAS_PER_RAD = 1_296_000_000 / (2 * math.pi)
+CHANNEL_EW = 0          # guide channel of east/west (RA) pulses
+CHANNEL_NS = 1          # guide channel of north/south (Dec) pulses
+ZENITH_GUARD_DEG = 88.0
+
+
+def send_segments(m, s) -> tuple[Fraction, Fraction]:
+    """One segment per axis from status s (read just now); returns the rates sent (pulses/s)."""
+    b = m._need()
+    # X_t (and the guide counts) are the last control tick's, tick_age_us before the read
+    when = m.status_utc - dt.timedelta(microseconds=s.tick_age_us)
+    a1 = float(s.ra.angle_mas(s.ra.xt_exact)) / MAS_PER_RAD
+    a2 = float(s.dec.angle_mas(s.dec.xt_exact)) / MAS_PER_RAD
+    ha, dec, _ = m._sky_of_axes(a1, a2)
+    ra_app, dec_app = m.astro.observed_hd_to_apparent(ha, dec, when)
+    seg = m.track_update_s
+    t_ms = (s.ut1_ms + int(round(0.5 * seg * 1000))) % 86_400_000       # half a segment ahead
+    # from the counters' instant to the segment's start, board time
+    lead = 0.5 * seg - s.ut1_us / 1e6 + s.tick_age_us / 1e6
+    ra_dot = m.ra_rate * 15 * 1.00273790935 / 206264.806    # s of RA per sidereal s -> rad/s
+    dec_dot = m.dec_rate / 206264.806
+    path = tracking.axis_path(m.astro, m.pstate.model, ra_app, dec_app, ra_dot, dec_dot, when,
+                              (0.0, lead, lead + seg), 0, m.track_correction, lambda h, d: m.ideal_axes(h, d))
+    rates = []
+    for axis, st, g, k in ((0, s.ra, s.guide_ra, 0), (1, s.dec, s.guide_dec, 1)):
+        d_lead = path[1][k] - path[0][k]
+        d_seg = path[2][k] - path[1][k]
+        if k == 0:
+            d_lead, d_seg = wrap_pi(d_lead), wrap_pi(d_seg)
+        x = st.xt_exact + Fraction(d_lead / (2 * math.pi)) * st.ppr     # the sub-pulse phase kept
+        hz = Fraction(d_seg / seg / (2 * math.pi)) * st.ppr
+        m._cmd(b.segment, axis, t_ms, x, hz, g)
+        rates.append(hz)
+    m.track_rates_rad_s = (wrap_pi(path[2][0] - path[1][0]) / seg, (path[2][1] - path[1][1]) / seg)
+    m.rates_hz = (rates[0], rates[1])
+    return m.rates_hz
+
+
+def pulse_guide(m, b, s, direction: int, duration_ms: int) -> None:
+    """A sky-direction pulse (0 N, 1 S, 2 E, 3 W) on both axes at once, for the same time, at the
+    rates that move the sky at the guide rate there; N/S and E/W pulses use separate guide
+    channels (they overlap and add); a later pulse in the same sky axis replaces the earlier."""
+    import erfa
+    pt = m.pointing(s)
+    lat = math.radians(m.astro.site.latitude_deg)
+    if math.degrees(pt.alt) > ZENITH_GUARD_DEG:
+        raise E.InvalidOperation(f"PulseGuide refused within {90 - ZENITH_GUARD_DEG:g} deg of the zenith on an "
+                                 "alt-az mount (the azimuth would need an unbounded rate)")
+    eps = 1e-6
+    sky_step = {0: (0.0, eps), 1: (0.0, -eps), 2: (-eps / math.cos(pt.dec), 0.0),
+                3: (eps / math.cos(pt.dec), 0.0)}[direction]     # (dHA, dDec): east = HA decreasing
+    a0 = erfa.hd2ae(pt.ha, pt.dec, lat)
+    a1 = erfa.hd2ae(pt.ha + sky_step[0], pt.dec + sky_step[1], lat)
+    ns = direction in (0, 1)
+    rate_deg_s = m.guide_rate_dec_deg_s if ns else m.guide_rate_ra_deg_s
+    channel = CHANNEL_NS if ns else CHANNEL_EW
+    for axis, st, d_ang in ((0, s.ra, wrap_pi(a1[0] - a0[0])), (1, s.dec, a1[1] - a0[1])):
+        hz = Fraction(abs(d_ang) / eps * rate_deg_s) * m._pulses_per_deg(st)
+        if hz < Fraction(1, 16):               # this axis hardly moves for this direction
+            continue
+        m._cmd(b.set_guide_rate, axis, hz, channel)
+        m._cmd(b.pulse_axis, axis, channel, 1 if d_ang > 0 else -1, duration_ms)
