@@ -142,7 +142,7 @@ def main(argv=None) -> int:
         if not srv.pty_path:
             print("the bridge needs the pseudo-terminal: leave out --no-pty", file=sys.stderr)
             return 2
-        bridge = start_bridge(srv.pty_path, args)
+        bridge = start_bridge(srv, args)
         if bridge is None:
             return 2
     state = {"next": 0.0, "goto": args.goto}
@@ -174,14 +174,18 @@ def main(argv=None) -> int:
     return 0
 
 
-def start_bridge(pty_path: str, args):
-    """The Alpaca bridge on the virtual board's pty, in this process (its own threads)."""
+def start_bridge(srv, args):
+    """The Alpaca bridge on the virtual board's pty, in this process (its own threads), with the
+    simulated dome and cameras (the guide camera and the finder see the simulated sky through
+    the mount's true pointing)."""
     import os
     from host.ascom_bridge.alpaca import AlpacaServer
     from host.ascom_bridge.astro import Site
     from host.ascom_bridge.mount import MountModel
     from host.ascom_bridge.telescope import TelescopeDevice
-    mount = MountModel(port=pty_path, site=Site(longitude_deg=args.longitude),
+    pty_path = srv.pty_path
+    site = Site(longitude_deg=args.longitude)
+    mount = MountModel(port=pty_path, site=site,
                        state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
                        pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
                        pec_path=os.path.expanduser("~/.config/skyaxis/pec-sim.json"),
@@ -189,15 +193,25 @@ def start_bridge(pty_path: str, args):
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:
         from host.ascom_bridge.dome import DomeDevice, DomeModel
-        server = AlpacaServer({("telescope", 0): TelescopeDevice(mount),
-                               ("dome", 0): DomeDevice(DomeModel(mount))}, host=host,
-                              port=args.alpaca_port).start()
+        from sim.camera import sim_camera_devices
+        from sim.serve import SimUtcClock
+        from sim.sky import Sky
+        import datetime as dt
+        sky = Sky(site, mount="altaz" if args.altaz else "equatorial")
+        cams = sim_camera_devices(srv, sky, SimUtcClock(srv, dt.datetime.now(dt.timezone.utc)).now,
+                                  st4=not args.altaz)
+        devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount))}
+        devices.update({("camera", i): c for i, c in enumerate(cams)})
+        server = AlpacaServer(devices, host=host, port=args.alpaca_port).start()
     except OSError as e:
         print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
               "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
         return None
     where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
     print(f"ASCOM Alpaca dome (simulated, slavable) at http://127.0.0.1:{server.port}/api/v1/dome/0", flush=True)
+    print(f"ASCOM Alpaca cameras (simulated, images follow the mount): guide camera "
+          f"http://127.0.0.1:{server.port}/api/v1/camera/0 (3.22\"/px, ST-4 port), finder /camera/1 (14.1\"/px)",
+          flush=True)
     print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
           f"UDP discovery on {server.discovery_port})", flush=True)
     print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"

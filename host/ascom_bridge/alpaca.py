@@ -43,6 +43,29 @@ def member_function(device, method: str, member: str, kind: str, not_implemented
     return fn
 
 
+class ImageValue:
+    """An image (int32 numpy array indexed [x, y]) as a member's value: sent as Alpaca ImageBytes
+    when the client accepts application/imagebytes, else as JSON {"Type": 2, "Rank": 2, "Value"}."""
+
+    def __init__(self, array):
+        self.a = array
+
+    def imagebytes(self, ctid: int, stid: int) -> bytes:
+        """The ImageBytes form: a 44-byte little-endian header (metadata version 1, error 0,
+        transaction ids, data start 44, image element type Int32 = 2, transmission type UInt16 = 8
+        when every value fits, else Int32, rank 2, NumX, NumY, 0), then the values x-major."""
+        import struct
+        import numpy as np
+        a = self.a
+        fits16 = a.size == 0 or (int(a.min()) >= 0 and int(a.max()) <= 65535)
+        data = np.ascontiguousarray(a, dtype="<u2" if fits16 else "<i4").tobytes()
+        head = struct.pack("<11i", 1, 0, ctid, stid, 44, 2, 8 if fits16 else 2, 2, a.shape[0], a.shape[1], 0)
+        return head + data
+
+    def json_value(self) -> dict:
+        return {"Type": 2, "Rank": 2, "Value": self.a.tolist()}
+
+
 class Params:
     """Alpaca parameters: names case-insensitive, values strings until asked for a type."""
 
@@ -197,6 +220,14 @@ class AlpacaServer:
         except Exception as e:                 # a bug must not kill the server; report it
             log.exception("internal error in %s %s", method, url.path)
             self._json(h, {"ErrorNumber": 0x500, "ErrorMessage": f"internal error: {e}"}, ctid)
+            return
+        if isinstance(value, ImageValue):
+            if "application/imagebytes" in (h.headers.get("Accept") or "").lower():
+                self._send(h, 200, value.imagebytes(ctid, self._next_stid()), "application/imagebytes")
+            else:
+                out = value.json_value()
+                out.update({"ErrorNumber": 0, "ErrorMessage": ""})
+                self._json(h, out, ctid)
             return
         out = {"ErrorNumber": 0, "ErrorMessage": ""}
         if method == "GET" or value is not None:

@@ -10,9 +10,8 @@ import argparse
 import json
 import sys
 
-from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guidelog, kx, pec,
-                        pointing_errors,
-                        pointing_model, rates, sizing)
+from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guide, guidelog,
+                        kx, pec, pointing_errors, pointing_model, rates, sizing)
 
 COMMANDS = {
     "sizing": sizing,
@@ -24,6 +23,7 @@ COMMANDS = {
     "ephemeris": ephemeris,
     "drift-scan": drift_scan,
     "guidelog": guidelog,
+    "guide": guide,
     "calibrate-tracking": calibrate_tracking,
     "pec": pec,
     "backlash": backlash,

@@ -1,0 +1,1 @@
+"""Guiding from real pixels: star detection, centroids, and a PHD2-style guiding loop."""

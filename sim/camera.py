@@ -1,0 +1,192 @@
+"""A camera on the simulated telescope: exposures in simulated time, rendered from the true pointing.
+
+Owns one simulated camera body: its exposure state (idle, exposing, reading,
+error), the pointing samples taken during an exposure, its cooler, and its
+on-camera ST-4 guide port.  Every control tick of the virtual board
+(``board.observers``) an exposing camera records the true axis angles (the
+servo model's: periodic error, backlash, servo lag, guide pulses, slews); the
+frame is rendered (sim/render.py) when the exposure has ended, from at most
+48 of those samples converted to the true sky (sim/sky.py ``tube_apparent``,
+the real air, the mount's true errors) with the sensor's position angle taken
+from the same geometry: +y points where the second axis turns (Dec axis on an
+equatorial mount, altitude on an alt-az one).
+
+The Alpaca face (host/ascom_bridge/camera.py) drives this through
+``start``/``stop``/``abort``/``poll``/``image`` and reads its properties; the
+ST-4 port (``pulse_guide``) drives the board's guide input in the axes' own
+sense, as a guide cable from a camera to a mount's ST-4 socket does.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+import threading
+from typing import Optional
+
+import numpy as np
+
+from host.ascom_bridge.camera import ERROR, EXPOSING, IDLE, READING
+from sim.render import CameraModel, render
+
+MAX_SAMPLES = 48
+AS2R = math.pi / (180 * 3600)
+
+
+def guide_camera() -> CameraModel:
+    """The default guide camera: 1280 x 960, 3.75 um pixels, 240 mm focal length (3.22"/px, 69' x 52')."""
+    return CameraModel()
+
+
+def finder_camera() -> CameraModel:
+    """The finder for plate solving: 1280 x 960, 3.75 um, 55 mm lens (14.1"/px, 5.0 x 3.75 deg),
+    the real catalogue only (about a hundred stars a field)."""
+    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=20.0,
+                       limit_mag=9.0, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
+
+
+class SimCamera:
+    def __init__(self, server, sky, model: CameraModel, utc_now, st4: bool = True, seed: int = 5):
+        """server: the VirtualBoardServer (its board and lock); sky: sim.sky.Sky of that mount;
+        utc_now: the simulated UTC (the bridge's clock)."""
+        self.srv = server
+        self.board = server.board
+        self.sky = sky
+        self.model = model
+        self.utc_now = utc_now
+        self.st4 = st4
+        self.rng = np.random.default_rng(seed)
+        self.lock = threading.Lock()
+        self.state = IDLE
+        self.samples: list[tuple[int, float, float]] = []
+        self.t_start_us = 0
+        self.t_end_us = 0
+        self.utc_start: Optional[dt.datetime] = None
+        self.light = True
+        self.bin = 1
+        self.sub = (0, 0, model.width, model.height)
+        self.frame: Optional[np.ndarray] = None
+        self.last_duration_s: Optional[float] = None
+        self.ccd_temp_c = 20.0
+        self.ambient_c = 20.0
+        self.setpoint_c = 20.0
+        self.cooler_on = False
+        self._last_us = self.board.clock.t_us
+        self.board.observers.append(self._tick)
+
+    # ---- simulated time (runs inside the board's tick, under the server's lock) ----
+
+    def _tick(self, b) -> None:
+        now = b.clock.t_us
+        dt_s = (now - self._last_us) / 1e6
+        self._last_us = now
+        if dt_s > 0:
+            goal = self.setpoint_c if self.cooler_on else self.ambient_c
+            goal = max(goal, self.ambient_c - 35.0)
+            step = min(abs(goal - self.ccd_temp_c), 1.0 * dt_s)
+            self.ccd_temp_c += math.copysign(step, goal - self.ccd_temp_c)
+        if self.state == EXPOSING:
+            self.samples.append((now, b.true_angle_arcsec("ra"), b.true_angle_arcsec("dec")))
+            if now >= self.t_end_us:
+                self.state = READING
+
+    @property
+    def cooler_power(self) -> float:
+        if not self.cooler_on:
+            return 0.0
+        return max(0.0, min(100.0, (self.ambient_c - self.ccd_temp_c) / 35.0 * 100.0 + 5.0))
+
+    # ---- exposure control (the Alpaca face's threads) ----
+
+    def start(self, duration_s: float, light: bool, bin_xy: int, sub: tuple[int, int, int, int]) -> None:
+        with self.srv.lock:
+            now = self.board.clock.t_us
+            self.samples = [(now, self.board.true_angle_arcsec("ra"), self.board.true_angle_arcsec("dec"))]
+            self.t_start_us = now
+            self.t_end_us = now + int(round(duration_s * 1e6))
+            self.utc_start = self.utc_now()
+            self.light, self.bin, self.sub = light, bin_xy, sub
+            self.frame = None
+            self.state = EXPOSING if duration_s > 0 else READING
+
+    def stop(self) -> None:
+        """End the exposure now; the frame holds what was collected."""
+        with self.srv.lock:
+            if self.state == EXPOSING:
+                self.t_end_us = self.board.clock.t_us
+                self.state = READING
+
+    def abort(self) -> None:
+        with self.srv.lock:
+            if self.state in (EXPOSING, READING):
+                self.state = IDLE
+                self.frame = None
+
+    def poll(self) -> bool:
+        """Is the frame ready?  Renders it once the exposure has ended."""
+        with self.lock:
+            if self.state == READING and self.frame is None:
+                self._render()
+            return self.frame is not None
+
+    def image(self) -> Optional[np.ndarray]:
+        return self.frame
+
+    def percent_completed(self) -> int:
+        if self.state != EXPOSING:
+            return 100 if self.frame is not None else 0
+        span = max(1, self.t_end_us - self.t_start_us)
+        return int(min(100, 100 * (self.board.clock.t_us - self.t_start_us) / span))
+
+    def _render(self) -> None:
+        with self.srv.lock:
+            samples = [s for s in self.samples if s[0] <= self.t_end_us]
+            t_start, t_end = self.t_start_us, self.t_end_us
+            utc0 = self.utc_start
+            refs = [getattr(self.board, f"{n}_sim").profile["ref_angle_mdeg"] * 3.6 for n in ("ra", "dec")]
+        exposure = (t_end - t_start) / 1e6
+        if len(samples) > MAX_SAMPLES:
+            idx = np.linspace(0, len(samples) - 1, MAX_SAMPLES).round().astype(int)
+            samples = [samples[i] for i in idx]
+        sky = []
+        for t_us, a1, a2 in samples:
+            when = utc0 + dt.timedelta(microseconds=t_us - t_start)
+            r1, r2 = (refs[0] + a1) * AS2R, (refs[1] + a2) * AS2R
+            ra, dec = self.sky.tube_apparent(r1, r2, when)
+            ra_u, dec_u = self.sky.tube_apparent(r1, r2 + 60 * AS2R, when)     # where +y points
+            pa = math.atan2(math.sin(ra_u - ra) * math.cos(dec_u),
+                            math.cos(dec) * math.sin(dec_u) - math.sin(dec) * math.cos(dec_u) * math.cos(ra_u - ra))
+            sky.append((ra, dec, pa))
+        m = self.model
+        dark = m.dark_e_s
+        try:
+            m.dark_e_s = dark * 2 ** ((self.ccd_temp_c - 20.0) / 6.0)     # dark current halves every 6 C
+            mid = utc0 + dt.timedelta(seconds=exposure / 2)
+            self.frame = render(m, sky, exposure, mid, self.bin, self.sub, self.light, self.rng)
+        except Exception:
+            self.state = ERROR
+            raise
+        finally:
+            m.dark_e_s = dark
+        self.last_duration_s = exposure
+        self.state = IDLE
+
+    # ---- the ST-4 port ----
+
+    def pulse_guide(self, direction: int, duration_ms: int) -> int:
+        """Direction 0 N (+Dec axis), 1 S, 2 E (-RA axis), 3 W (+RA axis): the board's guide input."""
+        with self.srv.lock:
+            return self.board.mount.pulse_guide(direction, duration_ms)
+
+    def is_pulse_guiding(self) -> bool:
+        with self.srv.lock:
+            return self.board.mount.ra.guiding() or self.board.mount.dec.guiding()
+
+
+def sim_camera_devices(server, sky, utc_now, st4: bool = True):
+    """The Alpaca camera devices of the virtual observatory: 0 the guide camera, 1 the finder."""
+    from host.ascom_bridge.camera import CameraDevice
+    return [CameraDevice(SimCamera(server, sky, guide_camera(), utc_now, st4=st4, seed=5),
+                         "skyaxis guide camera (simulated)"),
+            CameraDevice(SimCamera(server, sky, finder_camera(), utc_now, st4=False, seed=6),
+                         "skyaxis finder camera (simulated)")]
