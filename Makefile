@@ -27,7 +27,7 @@ venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_module
 test: test-py test-mpy  ## run both test lanes: CPython (pytest) and MicroPython (WebAssembly port)
 
 test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest
-	$(PY) -m pytest tests
+	$(PY) -m pytest tests --durations=25
 
 test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
 	node tests/mpy/run.mjs
@@ -39,10 +39,11 @@ soak: $(BIN)/.installed node_modules/.installed  ## 12 simulated hours of load o
 	$(PY) bench/soak.py
 	node bench/soak_mpy.mjs 60
 
-bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search)
+bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
 	$(PY) bench/rates_search.py
+	$(PY) bench/solve_time.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy

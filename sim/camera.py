@@ -41,8 +41,8 @@ def guide_camera() -> CameraModel:
 def finder_camera() -> CameraModel:
     """The finder for plate solving: 1280 x 960, 3.75 um, 55 mm lens (14.1"/px, 5.0 x 3.75 deg),
     the real catalogue only (about a hundred stars a field)."""
-    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=20.0,
-                       limit_mag=9.0, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
+    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=35.0,
+                       limit_mag=10.5, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
 
 
 class SimCamera:
@@ -66,6 +66,7 @@ class SimCamera:
         self.bin = 1
         self.sub = (0, 0, model.width, model.height)
         self.frame: Optional[np.ndarray] = None
+        self.last_pointing: list = []
         self.last_duration_s: Optional[float] = None
         self.ccd_temp_c = 20.0
         self.ambient_c = 20.0
@@ -163,6 +164,7 @@ class SimCamera:
             m.dark_e_s = dark * 2 ** ((self.ccd_temp_c - 20.0) / 6.0)     # dark current halves every 6 C
             mid = utc0 + dt.timedelta(seconds=exposure / 2)
             self.frame = render(m, sky, exposure, mid, self.bin, self.sub, self.light, self.rng)
+            self.last_pointing = sky          # the truth the frame shows: (ra, dec, pa) samples, apparent
         except Exception:
             self.state = ERROR
             raise

@@ -66,6 +66,7 @@ class CameraModel:
     defocus_fwhm_arcsec: float = 0.0
     jitter_arcsec_2s: float = 0.3
     limit_mag: float = 13.5
+    transparency: float = 1.0        # fraction of the starlight through the clouds (1: clear)
     synthetic: bool = True
     seed: int = 11
 
@@ -138,7 +139,7 @@ def render(cam: CameraModel, samples: Sequence[tuple[float, float, float]], expo
             samples = [samples[i] for i in np.linspace(0, len(samples) - 1, n_use).round().astype(int)]
         r_ra, r_dec, mag, _ = stars.field(ra_c, dec_c, cam.fov_radius * 1.05 + spread, cam.limit_mag, when,
                                           with_synthetic=cam.synthetic)
-        flux = cam.electrons_s(mag) * exposure_s / len(samples)
+        flux = cam.electrons_s(mag) * cam.transparency * exposure_s / len(samples)
         jit = cam.jitter_arcsec_2s * math.sqrt(2.0 / max(exposure_s, 0.05)) / scale
         jx, jy = rng.normal(0, min(jit, 3 * cam.jitter_arcsec_2s / scale), 2)
         rot = math.radians(cam.rotation_deg)

@@ -69,6 +69,33 @@ def ut1_jd(utc1: float, utc2: float, dut1_s: float) -> tuple[float, float]:
     return erfa.utcut1(utc1, utc2, dut1_s)
 
 
+HIP_EPOCH_JD = 2448349.0625              # J1991.25 (TT): the Hipparcos catalogue epoch
+
+
+def apparent_of_icrs(ra, dec, when: dt.datetime, pmra=None, pmde=None, epoch_jd: float = HIP_EPOCH_JD):
+    """ICRS (rad, arrays welcome; proper motions mas/yr at epoch_jd, optional) -> geocentric
+    apparent RA/Dec of date (rad): ERFA atci13 (precession-nutation, aberration, light
+    deflection), RA_app = RA_cirs - EO.  Diurnal aberration (< 0.3") is not included."""
+    import numpy as np
+    tt1, tt2 = tt_jd(*utc_jd(when))
+    if pmra is not None:
+        years = ((tt1 - epoch_jd) + tt2) / 365.25
+        mas = math.pi / (180 * 3600 * 1000)
+        dec_t = dec + pmde * mas * years
+        ra = ra + pmra * mas * years / np.cos(dec_t)
+        dec = dec_t
+    ri, di, eo = erfa.atci13(ra, dec, 0.0, 0.0, 0.0, 0.0, tt1, tt2)
+    return (ri - eo) % TAU, di
+
+
+def icrs_of_apparent(ra_app: float, dec_app: float, when: dt.datetime) -> tuple[float, float]:
+    """The inverse of apparent_of_icrs for one place (ERFA atic13), rad."""
+    tt1, tt2 = tt_jd(*utc_jd(when))
+    eo = erfa.eo06a(tt1, tt2)
+    rc, dc, _ = erfa.atic13((ra_app + eo) % TAU, dec_app, tt1, tt2)
+    return float(rc), float(dc)
+
+
 class Astrometry:
     def __init__(self, site: Site, refraction: bool = True):
         site.validate()

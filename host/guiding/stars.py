@@ -24,6 +24,7 @@ class Star:
     peak: float
     snr: float
     saturated: bool
+    pixels: int = 0         # pixels above the noise: a hot pixel has one, a star image several
 
 
 def background(img: np.ndarray) -> tuple[float, float]:
@@ -56,7 +57,7 @@ def centroid(img: np.ndarray, x0: float, y0: float, radius: int = 6, bg: Optiona
         x, y = float((wgt * gx).sum() / s), float((wgt * gy).sum() / s)
         n_px = max(1, int((wgt > 0).sum()))
         star = Star(x, y, float(s), float(box.max()), float(s / (noise * np.sqrt(n_px))),
-                    bool(img[xa:xb, ya:yb].max() >= saturation))
+                    bool(img[xa:xb, ya:yb].max() >= saturation), n_px)
     return star
 
 

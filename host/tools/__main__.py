@@ -11,7 +11,7 @@ import json
 import sys
 
 from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guide, guidelog,
-                        kx, pec, pointing_errors, pointing_model, rates, sizing)
+                        kx, pec, pointing_errors, pointing_model, rates, sizing, solve)
 
 COMMANDS = {
     "sizing": sizing,
@@ -24,6 +24,7 @@ COMMANDS = {
     "drift-scan": drift_scan,
     "guidelog": guidelog,
     "guide": guide,
+    "solve": solve,
     "calibrate-tracking": calibrate_tracking,
     "pec": pec,
     "backlash": backlash,

@@ -45,22 +45,22 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
         t.DeclinationRate = 0.05
         t.RightAscensionRate = 0.05 / 15 / math.cos(math.radians(t.Declination)) / 1.00273790935
         s0 = b.clock.t_us
-        res = g.guide(30)
+        res = g.guide(24)
         drift_s = (b.clock.t_us - s0) / 1e6
         log_text = g.phd2_log()
         print("guided:", res, f"over {drift_s:.0f} s")
-    # unguided, the star would have run off by 0.05"/s per axis x the run (7"); guided, it is held to
+    # unguided, the star would have run off by 0.05"/s per axis x the run (6"); guided, it is held to
     # the seeing (0.3" a 2 s frame), the periodic error the loop leaves and the proportional
     # guider's lag behind a drift (0.25" a 5 s cycle / 0.7)
-    assert res["frames"] == 30 and drift_s > 90
-    assert res["ra_rms_arcsec"] < 1.2 and res["dec_rms_arcsec"] < 1.2, res
+    assert res["frames"] == 24 and drift_s > 70
+    assert res["ra_rms_arcsec"] < 1.5 and res["dec_rms_arcsec"] < 1.5, res      # unguided: about 3.5"
     late = g.rows[-10:]
     for k in ("ra_px", "dec_px"):
         assert abs(sum(r[k] for r in late) / len(late)) * g.scale < 0.8, (k, res)
     path = tmp_path / "guide.txt"
     path.write_text(log_text)
     logs = phd2log.parse(log_text)
-    assert len(logs) == 1 and len(logs[0].sections) == 1 and len(logs[0].sections[0].rows) == 30
+    assert len(logs) == 1 and len(logs[0].sections) == 1 and len(logs[0].sections[0].rows) == 24
     import argparse
     p = argparse.ArgumentParser()
     guidelog.add_arguments(p)

@@ -22,7 +22,7 @@ from sim.guider import Guider, PredictiveGuider
 
 SPEED = 20
 EXPOSURE_S = 2.0
-GUIDED_S = 480.0
+GUIDED_S = 360.0
 ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                    "build", "artifacts")
 

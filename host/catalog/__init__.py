@@ -1,0 +1,1 @@
+"""Star catalogues the host reads (Hipparcos 2 from PyPI)."""

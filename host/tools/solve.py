@@ -1,0 +1,115 @@
+"""Plate-solve a frame with astrometry.net, and with a mount: solve-and-Sync, or centre a target.
+
+Sources:
+  FILE.fits          a frame on disk: --scale (arcsec/px) or --focal-mm with --pixel-um gives the
+                     scale hint (+- --scale-tolerance), --near RA_H DEC_DEG the position hint.
+  --alpaca HOST:PORT an Alpaca camera (--camera, default 1: the simulated finder) and telescope:
+                     expose --exposure s, solve with the mount's pointing as the hint;
+                     --sync   Sync the mount on the solved place;
+                     --center RA_H DEC_DEG  seed 000 §5.4: goto, solve, Sync and goto again
+                              until within --tolerance arcsec (at most --iterations corrections).
+Reports the centre (ICRS and topocentric apparent), the position angle of the frame's up
+(deg E of N), the scale, the matched stars, the centre's uncertainty and the solve time;
+a frame that does not solve prints "not solved: why" (exit status 2) and changes nothing.
+Needs solve-field and an index (Debian: astrometry.net, astrometry-data-tycho2-10-19-littleendian).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import asdict
+
+
+def add_arguments(p) -> None:
+    p.add_argument("fits", nargs="?", help="a FITS frame to solve (or use --alpaca)")
+    p.add_argument("--alpaca", help="Alpaca server HOST:PORT: expose on its camera and use its telescope")
+    p.add_argument("--camera", type=int, default=1, help="Alpaca camera number (default 1: the simulated finder)")
+    p.add_argument("--telescope", type=int, default=0, help="Alpaca telescope number (default 0)")
+    p.add_argument("--exposure", type=float, default=5.0, help="exposure, s (default 5)")
+    p.add_argument("--focal-mm", type=float, default=55.0, help="focal length, mm (default 55: the finder)")
+    p.add_argument("--pixel-um", type=float, default=3.75, help="FILE: pixel size, um (default 3.75)")
+    p.add_argument("--scale", type=float, help="FILE: pixel scale, arcsec/px (instead of focal length and pixel)")
+    p.add_argument("--scale-tolerance", type=float, default=0.1, help="scale hint +- this fraction (default 0.1)")
+    p.add_argument("--near", nargs=2, type=float, metavar=("RA_H", "DEC_DEG"), help="FILE: position hint, apparent")
+    p.add_argument("--radius", type=float, default=5.0, help="position-hint search radius, deg (default 5)")
+    p.add_argument("--timeout", type=float, default=30.0, help="give up after this many seconds (default 30)")
+    p.add_argument("--when", help="FILE: mid-exposure UTC, ISO 8601 (default: the file's DATE-OBS)")
+    p.add_argument("--sync", action="store_true", help="--alpaca: Sync the mount on the solved place")
+    p.add_argument("--center", nargs=2, type=float, metavar=("RA_H", "DEC_DEG"),
+                   help="--alpaca: centre this apparent place (goto, solve, Sync, goto ...)")
+    p.add_argument("--tolerance", type=float, default=2.0, help="--center: done within this, arcsec (default 2)")
+    p.add_argument("--iterations", type=int, default=3, help="--center: at most this many corrections (default 3)")
+    p.add_argument("--solver", default="solve-field", help="solve-field command (default: from PATH)")
+
+
+def run(a) -> dict:
+    from host.platesolve.astrometry_net import AstrometryNet
+    from host.platesolve.solver import Hint, NotSolved
+    solver = AstrometryNet(command=a.solver)
+    if (a.fits is None) == (a.alpaca is None):
+        raise ValueError("give a FITS file or --alpaca HOST:PORT (one of them)")
+    if a.exposure <= 0 or a.focal_mm <= 0 or a.timeout <= 0 or not 0 < a.scale_tolerance < 0.5:
+        raise ValueError("--exposure, --focal-mm, --timeout must be positive; --scale-tolerance 0..0.5")
+    try:
+        if a.fits:
+            scale = a.scale or a.pixel_um * 1e-3 / a.focal_mm * 206264.806
+            when = _when(a)
+            hint = Hint(scale * (1 - a.scale_tolerance), scale * (1 + a.scale_tolerance), timeout_s=a.timeout)
+            if a.near:
+                from host.platesolve.solver import apparent_to_icrs
+                hint.ra_deg, hint.dec_deg = apparent_to_icrs(a.near[0] * 15, a.near[1], when)
+                hint.radius_deg = a.radius
+            return {"solution": asdict(solver.solve(a.fits, hint, when))}
+        return _with_mount(a, solver)
+    except NotSolved as e:
+        raise ValueError(f"not solved: {e}") from None
+
+
+def _when(a) -> dt.datetime:
+    if a.when:
+        w = dt.datetime.fromisoformat(a.when)
+        return w if w.tzinfo else w.replace(tzinfo=dt.timezone.utc)
+    from astropy.io import fits
+    try:
+        v = fits.getheader(a.fits).get("DATE-OBS")
+    except Exception:
+        v = None
+    if not v:
+        raise ValueError(f"{a.fits}: no DATE-OBS in the header: give --when (mid-exposure UTC)")
+    return dt.datetime.fromisoformat(v).replace(tzinfo=dt.timezone.utc)
+
+
+def _with_mount(a, solver) -> dict:
+    from alpaca.camera import Camera
+    from alpaca.telescope import Telescope
+
+    from host.platesolve.frames import center, solve_and_sync, solve_camera
+    cam = Camera(a.alpaca, a.camera)
+    tel = Telescope(a.alpaca, a.telescope)
+    cam.Connected = True
+    tel.Connected = True
+    kw = {"timeout_s": a.timeout, "scale_tolerance": a.scale_tolerance, "radius_deg": a.radius}
+    if a.center:
+        rows = center(tel, cam, solver, a.center[0], a.center[1], a.focal_mm, a.exposure, a.tolerance,
+                      a.iterations, progress=print, **kw)
+        return {"center": rows, "within_tolerance": rows[-1]["error_arcsec"] <= a.tolerance}
+    if a.sync:
+        return {"solution": asdict(solve_and_sync(tel, cam, solver, a.focal_mm, a.exposure, **kw)), "synced": True}
+    return {"solution": asdict(solve_camera(cam, solver, a.focal_mm, a.exposure,
+                                            near=(tel.RightAscension, tel.Declination), **kw))}
+
+
+def report(r: dict) -> str:
+    if "center" in r:
+        lines = [f"  iteration {x['iteration']}: {x['error_arcsec']:.1f}\" from the target ({x['stars']} stars, "
+                 f"solved in {x['solve_s']:.1f} s)" for x in r["center"]]
+        return "\n".join(["centring (seed 000 §5.4):"] + lines +
+                         [f"  {'within' if r['within_tolerance'] else 'NOT within'} the tolerance"])
+    s = r["solution"]
+    return "\n".join([
+        f"solved in {s['solve_s']:.2f} s: {s['stars']} stars matched of {s['extra'].get('sources', '?')} extracted",
+        f"  centre ICRS      RA {s['ra_icrs_deg'] / 15:.6f} h  Dec {s['dec_icrs_deg']:+.5f} deg",
+        f"  centre apparent  RA {s['ra_app_deg'] / 15:.6f} h  Dec {s['dec_app_deg']:+.5f} deg  "
+        f"(+- {s['sigma_arcsec']:.2f}\" per coordinate, residuals {s['residual_arcsec']:.2f}\" RMS)",
+        f"  up at {s['pa_deg']:.2f} deg E of N, {s['scale_arcsec']:.3f}\"/px, parity {s['parity']}",
+    ] + (["  the mount was Synced on it"] if r.get("synced") else []))

@@ -1,0 +1,133 @@
+"""Real plate solving in the loop (issue 11): finder frames rendered from Hipparcos 2 at the simulated
+mount's true pointing, solved by astrometry.net's solve-field with the Tycho-2 index; the automatic
+correction of seed 000 §5.4; and every way a frame can fail to solve, leaving mount and model alone."""
+
+import datetime as dt
+import json
+import math
+import os
+import shutil
+import stat
+import time
+
+import pytest
+from alpaca.camera import Camera
+
+from hostutil import alpaca_stack, fast_board, wait
+from host.ascom_bridge.astro import Site
+from host.platesolve.astrometry_net import AstrometryNet
+from host.platesolve.frames import center, expose, separation_arcsec, solve_and_sync, solve_camera, write_fits
+from host.platesolve.solver import Hint, NotSolved
+from sim.sky import MountErrors, Sky, board_axes
+
+UTC0 = dt.datetime(2026, 12, 13, 22, 0, tzinfo=dt.timezone.utc)
+FINDER_MM = 55.0
+
+if shutil.which("solve-field") is None:
+    if os.environ.get("SKYAXIS_REQUIRE_ASTROMETRY"):
+        raise RuntimeError("solve-field missing but SKYAXIS_REQUIRE_ASTROMETRY is set (.ci/run installs it)")
+    pytest.skip("astrometry.net's solve-field is not installed (apt install astrometry.net "
+                "astrometry-data-tycho2-10-19-littleendian)", allow_module_level=True)
+
+
+def _stack(tmp_path, errors):
+    return alpaca_stack(tmp_path, board=fast_board(seed=41), speed=4.0, utc0=UTC0,
+                        cameras=Sky(Site(), errors))
+
+
+def _point(mount, t, ha_h, dec):
+    ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - ha_h) % 24
+    t.SlewToCoordinatesAsync(ra, dec)
+    assert wait(lambda: not t.Slewing, 120)
+    return ra
+
+
+def test_solved_centre_is_the_true_pointing_within_an_arcsecond(tmp_path):
+    sky = Sky(Site(), MountErrors.none())
+    with alpaca_stack(tmp_path, board=fast_board(seed=41), speed=4.0, utc0=UTC0, cameras=sky) as st:
+        b, srv, mount, server, t = st
+        t.Connected = True
+        t.Tracking = True
+        ra = _point(mount, t, 0.7, 30.0)
+        cam = Camera(f"127.0.0.1:{server.port}", 1)
+        cam.Connected = True
+        sol = solve_camera(cam, AstrometryNet(), FINDER_MM, 5.0, near=(ra, 30.0))
+        # the truth: where the simulated sky put the optical axis during the exposure (its mean)
+        truth = srv.cameras[1].last_pointing
+        tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
+        td = sum(p[1] for p in truth) / len(truth)
+    err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, math.degrees(tr) % 360, math.degrees(td))
+    print(f"\nsolved in {sol.solve_s:.2f} s, {sol.stars} stars, centre {err:.2f}\" from the truth "
+          f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
+    assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
+    assert err < 1.0
+
+
+def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_path):
+    errors = MountErrors.none()
+    errors.ih, errors.id = 640.0, -620.0                      # index errors: the goto lands ~15' off
+    with _stack(tmp_path, errors) as (b, srv, mount, server, t):
+        t.Connected = True
+        t.Tracking = True
+        cam = Camera(f"127.0.0.1:{server.port}", 1)
+        cam.Connected = True
+        ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - 1.2) % 24
+        rows = center(t, cam, AstrometryNet(), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
+                      max_iterations=3, settle_s=0.5)
+    print("\n" + "\n".join(f"iteration {r['iteration']}: {r['error_arcsec']:.1f}\" ({r['stars']} stars, "
+                           f"{r['solve_s']:.2f} s)" for r in rows))
+    assert rows[0]["error_arcsec"] > 600                     # the uncorrected goto
+    assert rows[-1]["error_arcsec"] <= 2.0 and len(rows) - 1 <= 3
+
+
+def test_frames_that_do_not_solve_say_why_and_change_nothing(tmp_path):
+    with _stack(tmp_path, MountErrors.none()) as (b, srv, mount, server, t):
+        t.Connected = True
+        t.Tracking = True
+        ra = _point(mount, t, 0.5, 25.0)
+        cam = Camera(f"127.0.0.1:{server.port}", 1)
+        cam.Connected = True
+        finder = srv.cameras[1].model
+        before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
+        solver = AstrometryNet()
+        cases = {}
+
+        def attempt(name, fn):
+            with pytest.raises(NotSolved) as e:
+                fn()
+            cases[name] = str(e.value)
+
+        # clouds: 2 % of the starlight and a bright sky
+        finder.transparency, sky_mag = 0.02, finder.sky_mag_arcsec2
+        finder.sky_mag_arcsec2 = 17.0
+        attempt("clouds", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0))
+        finder.transparency, finder.sky_mag_arcsec2 = 1.0, sky_mag
+        # an empty field: nothing brighter than the camera's limit
+        limit, finder.limit_mag = finder.limit_mag, -5.0
+        attempt("empty", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0))
+        finder.limit_mag = limit
+        # a wrong scale hint: a 240 mm focal length for the 55 mm finder
+        attempt("scale", lambda: solve_and_sync(t, cam, solver, 240.0, 2.0, timeout_s=4.0))
+        # a corrupt file
+        bad = tmp_path / "bad.fits"
+        bad.write_bytes(b"SIMPLE  =                    T" + b"\0" * 500)
+        attempt("corrupt", lambda: solver.solve(str(bad), Hint(13, 15), UTC0))
+        # a solver that hangs
+        hang = tmp_path / "solve-field"
+        hang.write_text("#!/bin/sh\nsleep 120\n")
+        hang.chmod(hang.stat().st_mode | stat.S_IEXEC)
+        img, mid = expose(cam, 1.0)
+        good = write_fits(str(tmp_path / "good.fits"), img, 1.0, mid, 3.75, FINDER_MM)
+        t0 = time.monotonic()
+        attempt("hang", lambda: AstrometryNet(command=str(hang)).solve(good, Hint(13, 15, timeout_s=2.0), mid))
+        hung_s = time.monotonic() - t0
+        after = json.loads(t.Action("skyaxis:pointing", ""))["points"]
+        # the mount still points where it did: no Sync moved its idea of the sky
+        pointed = (t.RightAscension - ra) * 15 * math.cos(math.radians(25.0)) * 3600, (t.Declination - 25.0) * 3600
+    print("\n" + "\n".join(f"{k}: not solved: {v}" for k, v in cases.items()))
+    assert "clouds" in cases["clouds"] and "no stars in the frame" in cases["empty"]
+    assert "3.22" in cases["scale"] or "2.9" in cases["scale"]        # the hinted scale is named
+    assert "not a readable FITS image" in cases["corrupt"]
+    assert "stopped" in cases["hang"] and hung_s < 6
+    assert after == before
+    assert abs(pointed[0]) < 30 and abs(pointed[1]) < 30
