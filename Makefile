@@ -24,7 +24,8 @@ node_modules/.installed: package.json package-lock.json
 
 venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
 
-test: test-py test-mpy  ## run both test lanes: CPython (pytest) and MicroPython (WebAssembly port)
+test: $(BIN)/.installed node_modules/.installed  ## run both test lanes at once: CPython (pytest) and MicroPython (WebAssembly port)
+	@$(MAKE) --no-print-directory -j2 test-py test-mpy
 
 test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest
 	$(PY) -m pytest tests --durations=25

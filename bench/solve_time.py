@@ -21,7 +21,8 @@ sys.path[:0] = [os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."),
                 os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "firmware")]
 
 from host.platesolve.astrometry_net import AstrometryNet  # noqa: E402
-from host.platesolve.frames import separation_arcsec, write_fits  # noqa: E402
+from host.platesolve.frames import write_fits  # noqa: E402
+from host.platesolve.workflows import separation_arcsec  # noqa: E402
 from host.platesolve.solver import Hint, NotSolved, apparent_to_icrs  # noqa: E402
 from sim.camera import finder_camera  # noqa: E402
 from sim.render import render  # noqa: E402

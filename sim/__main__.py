@@ -210,7 +210,8 @@ def start_bridge(srv, args):
     where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
     print(f"ASCOM Alpaca dome (simulated, slavable) at http://127.0.0.1:{server.port}/api/v1/dome/0", flush=True)
     print(f"ASCOM Alpaca cameras (simulated, images follow the mount): guide camera "
-          f"http://127.0.0.1:{server.port}/api/v1/camera/0 (3.22\"/px, ST-4 port), finder /camera/1 (14.1\"/px)",
+          f"http://127.0.0.1:{server.port}/api/v1/camera/0 (3.22\"/px{'' if args.altaz else ', ST-4 port'}), "
+          f"finder /camera/1 (14.1\"/px)",
           flush=True)
     print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
           f"UDP discovery on {server.discovery_port})", flush=True)

@@ -57,8 +57,8 @@ class AstrometryNet:
         n_img = _star_images(path)
         if n_img < MIN_STARS:
             raise NotSolved("no stars in the frame (clouds, a closed cover or too short an exposure)" if n_img == 0
-                            else f"only {n_img} star images in the frame: too few to solve (clouds, a closed cover "
-                                 "or too short an exposure?)")
+                            else f"only {n_img} star image{'s' if n_img > 1 else ''} in the frame: too few to solve "
+                                 "(clouds, a closed cover or too short an exposure?)")
         work = tempfile.mkdtemp(prefix="skyaxis-solve-", dir=self.keep_dir)
         try:
             return self._run(path, hint, when, width, height, work)
@@ -68,6 +68,7 @@ class AstrometryNet:
 
     def _run(self, path, hint, when, width, height, work) -> Solution:
         base = os.path.join(work, "frame")
+        path = _without_hot_pixels(path, base + "-clean.fits")
         cmd = [self.command, "--overwrite", "--no-plots", "--no-remove-lines", "--uniformize", "0",
                "--tweak-order", "1", "--scale-units", "arcsecperpix",
                "--scale-low", f"{hint.scale_low_arcsec:.4f}", "--scale-high", f"{hint.scale_high_arcsec:.4f}",
@@ -168,6 +169,36 @@ def _check_fits(path: str) -> tuple[int, int]:
         raise NotSolved(f"{path}: no such file") from None
     except Exception as e:                     # astropy raises many kinds for a damaged file
         raise NotSolved(f"{path}: not a readable FITS image ({type(e).__name__}: {e})") from None
+
+
+def _hot_mask(img: np.ndarray) -> np.ndarray:
+    """Pixels 8 sigma above the background whose 8 neighbours all stay below 30 % of that excess:
+    hot pixels and cosmic rays (a star's light always spreads over its neighbours)."""
+    from host.guiding.stars import background
+    level, noise = background(img)
+    p = np.pad(img, 1, mode="edge")
+    w, h = img.shape
+    neigh = np.max([p[1 + dx:1 + dx + w, 1 + dy:1 + dy + h] for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                    if dx or dy], axis=0)
+    excess = img - level
+    return (excess > 8 * noise) & (neigh - level < 0.3 * excess)
+
+
+def _without_hot_pixels(path: str, out: str) -> str:
+    """The frame with its hot pixels replaced by the background (a cosmetic correction, as a dark
+    frame or a defect map does): the solver's brightest sources must be stars."""
+    from astropy.io import fits
+    from host.guiding.stars import background
+    with fits.open(path) as h:
+        data = np.asarray(h[0].data)
+        header = h[0].header.copy()
+    img = data.T.astype(np.float64)
+    mask = _hot_mask(img)
+    if not mask.any():
+        return path
+    img[mask] = background(img)[0]
+    fits.PrimaryHDU(np.rint(img.T).astype(data.dtype), header=header).writeto(out, overwrite=True)
+    return out
 
 
 def _star_images(path: str) -> int:

@@ -1,18 +1,15 @@
-"""Camera frames as FITS files, and the workflows that solve them on a mount (seed 000 §5.2-5.4).
+"""Camera frames as FITS files: write one, expose one on an Alpaca camera, solve one.
 
-Owns: ``write_fits`` (an [x, y] array as a FITS image: NAXIS1 = x, so FITS pixel (i + 1, j + 1)
+Owns ``write_fits`` (an [x, y] array as a FITS image: NAXIS1 = x, so FITS pixel (i + 1, j + 1)
 is our (i, j); header with the exposure, its mid-time, pixel size, focal length and the
 mount's belief of the pointing as the hint), ``expose`` (one frame from an Alpaca camera
-with its mid-exposure UTC), ``solve_camera`` (expose, write, solve), ``solve_and_sync``
-and ``center`` -- seed 000 §5.4's automatic correction: slew, solve, and while the solved
-place is more than the tolerance from the target, Sync on the solved place and slew again.
-A frame that does not solve changes nothing: no Sync, no model point, no slew.
+with its mid-exposure UTC) and ``solve_camera`` (expose, write, solve with the camera's
+scale and saturation).  The workflows on a mount are in workflows.py.
 """
 
 from __future__ import annotations
 
 import datetime as dt
-import math
 import os
 import tempfile
 import time
@@ -80,48 +77,3 @@ def solve_camera(camera, solver, focal_mm: float, exposure_s: float, near: Optio
         if keep is None:
             os.unlink(path)
             os.rmdir(d)
-
-
-def separation_arcsec(ra1_deg, dec1_deg, ra2_deg, dec2_deg) -> float:
-    r1, d1, r2, d2 = map(math.radians, (ra1_deg, dec1_deg, ra2_deg, dec2_deg))
-    c = math.sin(d1) * math.sin(d2) + math.cos(d1) * math.cos(d2) * math.cos(r1 - r2)
-    return math.degrees(math.acos(max(-1.0, min(1.0, c)))) * 3600
-
-
-def _wait_slew(tel, timeout_s: float = 300.0) -> None:
-    t_end = time.monotonic() + timeout_s
-    while tel.Slewing:
-        if time.monotonic() > t_end:
-            raise NotSolved("the mount is still slewing after the timeout")
-        time.sleep(0.05)
-
-
-def solve_and_sync(tel, camera, solver, focal_mm: float, exposure_s: float, **kw) -> Solution:
-    """Solve where the mount points and Sync it there (topocentric apparent, as the bridge speaks)."""
-    sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(tel.RightAscension, tel.Declination), **kw)
-    tel.SyncToCoordinates(sol.ra_app_deg / 15, sol.dec_app_deg)
-    return sol
-
-
-def center(tel, camera, solver, ra_h: float, dec_deg: float, focal_mm: float, exposure_s: float,
-           tolerance_arcsec: float = 2.0, max_iterations: int = 3, settle_s: float = 0.0,
-           progress: Callable[[str], None] = lambda s: None, **kw) -> list[dict]:
-    """Seed 000 §5.4: goto, solve, and until within tolerance (at most max_iterations corrections):
-    Sync on the solved place, goto again.  Returns one row per solve (its error, arcsec)."""
-    rows = []
-    tel.SlewToCoordinatesAsync(ra_h, dec_deg)
-    _wait_slew(tel)
-    for k in range(max_iterations + 1):
-        if settle_s:
-            time.sleep(settle_s)
-        sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(ra_h, dec_deg), **kw)
-        err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, ra_h * 15, dec_deg)
-        rows.append({"iteration": k, "error_arcsec": err, "solve_s": sol.solve_s, "stars": sol.stars,
-                     "sigma_arcsec": sol.sigma_arcsec})
-        progress(f"iteration {k}: {err:.1f}\" from the target ({sol.stars} stars, solved in {sol.solve_s:.1f} s)")
-        if err <= tolerance_arcsec or k == max_iterations:
-            break
-        tel.SyncToCoordinates(sol.ra_app_deg / 15, sol.dec_app_deg)
-        tel.SlewToCoordinatesAsync(ra_h, dec_deg)
-        _wait_slew(tel)
-    return rows

@@ -7,7 +7,12 @@ Sources:
                      expose --exposure s, solve with the mount's pointing as the hint;
                      --sync   Sync the mount on the solved place;
                      --center RA_H DEC_DEG  seed 000 §5.4: goto, solve, Sync and goto again
-                              until within --tolerance arcsec (at most --iterations corrections).
+                              until within --tolerance arcsec (at most --iterations corrections);
+                     --model-points N  slew over N points above --min-alt deg, solve, Sync on each:
+                              the bridge's pointing model learns them (docs/pointing.md);
+                     --error-run N  seed 000 §5.3: N targets along Dec --error-dec from HA -3 h to
+                              +3 h: absolute error (solved - commanded) and relative error (a 1'
+                              offset), written to --log CSV for `python -m host.tools pointing-errors`.
 Reports the centre (ICRS and topocentric apparent), the position angle of the frame's up
 (deg E of N), the scale, the matched stars, the centre's uncertainty and the solve time;
 a frame that does not solve prints "not solved: why" (exit status 2) and changes nothing.
@@ -39,6 +44,11 @@ def add_arguments(p) -> None:
                    help="--alpaca: centre this apparent place (goto, solve, Sync, goto ...)")
     p.add_argument("--tolerance", type=float, default=2.0, help="--center: done within this, arcsec (default 2)")
     p.add_argument("--iterations", type=int, default=3, help="--center: at most this many corrections (default 3)")
+    p.add_argument("--model-points", type=int, metavar="N", help="--alpaca: collect N pointing-model points")
+    p.add_argument("--min-alt", type=float, default=25.0, help="--model-points: lowest altitude, deg (default 25)")
+    p.add_argument("--error-run", type=int, metavar="N", help="--alpaca: absolute/relative error run over N targets")
+    p.add_argument("--error-dec", type=float, default=30.0, help="--error-run: declination, deg (default 30)")
+    p.add_argument("--log", metavar="CSV", help="--error-run: write the pointing-errors log here")
     p.add_argument("--solver", default="solve-field", help="solve-field command (default: from PATH)")
 
 
@@ -83,12 +93,26 @@ def _with_mount(a, solver) -> dict:
     from alpaca.camera import Camera
     from alpaca.telescope import Telescope
 
-    from host.platesolve.frames import center, solve_and_sync, solve_camera
+    from host.platesolve.frames import solve_camera
+    from host.platesolve.workflows import center, error_run, model_points, solve_and_sync
     cam = Camera(a.alpaca, a.camera)
     tel = Telescope(a.alpaca, a.telescope)
     cam.Connected = True
     tel.Connected = True
     kw = {"timeout_s": a.timeout, "scale_tolerance": a.scale_tolerance, "radius_deg": a.radius}
+    if a.model_points:
+        if not 3 <= a.model_points <= 200 or not 0 <= a.min_alt < 85:
+            raise ValueError("--model-points 3..200, --min-alt 0..85 deg")
+        rows = model_points(tel, cam, solver, a.focal_mm, a.exposure, a.model_points, a.min_alt, progress=print, **kw)
+        import json
+        return {"model_points": rows, "model": json.loads(tel.Action("skyaxis:pointing", ""))}
+    if a.error_run:
+        if not 1 <= a.error_run <= 100 or not -80 <= a.error_dec <= 85:
+            raise ValueError("--error-run 1..100 targets, --error-dec -80..85 deg")
+        n = a.error_run
+        targets = [(-3 + 6 * (k + 0.5) / n, a.error_dec) for k in range(n)]
+        return {"error_run": error_run(tel, cam, solver, a.focal_mm, a.exposure, targets, log_path=a.log,
+                                       progress=print, **kw)}
     if a.center:
         rows = center(tel, cam, solver, a.center[0], a.center[1], a.focal_mm, a.exposure, a.tolerance,
                       a.iterations, progress=print, **kw)
@@ -100,6 +124,20 @@ def _with_mount(a, solver) -> dict:
 
 
 def report(r: dict) -> str:
+    if "model_points" in r:
+        ok = [x for x in r["model_points"] if x["solved"]]
+        m = r["model"]
+        return (f"{len(ok)} of {len(r['model_points'])} points solved and synced; the bridge's model now has "
+                f"{m.get('points')} points" + (f", residual {m['fit']['rms_arcsec']:.2f}\" RMS" if m.get("fit") and
+                                              "rms_arcsec" in m["fit"] else ""))
+    if "error_run" in r:
+        rows = r["error_run"]["rows"]
+        import math
+        rms = lambda k: math.sqrt(sum(x[k] ** 2 for x in rows) / len(rows)) if rows else float("nan")
+        return (f"{len(rows)} targets: absolute error {rms('absolute_arcsec'):.2f}\" RMS, relative (1') "
+                f"{rms('relative_arcsec'):.3f}\" RMS" + (f"; log {r['error_run']['log']} -> python -m host.tools "
+                                                      f"pointing-errors {r['error_run']['log']}"
+                                                      if r["error_run"]["log"] else ""))
     if "center" in r:
         lines = [f"  iteration {x['iteration']}: {x['error_arcsec']:.1f}\" from the target ({x['stars']} stars, "
                  f"solved in {x['solve_s']:.1f} s)" for x in r["center"]]

@@ -16,7 +16,8 @@ from alpaca.camera import Camera
 from hostutil import alpaca_stack, fast_board, wait
 from host.ascom_bridge.astro import Site
 from host.platesolve.astrometry_net import AstrometryNet
-from host.platesolve.frames import center, expose, separation_arcsec, solve_and_sync, solve_camera, write_fits
+from host.platesolve.frames import expose, solve_camera, write_fits
+from host.platesolve.workflows import center, separation_arcsec, solve_and_sync
 from host.platesolve.solver import Hint, NotSolved
 from sim.sky import MountErrors, Sky, board_axes
 
@@ -42,27 +43,6 @@ def _point(mount, t, ha_h, dec):
     return ra
 
 
-def test_solved_centre_is_the_true_pointing_within_an_arcsecond(tmp_path):
-    sky = Sky(Site(), MountErrors.none())
-    with alpaca_stack(tmp_path, board=fast_board(seed=41), speed=4.0, utc0=UTC0, cameras=sky) as st:
-        b, srv, mount, server, t = st
-        t.Connected = True
-        t.Tracking = True
-        ra = _point(mount, t, 0.7, 30.0)
-        cam = Camera(f"127.0.0.1:{server.port}", 1)
-        cam.Connected = True
-        sol = solve_camera(cam, AstrometryNet(), FINDER_MM, 5.0, near=(ra, 30.0))
-        # the truth: where the simulated sky put the optical axis during the exposure (its mean)
-        truth = srv.cameras[1].last_pointing
-        tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
-        td = sum(p[1] for p in truth) / len(truth)
-    err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, math.degrees(tr) % 360, math.degrees(td))
-    print(f"\nsolved in {sol.solve_s:.2f} s, {sol.stars} stars, centre {err:.2f}\" from the truth "
-          f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
-    assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
-    assert err < 1.0
-
-
 def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_path):
     errors = MountErrors.none()
     errors.ih, errors.id = 640.0, -620.0                      # index errors: the goto lands ~15' off
@@ -80,13 +60,23 @@ def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_
     assert rows[-1]["error_arcsec"] <= 2.0 and len(rows) - 1 <= 3
 
 
-def test_frames_that_do_not_solve_say_why_and_change_nothing(tmp_path):
+def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_nothing(tmp_path):
     with _stack(tmp_path, MountErrors.none()) as (b, srv, mount, server, t):
         t.Connected = True
         t.Tracking = True
         ra = _point(mount, t, 0.5, 25.0)
         cam = Camera(f"127.0.0.1:{server.port}", 1)
         cam.Connected = True
+        # accuracy: against where the simulated sky put the optical axis during the exposure (its mean)
+        sol = solve_camera(cam, AstrometryNet(), FINDER_MM, 5.0, near=(ra, 25.0))
+        truth = srv.cameras[1].last_pointing
+        tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
+        td = sum(p[1] for p in truth) / len(truth)
+        err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, math.degrees(tr) % 360, math.degrees(td))
+        print(f"\nsolved in {sol.solve_s:.2f} s, {sol.stars} stars, centre {err:.2f}\" from the truth "
+              f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
+        assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
+        assert err < 1.0
         finder = srv.cameras[1].model
         before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
         solver = AstrometryNet()
@@ -131,3 +121,33 @@ def test_frames_that_do_not_solve_say_why_and_change_nothing(tmp_path):
     assert "stopped" in cases["hang"] and hung_s < 6
     assert after == before
     assert abs(pointed[0]) < 30 and abs(pointed[1]) < 30
+
+
+def test_model_points_and_an_error_run_with_real_solves(tmp_path):
+    """Seed 000 §5.3-5.4 with solve-field: Sync on 6 solved points over the sky (the bridge's model
+    learns them), then absolute and relative errors at two new places, logged for pointing-errors."""
+    from host.platesolve.workflows import error_run, model_points
+    from host.tools import pointing_errors
+    sky_errors = MountErrors()                                # the default: 16" RMS after one Sync
+    with alpaca_stack(tmp_path, board=fast_board(seed=43), speed=25.0, utc0=UTC0,
+                      cameras=Sky(Site(), sky_errors)) as (b, srv, mount, server, t):
+        t.Connected = True
+        t.Tracking = True
+        cam = Camera(f"127.0.0.1:{server.port}", 1)
+        cam.Connected = True
+        solver = AstrometryNet()
+        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=6, min_alt_deg=40.0)
+        model = json.loads(t.Action("skyaxis:pointing", ""))
+        log = str(tmp_path / "errors.csv")
+        run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log)
+    print("\n" + "\n".join(f"point {r['point']}: {r.get('error_arcsec', float('nan')):.1f}\"" for r in rows))
+    print(f"model: {model['points']} points, fit {model['fit'] and round(model['fit']['rms_arcsec'], 2)}\" RMS; "
+          f"errors after: {[(round(r['absolute_arcsec'], 2), round(r['relative_arcsec'], 3)) for r in run['rows']]}")
+    assert all(r["solved"] for r in rows) and model["points"] >= 6
+    before = [r["error_arcsec"] for r in rows[1:3]]          # after the first (re-zeroing) Sync only
+    assert max(before) > 8.0                                 # the uncorrected mount, as seed 000 measured
+    assert len(run["rows"]) == 2
+    assert max(r["absolute_arcsec"] for r in run["rows"]) < 0.5 * max(before)
+    assert max(abs(r["relative_arcsec"]) for r in run["rows"]) < 1.0
+    data = pointing_errors.load(log)                          # the tool reads what the run wrote
+    assert len(data["absolute"]) == 2 and len(data["relative"]) == 2

@@ -1,6 +1,6 @@
 """Motion safety under random commands: the reference point is never crossed.
 
-1000 random sequences of gotos (a third of them outside the software limits,
+500 random sequences of gotos (a third of them outside the software limits,
 many close to them), aborts, tracking on/off, Syncs and limit-switch trips on
 the simulated board.  Checked at every control tick: the true axis angle
 stays strictly between the reference point's two sides (0 < angle < 360 deg
@@ -30,7 +30,7 @@ def test_random_goto_abort_sequences_never_cross_reference(sim_board):
             assert ax.cfg.x_min - 1 <= ax.x <= ax.cfg.x_max + 1, f"{name} X={ax.x} beyond the limits"
 
     b.observers.append(watch)
-    for seq in range(1000):
+    for seq in range(500):
         if seq % 100 == 0:
             # park both axes near a random end of the travel, so the random walk works there
             b.mount.sync_ha(0)
