@@ -113,7 +113,9 @@ class TelescopeDevice:
         if a == "skyaxis:status":
             s = self.m.refresh()
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
-                    "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name}
+                    "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name,
+                    "ra_x": s.ra.x, "dec_x": s.dec.x,                 # machine coordinates, pulses
+                    "ra_ppr": float(s.ra.ppr), "dec_ppr": float(s.dec.ppr)}   # pulses per axis turn (K_x)
         if a.startswith("skyaxis:pointing"):
             return self._pointing_action(a, p.opt("Parameters").strip())
         if a == "skyaxis:limits":

@@ -7,7 +7,12 @@ altitude, solve, and Sync on every solved place (after the first Sync the bridge
 each as a pointing-model point and refits: docs/pointing.md); ``error_run`` -- seed 000
 §5.3's absolute error (goto, solve: solved minus commanded) and relative error (a 1'
 offset, solve again: the measured offset minus 1'), written as the log
-`python -m host.tools pointing-errors` reads.  A frame that does not solve changes
+`python -m host.tools pointing-errors` reads; ``kx_run`` -- seed 000 §5.2: tracking off,
+the RA axis stopped at several hour angles, at each the machine coordinate X (the
+bridge's skyaxis:status) and a solve, the observed hour angle at mid-exposure (ERFA, the
+site's air from its defaults: refraction changes between positions); the
+pairs (dX, dt) against the first are eq (19)'s measurements, written as the CSV
+`python -m host.tools kx` reads.  A frame that does not solve changes
 nothing: no Sync, no model point; the runs record it and go on.
 """
 
@@ -141,3 +146,55 @@ def error_run(tel, camera, solver, focal_mm: float, exposure_s: float, targets: 
                 w.writerow(["relative", f"{r['ha_h']:.4f}", f"{offset_arcmin * 60:.3f}",
                             f"{offset_arcmin * 60 + r['relative_arcsec']:.3f}"])
     return {"rows": rows, "log": log_path}
+
+
+def kx_run(tel, camera, solver, focal_mm: float, exposure_s: float, has_h: list[float], dec_deg: float = 20.0,
+           log_path: Optional[str] = None, progress: Callable[[str], None] = lambda s: None, **kw) -> dict:
+    """Seed 000 §5.2 with real solves: for each hour angle (h) goto there, switch tracking off and
+    let the axis stop, read X, solve; dt = the astrometric change of hour angle (arcsec) for the
+    change dX of the machine coordinate against the first position."""
+    import json
+    from host.ascom_bridge.astro import Astrometry, Site
+    astro = Astrometry(Site(latitude_deg=tel.SiteLatitude, longitude_deg=tel.SiteLongitude,
+                            elevation_m=tel.SiteElevation))
+    pts = []
+    for ha in has_h:
+        tel.Tracking = True
+        tel.SlewToCoordinatesAsync((tel.SiderealTime - ha) % 24, dec_deg)
+        _wait_slew(tel)
+        tel.Tracking = False                      # the axis stands: X holds still, the sky drifts
+        t_end = time.monotonic() + 60
+        while json.loads(_status(tel))["ra_mode"] not in ("idle", "limit") and time.monotonic() < t_end:
+            time.sleep(0.05)
+        x = json.loads(_status(tel))["ra_x"]
+        try:
+            sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(tel.RightAscension, dec_deg),
+                               radius_deg=8.0, **kw)
+        except NotSolved as e:
+            progress(f"HA {ha:+.2f} h: not solved: {e}")
+            continue
+        from datetime import datetime
+        mid = datetime.fromisoformat(sol.when)
+        # the observed (refracted) hour angle: the axis turns in it, and refraction changes by ~10"
+        # between positions an hour apart (eq 12 leaves refraction out; seed 000 §5.2 measures K_x)
+        _, _, hob, _ = astro.apparent_to_observed(math.radians(sol.ra_app_deg), math.radians(sol.dec_app_deg), mid)
+        ha_arcsec = math.degrees(hob) * 3600
+        pts.append((x, ha_arcsec))
+        progress(f"HA {ha:+.2f} h: X = {x} pulses, solved HA {ha_arcsec / 54000:+.5f} h")
+    tel.Tracking = True
+    rows = []
+    for x, h in pts[1:]:
+        d = (h - pts[0][1] + 648000) % 1296000 - 648000        # the HA change, wrapped to +-12 h
+        rows.append((x - pts[0][0], d))
+    if log_path:
+        with open(log_path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["dX_pulses", "dt_arcsec"])
+            for dx, d in rows:
+                w.writerow([dx, f"{d:.4f}"])
+    return {"rows": rows, "log": log_path}
+
+
+def _status(tel) -> str:
+    v = tel.Action("skyaxis:status", "")
+    return v if isinstance(v, str) else __import__("json").dumps(v)

@@ -12,7 +12,10 @@ Sources:
                               the bridge's pointing model learns them (docs/pointing.md);
                      --error-run N  seed 000 §5.3: N targets along Dec --error-dec from HA -3 h to
                               +3 h: absolute error (solved - commanded) and relative error (a 1'
-                              offset), written to --log CSV for `python -m host.tools pointing-errors`.
+                              offset), written to --log CSV for `python -m host.tools pointing-errors`;
+                     --kx-run   seed 000 §5.2: tracking off, the RA axis stopped at HA -2, -1.5, -1 h
+                              (Dec --error-dec), X and a solve at each: (dX, dt) pairs written to
+                              --log CSV for `python -m host.tools kx` (eq 19).
 Reports the centre (ICRS and topocentric apparent), the position angle of the frame's up
 (deg E of N), the scale, the matched stars, the centre's uncertainty and the solve time;
 a frame that does not solve prints "not solved: why" (exit status 2) and changes nothing.
@@ -48,7 +51,8 @@ def add_arguments(p) -> None:
     p.add_argument("--min-alt", type=float, default=25.0, help="--model-points: lowest altitude, deg (default 25)")
     p.add_argument("--error-run", type=int, metavar="N", help="--alpaca: absolute/relative error run over N targets")
     p.add_argument("--error-dec", type=float, default=30.0, help="--error-run: declination, deg (default 30)")
-    p.add_argument("--log", metavar="CSV", help="--error-run: write the pointing-errors log here")
+    p.add_argument("--kx-run", action="store_true", help="--alpaca: K_x measurements at HA -2, -1.5, -1 h (eq 19)")
+    p.add_argument("--log", metavar="CSV", help="--error-run / --kx-run: write the log for pointing-errors / kx")
     p.add_argument("--solver", default="solve-field", help="solve-field command (default: from PATH)")
 
 
@@ -94,7 +98,7 @@ def _with_mount(a, solver) -> dict:
     from alpaca.telescope import Telescope
 
     from host.platesolve.frames import solve_camera
-    from host.platesolve.workflows import center, error_run, model_points, solve_and_sync
+    from host.platesolve.workflows import center, error_run, kx_run, model_points, solve_and_sync
     cam = Camera(a.alpaca, a.camera)
     tel = Telescope(a.alpaca, a.telescope)
     cam.Connected = True
@@ -106,6 +110,9 @@ def _with_mount(a, solver) -> dict:
         rows = model_points(tel, cam, solver, a.focal_mm, a.exposure, a.model_points, a.min_alt, progress=print, **kw)
         import json
         return {"model_points": rows, "model": json.loads(tel.Action("skyaxis:pointing", ""))}
+    if a.kx_run:
+        return {"kx_run": kx_run(tel, cam, solver, a.focal_mm, a.exposure, [-2.0, -1.5, -1.0], a.error_dec,
+                                 log_path=a.log, progress=print, **kw)}
     if a.error_run:
         if not 1 <= a.error_run <= 100 or not -80 <= a.error_dec <= 85:
             raise ValueError("--error-run 1..100 targets, --error-dec -80..85 deg")
@@ -130,6 +137,12 @@ def report(r: dict) -> str:
         return (f"{len(ok)} of {len(r['model_points'])} points solved and synced; the bridge's model now has "
                 f"{m.get('points')} points" + (f", residual {m['fit']['rms_arcsec']:.2f}\" RMS" if m.get("fit") and
                                               "rms_arcsec" in m["fit"] else ""))
+    if "kx_run" in r:
+        rows = r["kx_run"]["rows"]
+        lines = [f"  dX {dx:+d} pulses, dt {d:+.2f}\" -> K_x {d / dx:.7f}\"/pulse" for dx, d in rows]
+        return "\n".join(["K_x measurements (seed 000 eq 19):"] + lines +
+                         ([f"  log {r['kx_run']['log']} -> python -m host.tools kx {r['kx_run']['log']}"]
+                          if r["kx_run"]["log"] else []))
     if "error_run" in r:
         rows = r["error_run"]["rows"]
         import math

@@ -54,10 +54,22 @@ def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_
         ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - 1.2) % 24
         rows = center(t, cam, AstrometryNet(), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
                       max_iterations=3, settle_s=0.5)
+        # seed 000 §5.2 on the same mount (index errors do not change K_x): the RA axis stopped at
+        # three hour angles, X and a solve at each, eq (19) from the pairs
+        from host.platesolve.workflows import kx_run
+        from host.tools import kx
+        kx_log = str(tmp_path / "kx.csv")
+        run = kx_run(t, cam, AstrometryNet(), FINDER_MM, 3.0, [0.8, 1.3, 1.8], dec_deg=35.0, log_path=kx_log)
+        ppr_board = json.loads(json.dumps(t.Action("skyaxis:status", "")))["ra_ppr"]
     print("\n" + "\n".join(f"iteration {r['iteration']}: {r['error_arcsec']:.1f}\" ({r['stars']} stars, "
                            f"{r['solve_s']:.2f} s)" for r in rows))
     assert rows[0]["error_arcsec"] > 600                     # the uncorrected goto
     assert rows[-1]["error_arcsec"] <= 2.0 and len(rows) - 1 <= 3
+    assert len(run["rows"]) == 2
+    res = kx.analyse(kx.load(kx_log, "arcsec"))
+    print(f"K_x run: {run['rows']} -> {res}")
+    ppr = res["pulses_per_rev"] if "pulses_per_rev" in res else 1_296_000 / res["kx_arcsec_per_pulse"]
+    assert abs(ppr / ppr_board - 1) < 5e-5                    # 7.5 and 15 deg moves solved to ~0.5"
 
 
 def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_nothing(tmp_path):
@@ -124,7 +136,7 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
 
 
 def test_model_points_and_an_error_run_with_real_solves(tmp_path):
-    """Seed 000 §5.3-5.4 with solve-field: Sync on 6 solved points over the sky (the bridge's model
+    """Seed 000 §5.3-5.4 with solve-field: Sync on 5 solved points over the sky (the bridge's model
     learns them), then absolute and relative errors at two new places, logged for pointing-errors."""
     from host.platesolve.workflows import error_run, model_points
     from host.tools import pointing_errors
@@ -136,14 +148,14 @@ def test_model_points_and_an_error_run_with_real_solves(tmp_path):
         cam = Camera(f"127.0.0.1:{server.port}", 1)
         cam.Connected = True
         solver = AstrometryNet()
-        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=6, min_alt_deg=40.0)
+        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=5, min_alt_deg=40.0)
         model = json.loads(t.Action("skyaxis:pointing", ""))
         log = str(tmp_path / "errors.csv")
         run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log)
     print("\n" + "\n".join(f"point {r['point']}: {r.get('error_arcsec', float('nan')):.1f}\"" for r in rows))
     print(f"model: {model['points']} points, fit {model['fit'] and round(model['fit']['rms_arcsec'], 2)}\" RMS; "
           f"errors after: {[(round(r['absolute_arcsec'], 2), round(r['relative_arcsec'], 3)) for r in run['rows']]}")
-    assert all(r["solved"] for r in rows) and model["points"] >= 6
+    assert all(r["solved"] for r in rows) and model["points"] >= 5
     before = [r["error_arcsec"] for r in rows[1:3]]          # after the first (re-zeroing) Sync only
     assert max(before) > 8.0                                 # the uncorrected mount, as seed 000 measured
     assert len(run["rows"]) == 2

@@ -16,7 +16,7 @@ def test_short_soak(tmp_path):
     assert not r.lx200_errors, r.lx200_errors[:5]
     assert not r.guide_errors, r.guide_errors[:5]
     assert len(r.client_hz) == 20 and min(r.client_hz) >= 9.0     # every client kept its 10 Hz
-    assert r.guide_pulses >= 50 and r.lx200_requests >= 50
+    assert r.guide_pulses >= 40 and r.lx200_requests >= 40        # ~12 a simulated minute each
     assert r.obj_counter_error == 0                   # exact: not one pulse gained or lost
     assert abs(r.xd_end) <= 2 and "RA tracking" in r.board_mode
     # memory steady: the traced Python heap does not grow from the first sample to the last

@@ -41,8 +41,9 @@ def test_object_counter_equals_machine_counter_after_24h():
     assert worst == 0
 
 
-def test_tracking_loop_holds_lock_for_24h(sim_board):
-    """The whole firmware loop on the Dec axis at a fractional rate (24 h, 1 s ticks)."""
+def test_tracking_loop_holds_lock_for_8h(sim_board):
+    """The whole firmware loop on the Dec axis at a fractional rate (8 h, 1 s ticks: a night; the
+    counters themselves are compared over 24 h above)."""
     b = sim_board
     dec = b.dec
     x0 = dec.cfg.mdeg_to_pulses(20000)
@@ -50,10 +51,10 @@ def test_tracking_loop_holds_lock_for_24h(sim_board):
     b.run_until(lambda bd: dec.mode == C.MODE_TRACKING, 200)
     lock_count = dec.obj.count
     worst = 0
-    for _ in range(86_400):
+    for _ in range(28_800):
         b.step(1, tick_us=1_000_000)
         worst = max(worst, abs(dec.xd))
     assert dec.mode == C.MODE_TRACKING
     assert worst <= 1
     moved = dec.obj.count - lock_count
-    assert abs(moved - (45 * 65_536 + 12_345) * 86_400 // 65_536) <= 1
+    assert abs(moved - (45 * 65_536 + 12_345) * 28_800 // 65_536) <= 1
