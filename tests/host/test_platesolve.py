@@ -45,7 +45,7 @@ def _point(mount, t, ha_h, dec):
 
 def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_path):
     errors = MountErrors.none()
-    errors.ih, errors.id = 640.0, -620.0                      # index errors: the goto lands ~15' off
+    errors.ih, errors.id = 740.0, -715.0                      # index errors: the goto lands 15' off
     with _stack(tmp_path, errors) as (b, srv, mount, server, t):
         t.Connected = True
         t.Tracking = True
@@ -63,7 +63,7 @@ def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_
         ppr_board = json.loads(json.dumps(t.Action("skyaxis:status", "")))["ra_ppr"]
     print("\n" + "\n".join(f"iteration {r['iteration']}: {r['error_arcsec']:.1f}\" ({r['stars']} stars, "
                            f"{r['solve_s']:.2f} s)" for r in rows))
-    assert rows[0]["error_arcsec"] > 600                     # the uncorrected goto
+    assert rows[0]["error_arcsec"] > 900                     # the uncorrected goto: over 15'
     assert rows[-1]["error_arcsec"] <= 2.0 and len(rows) - 1 <= 3
     assert len(run["rows"]) == 2
     res = kx.analyse(kx.load(kx_log, "arcsec"))
