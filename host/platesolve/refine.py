@@ -124,10 +124,13 @@ def refine(img: np.ndarray, wcs_header, sol: Solution, when: dt.datetime, satura
     # up: the direction of decreasing row index, as a position angle
     up = np.linalg.solve(A, np.array([0.0, -1.0]))
     pa = math.degrees(math.atan2(up[0], up[1]))
+    # rotation: a residual of sig px against lever arms of rms radius r (px) over n stars
+    lever = float(np.sqrt(np.mean((X[keep] - cx) ** 2 + (Y[keep] - cy) ** 2)))
+    pa_sigma = math.degrees(sig / (lever * math.sqrt(n))) if lever > 0 else float("nan")
     ri, di = icrs_of_apparent(ra0, dec0, when)
     return dataclasses.replace(
         sol, ra_icrs_deg=math.degrees(ri) % 360, dec_icrs_deg=math.degrees(di), ra_app_deg=math.degrees(ra0) % 360,
         dec_app_deg=math.degrees(dec0), pa_deg=pa, scale_arcsec=scale_rad * 206264.806, stars=n,
-        residual_arcsec=res_arcsec, sigma_arcsec=res_arcsec / math.sqrt(2 * n),
+        residual_arcsec=res_arcsec, sigma_arcsec=res_arcsec / math.sqrt(2 * n), pa_sigma_deg=pa_sigma,
         extra={**sol.extra, "refined": True, "solver_stars": sol.stars, "solver_ra_app_deg": sol.ra_app_deg,
                "solver_dec_app_deg": sol.dec_app_deg})

@@ -50,6 +50,7 @@ class Solution:
     residual_arcsec: float            # RMS of the matched stars' residuals
     solve_s: float
     when: Optional[str] = None
+    pa_sigma_deg: float = float("nan")  # uncertainty of pa_deg (from the refinement's residuals)
     extra: dict = field(default_factory=dict)
 
 

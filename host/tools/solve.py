@@ -162,5 +162,6 @@ def report(r: dict) -> str:
         f"  centre ICRS      RA {s['ra_icrs_deg'] / 15:.6f} h  Dec {s['dec_icrs_deg']:+.5f} deg",
         f"  centre apparent  RA {s['ra_app_deg'] / 15:.6f} h  Dec {s['dec_app_deg']:+.5f} deg  "
         f"(+- {s['sigma_arcsec']:.2f}\" per coordinate, residuals {s['residual_arcsec']:.2f}\" RMS)",
-        f"  up at {s['pa_deg']:.2f} deg E of N, {s['scale_arcsec']:.3f}\"/px, parity {s['parity']}",
+        f"  up at {s['pa_deg']:.3f} deg E of N (+- {s['pa_sigma_deg']:.3f}), {s['scale_arcsec']:.3f}\"/px, "
+        f"parity {s['parity']}",
     ] + (["  the mount was Synced on it"] if r.get("synced") else []))

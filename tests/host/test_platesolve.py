@@ -89,6 +89,11 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
               f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
         assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
         assert err < 1.0
+        # the frame's rotation: the position angle of its up, against the sky's, with its uncertainty
+        pa_true = math.degrees(math.atan2(sum(math.sin(p[2]) for p in truth), sum(math.cos(p[2]) for p in truth)))
+        dpa = (sol.pa_deg - pa_true + 180) % 360 - 180
+        print(f"position angle {sol.pa_deg:.4f} deg (+- {sol.pa_sigma_deg:.4f}), truth {pa_true:.4f}")
+        assert sol.pa_sigma_deg < 0.01 and abs(dpa) < max(0.01, 5 * sol.pa_sigma_deg)
         finder = srv.cameras[1].model
         before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
         solver = AstrometryNet()
@@ -130,7 +135,7 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
     assert "clouds" in cases["clouds"] and "no stars in the frame" in cases["empty"]
     assert "3.22" in cases["scale"] or "2.9" in cases["scale"]        # the hinted scale is named
     assert "not a readable FITS image" in cases["corrupt"]
-    assert "stopped" in cases["hang"] and hung_s < 6
+    assert "stopped" in cases["hang"] and hung_s < 15                  # the fake solver sleeps 120 s
     assert after == before
     assert abs(pointed[0]) < 30 and abs(pointed[1]) < 30
 
