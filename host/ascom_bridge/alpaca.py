@@ -43,6 +43,30 @@ def member_function(device, method: str, member: str, kind: str, not_implemented
     return fn
 
 
+class DeviceCommon:
+    """The members every Alpaca device of this bridge answers the same way (a device class sets
+    ``device_type`` and ``name`` and adds its own members)."""
+    device_type = ""
+    interface_version = 3
+
+    def info(self, dev_type: str, number: int) -> dict:
+        return {"DeviceName": self.name, "DeviceType": self.device_type, "DeviceNumber": number,
+                "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
+
+    def get_connecting(self, p):
+        return False
+
+    def get_driverversion(self, p):
+        from version import VERSION
+        return VERSION
+
+    def get_interfaceversion(self, p):
+        return self.interface_version
+
+    def get_name(self, p):
+        return self.name
+
+
 class ImageValue:
     """An image (int32 numpy array indexed [x, y]) as a member's value: sent as Alpaca ImageBytes
     when the client accepts application/imagebytes, else as JSON {"Type": 2, "Rank": 2, "Value"}."""

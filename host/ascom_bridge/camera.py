@@ -23,7 +23,7 @@ from __future__ import annotations
 import threading
 
 from host.ascom_bridge import errors as E
-from host.ascom_bridge.alpaca import ImageValue, Params, member_function, unique_id
+from host.ascom_bridge.alpaca import DeviceCommon, ImageValue, Params, member_function
 
 IDLE, WAITING, EXPOSING, READING, DOWNLOAD, ERROR = range(6)      # ASCOM CameraStates
 EXPOSURE_MIN_S = 0.001
@@ -35,7 +35,9 @@ STATIC = {"connected", "connect", "disconnect", "connecting", "description", "dr
           "interfaceversion", "name", "supportedactions"}
 
 
-class CameraDevice:
+class CameraDevice(DeviceCommon):
+    device_type = "Camera"
+
     def __init__(self, backend, name: str):
         self.cam = backend
         self.name = name
@@ -52,10 +54,6 @@ class CameraDevice:
         self.offset = m.offset_adu
         self.sub_exposure_s = 1.0
         self.last_start = None
-
-    def info(self, dev_type: str, number: int) -> dict:
-        return {"DeviceName": self.name, "DeviceType": "Camera", "DeviceNumber": number,
-                "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
 
     def handle(self, method: str, member: str, p: Params):
         fn = member_function(self, method, member, "camera",
@@ -80,9 +78,6 @@ class CameraDevice:
     def put_disconnect(self, p):
         self.connected = False
 
-    def get_connecting(self, p):
-        return False
-
     def get_description(self, p):
         m = self.cam.model
         return (f"skyaxis {m.name} (simulated): {m.width} x {m.height} x {m.pixel_um} um, {m.focal_mm:g} mm, "
@@ -90,16 +85,6 @@ class CameraDevice:
 
     def get_driverinfo(self, p):
         return "skyaxis Alpaca bridge: frames rendered from the simulated telescope's true pointing"
-
-    def get_driverversion(self, p):
-        from version import VERSION
-        return VERSION
-
-    def get_interfaceversion(self, p):
-        return 3
-
-    def get_name(self, p):
-        return self.name
 
     def get_supportedactions(self, p):
         return []

@@ -20,7 +20,7 @@ import time
 from typing import Optional
 
 from host.ascom_bridge import errors as E
-from host.ascom_bridge.alpaca import Params, member_function, unique_id
+from host.ascom_bridge.alpaca import DeviceCommon, Params, member_function
 from host.dome.geometry import DomeGeometry
 from host.dome.slaving import DomeSlaver, _near
 
@@ -146,15 +146,13 @@ class DomeModel:
                 "limit_deg": self.slaver.limit_deg}
 
 
-class DomeDevice:
+class DomeDevice(DeviceCommon):
+    device_type = "Dome"
+
     def __init__(self, model: DomeModel, name: str = "skyaxis dome (simulated)"):
         self.dm = model
         self.name = name
         self.connecting = False
-
-    def info(self, dev_type: str, number: int) -> dict:
-        return {"DeviceName": self.name, "DeviceType": "Dome", "DeviceNumber": number,
-                "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
 
     def handle(self, method: str, member: str, p: Params):
         fn = member_function(self, method, member, "dome", ("commandblind", "commandbool", "commandstring"))
@@ -177,24 +175,11 @@ class DomeDevice:
     def put_disconnect(self, p):
         self.dm.disconnect()
 
-    def get_connecting(self, p):
-        return False
-
     def get_description(self, p):
         return "skyaxis dome: a one-speed rotation motor planned as a few-speed actuator (seed 001), slaved to the mount"
 
     def get_driverinfo(self, p):
         return "skyaxis Alpaca bridge: dome slit from the mount geometry, motor start/stops minimised"
-
-    def get_driverversion(self, p):
-        from version import VERSION
-        return VERSION
-
-    def get_interfaceversion(self, p):
-        return 3
-
-    def get_name(self, p):
-        return self.name
 
     def get_supportedactions(self, p):
         return ["skyaxis:dome"]
