@@ -27,24 +27,26 @@ venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_module
 test: $(BIN)/.installed node_modules/.installed  ## run both test lanes at once: CPython (pytest) and MicroPython (WebAssembly port)
 	@$(MAKE) --no-print-directory -j2 test-py test-mpy
 
-test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest
-	$(PY) -m pytest tests --durations=25
+test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest (one worker per CPU, then the wall-clock-paced ones alone)
+	$(PY) -m pytest tests -n auto --dist worksteal -m "not serial" --durations=25
+	$(PY) -m pytest tests -m serial --durations=5
 
 test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
 	node tests/mpy/run.mjs
 
-sim: $(BIN)/.installed  ## run the simulated board in real time and show live axis state (Ctrl-C stops)
+sim: $(BIN)/.installed node_modules/.installed  ## run the simulated board in real time with the bridge and its web console (Ctrl-C stops)
 	$(PY) -m sim
 
 soak: $(BIN)/.installed node_modules/.installed  ## 12 simulated hours of load on the bridge and board, and a MicroPython heap soak (figures)
 	$(PY) bench/soak.py
 	node bench/soak_mpy.mjs 60
 
-bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time)
+bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time, web console load)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
 	$(PY) bench/rates_search.py
 	$(PY) bench/solve_time.py
+	$(PY) bench/console_load.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy

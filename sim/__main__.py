@@ -202,7 +202,8 @@ def start_bridge(srv, args):
                                   st4=not args.altaz)
         devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount))}
         devices.update({("camera", i): c for i, c in enumerate(cams)})
-        server = AlpacaServer(devices, host=host, port=args.alpaca_port).start()
+        from host.console.app import ConsoleApp
+        server = AlpacaServer(devices, host=host, port=args.alpaca_port, web=ConsoleApp(mount)).start()
     except OSError as e:
         print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
               "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
@@ -218,6 +219,7 @@ def start_bridge(srv, args):
     print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"
           " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
           " clock setting; the board is already calibrated unless --cold.", flush=True)
+    print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/", flush=True)
     from host.ascom_bridge.lx200_server import start_lx200
     lx = start_lx200(mount, args, host)
     return mount, server, lx

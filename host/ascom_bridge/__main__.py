@@ -46,8 +46,12 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
                        pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
                        backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits)
     host = "0.0.0.0" if args.lan else args.host
+    web = None
+    if not args.no_console:
+        from host.console.app import ConsoleApp
+        web = ConsoleApp(mount, hz=args.console_hz)
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
-                          discovery_port=None if args.no_discovery else args.discovery_port)
+                          discovery_port=None if args.no_discovery else args.discovery_port, web=web)
     return mount, server
 
 
@@ -65,6 +69,11 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--no-discovery", action="store_true", help="do not answer Alpaca discovery")
     g.add_argument("--lan", action="store_true",
                    help="listen on every network interface: anyone on the LAN can then move the telescope")
+    g = ap.add_argument_group("web console (docs/console.md)")
+    g.add_argument("--no-console", action="store_true",
+                   help="do not serve the web console at http://HOST:ALPACA_PORT/console/")
+    g.add_argument("--console-hz", type=float, default=10.0,
+                   help="live updates per second sent to each open console page, 1..50 (default 10)")
     g = ap.add_argument_group("site and air (refraction)")
     g.add_argument("--lat", type=float, default=44.7277, help="site latitude, degrees north (default CrAO)")
     g.add_argument("--lon", type=float, default=34.0160, help="site longitude, degrees east (default CrAO)")
@@ -130,6 +139,9 @@ def main(argv=None) -> int:
     where = "ALL interfaces (LAN exposed)" if args.lan else server.host
     print(f"Alpaca telescope on http://{where}:{server.port}/api/v1/telescope/0 "
           f"(discovery {'off' if server.udp is None else f'UDP {server.discovery_port}'})", flush=True)
+    if server.web is not None:
+        from host.console.app import console_url
+        print(f"web console at {console_url(server)}", flush=True)
     lx = start_lx200(mount, args, "0.0.0.0" if args.lan else args.host)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())

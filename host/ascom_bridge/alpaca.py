@@ -144,9 +144,12 @@ class Params:
 
 class AlpacaServer:
     def __init__(self, devices: dict, host: str = "127.0.0.1", port: int = 11111,
-                 discovery_port: Optional[int] = DISCOVERY_PORT, server_name: str = "skyaxis bridge"):
-        """devices: {(device_type_lower, number): device}; each device has handle() and info()."""
+                 discovery_port: Optional[int] = DISCOVERY_PORT, server_name: str = "skyaxis bridge",
+                 web=None):
+        """devices: {(device_type_lower, number): device}; each device has handle() and info().
+        web: an app answering the paths it ``handles`` (the console, host/console/app.py)."""
         self.devices = devices
+        self.web = web
         self.server_name = server_name
         self._stid = 0
         self._stid_lock = threading.Lock()
@@ -188,6 +191,8 @@ class AlpacaServer:
         return self
 
     def stop(self) -> None:
+        if self.web is not None:
+            self.web.stop()
         self.httpd.shutdown()
         self.httpd.server_close()
         if self.udp is not None:
@@ -214,6 +219,11 @@ class AlpacaServer:
 
     def _serve(self, h: BaseHTTPRequestHandler, method: str) -> None:
         url = urlsplit(h.path)
+        if self.web is not None and self.web.handles(url.path):
+            if method != "GET":
+                h.close_connection = True          # its body is not read
+            self.web.handle(h, method, url.path, url.query)
+            return
         pairs = parse_qsl(url.query, keep_blank_values=True)
         if method == "PUT":
             n = int(h.headers.get("Content-Length") or 0)

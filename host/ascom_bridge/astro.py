@@ -127,9 +127,20 @@ class Astrometry:
         return aob, zob, hob, dob
 
     def observed_hd_to_apparent(self, ha_rad: float, dec_rad: float, when: dt.datetime):
-        """Observed HA/Dec -> topocentric apparent RA/Dec, radians."""
-        ri, di = erfa.atoi13("H", ha_rad, dec_rad, *self._args(when))
-        return (ri - self.eo(when)) % TAU, di
+        """Observed HA/Dec -> topocentric apparent RA/Dec, radians: the exact inverse of
+        apparent_to_observed.  ERFA's atoi13 alone is not: below ~5 deg altitude its refraction
+        inverse misses atio13's forward refraction by up to 20" (found by the web console's goto to
+        a star 2 deg up), so its answer is corrected by Newton steps on the forward transform."""
+        args = self._args(when)
+        eo = self.eo(when)
+        ri, di = erfa.atoi13("H", ha_rad, dec_rad, *args)
+        for _ in range(4):
+            _, _, h, d, _ = erfa.atio13(ri, di, *args)
+            dh, dd = (float(h) - ha_rad + math.pi) % TAU - math.pi, float(d) - dec_rad
+            if abs(dh) < 1e-10 and abs(dd) < 1e-10:          # 20 microarcsec
+                break
+            ri, di = ri + dh, di - dd                         # HA grows as RA shrinks
+        return (ri - eo) % TAU, di
 
     def observed_hd_to_altaz(self, ha_rad: float, dec_rad: float):
         """Observed HA/Dec -> observed (azimuth from north through east, altitude), radians."""

@@ -24,6 +24,7 @@ import math
 import os
 import threading
 import time
+from collections import deque
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 from typing import Optional
@@ -193,6 +194,8 @@ class MountModel:
         self.landing_arcsec = 0.3          # a slew has landed when within this of the target
         self.recovering: Optional[str] = None   # after a board restart: "time", "calibrating", "park"
         self.board_restarts = 0
+        self.last_read: Optional[tuple[Status, dt.datetime]] = None   # (status, its counters' UTC)
+        self.guide_log: deque = deque(maxlen=200)   # (UTC s, direction 0 N 1 S 2 E 3 W, ms) as asked
 
     # ---- connection ----
 
@@ -302,6 +305,7 @@ class MountModel:
                             "before precise work.", "calibration" if self.auto_calibrate else "no auto-calibration")
             # the instant the board read its counters: the answer's wire time before its arrival
             self.status_utc = self.clock.at_wall(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT))
+            self.last_read = (s, self.status_utc)      # one assignment: readers without the lock
             self.pec.on_status(self.status_utc.timestamp(), s)
             if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
                     and s.dec.mode == C.MODE_TRACKING:
@@ -468,10 +472,10 @@ class MountModel:
             return float(ha), float(dec), PIER_UNKNOWN
         return self.sky_from_axes(i1, i2)
 
-    def pointing(self, s: Optional[Status] = None) -> Pointing:
+    def pointing(self, s: Optional[Status] = None, when: Optional[dt.datetime] = None) -> Pointing:
         """Where the mount points, at the instant of the status read (its counters' time)."""
         s = s or self.fresh()
-        when = self.status_utc
+        when = when or self.status_utc
         ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
         dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
         ha, dec, side = self._sky_of_axes(ha_axis, dec_axis)
@@ -893,12 +897,14 @@ class MountModel:
                 return
             if self.altaz:
                 altaz_stream.pulse_guide(self, b, s, direction, duration_ms)
+                self.guide_log.append((self.clock.now().timestamp(), direction, duration_ms))
                 self.guide_confirm_after = time.monotonic()
                 return
             d = direction
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
             self._cmd(b.pulse_guide, d, duration_ms)
+            self.guide_log.append((self.clock.now().timestamp(), direction, duration_ms))
             self.pec.on_pulse(self.clock.now().timestamp(), d, duration_ms)
             # IsPulseGuiding is true from the moment this returns: until a status read taken
             # after the command can show the board's own guide flag

@@ -48,12 +48,13 @@ def fast_board(seed=4, clean_mechanics=True):
 
 
 @contextlib.contextmanager
-def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=None, **mount_kw):
+def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=None, console_hz=None, **mount_kw):
     """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected).
 
     utc0: run the bridge on the simulation's clock (SimUtcClock from this UTC), as a
     faster-than-real-time run needs.  cameras: a sim.sky.Sky -- serve the simulated guide
-    camera (Alpaca camera 0) and finder (camera 1) seeing that sky; srv.cameras lists them."""
+    camera (Alpaca camera 0) and finder (camera 1) seeing that sky; srv.cameras lists them.
+    console_hz: serve the web console (host/console) with this update rate."""
     b = board or Board(link=True, seed=seed)
     b.calibrate()                          # faster than real time, before the clock is paced
     srv = VirtualBoardServer(b, pty=True, speed=speed).start()
@@ -68,7 +69,11 @@ def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=No
         devs = sim_camera_devices(srv, cameras, mount.clock.now, st4=cameras.mount == "equatorial")
         srv.cameras = [d.cam for d in devs]
         devices.update({("camera", i): d for i, d in enumerate(devs)})
-    server = AlpacaServer(devices, port=0, discovery_port=0).start()
+    web = None
+    if console_hz is not None:
+        from host.console.app import ConsoleApp
+        web = ConsoleApp(mount, hz=console_hz)
+    server = AlpacaServer(devices, port=0, discovery_port=0, web=web).start()
     try:
         yield b, srv, mount, server, Telescope(f"127.0.0.1:{server.port}", 0)
     finally:

@@ -28,6 +28,7 @@ def altaz_board():
     return Board(az, alt, link=True, seed=9)
 
 
+@pytest.mark.serial
 def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
     site = Site()
     sky = Sky(site, MountErrors.none(), mount="altaz")

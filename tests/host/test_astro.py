@@ -19,6 +19,25 @@ def test_apparent_observed_round_trip_below_5_milliarcseconds():
         assert abs(math.degrees(dec2) - dec) * 3.6e6 < 5
 
 
+def test_round_trip_holds_down_to_the_horizon():
+    """ERFA's atoi13 alone misses atio13 by up to 20" a few degrees up; the bridge's inverse must
+    not (a goto to a low star would land "off" by that much in its own reported position)."""
+    a = Astrometry(Site())
+    lst_h = math.degrees(a.last_rad(WHEN)) / 15
+    n = 0
+    for ha_h in [k / 4 for k in range(-44, 45)]:
+        for dec in (38.8, 20.0, 0.0, -10.0):
+            ra_h = (lst_h - ha_h) % 24
+            az, zd, ha, d = a.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec), WHEN)
+            if not 84 < math.degrees(zd) < 90:
+                continue
+            n += 1
+            ra2, dec2 = a.observed_hd_to_apparent(ha, d, WHEN)
+            assert abs(((math.degrees(ra2) / 15 - ra_h + 12) % 24) - 12) * 54e6 < 1, (ha_h, dec)
+            assert abs(math.degrees(dec2) - dec) * 3.6e6 < 1, (ha_h, dec)
+    assert n >= 6
+
+
 def test_refraction_raises_the_object_by_erfas_amount():
     a = Astrometry(Site(pressure_hpa=1013.25, temperature_c=10.0, humidity=0.5))
     no = Astrometry(Site(pressure_hpa=0.0))

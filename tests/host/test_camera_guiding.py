@@ -17,6 +17,7 @@ from sim.sky import MountErrors, Sky
 UTC0 = dt.datetime(2026, 12, 13, 21, 0, tzinfo=dt.timezone.utc)
 
 
+@pytest.mark.serial
 def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
     sky = Sky(Site(), MountErrors.none())
     # the default mechanics: periodic error 1" at 55 s plus the worm's, Dec backlash 4"

@@ -51,6 +51,7 @@ def _rms_detrended(samples, t_from, t_to, cosd):
     return float(np.std(e - np.polyval(np.polyfit(s[:, 0], e, 1), s[:, 0])))
 
 
+@pytest.mark.serial
 def test_record_learn_play_through_alpaca(tmp_path):
     model_path = tmp_path / "pec.json"
     with alpaca_stack(tmp_path, speed=SPEED, board=_board(), utc0=UTC0, pec_path=str(model_path)) \

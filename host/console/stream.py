@@ -1,0 +1,81 @@
+"""The console's live updates: one publisher thread, many server-sent-event clients.
+
+The publisher makes each frame once (``snapshot``) and hands the same encoded bytes to every
+client, so N pages cost N socket writes, not N frame builds.  A client keeps only the newest
+frame: a slow page skips frames instead of queueing them (no memory grows, the bridge never
+waits on a browser).  With no page open the publisher sleeps and builds nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+
+from host.console.snapshot import snapshot
+
+log = logging.getLogger("skyaxis.console")
+
+
+class Publisher:
+    def __init__(self, mount, hz: float = 10.0):
+        if not 1.0 <= hz <= 50.0:
+            raise ValueError(f"console update rate {hz} Hz: 1 to 50 Hz")
+        self.mount, self.period_s = mount, 1.0 / hz
+        self.cond = threading.Condition()
+        self.frame = b""
+        self.seq = 0
+        self.clients = 0
+        self.build_s = 0.0            # the last frame's build time (bench/console_load.py reports it)
+        self.stopped = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="console-publisher", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self.stopped.set()
+        with self.cond:
+            self.cond.notify_all()
+
+    def _run(self) -> None:
+        next_t = time.monotonic()
+        while not self.stopped.is_set():
+            with self.cond:
+                while self.clients == 0 and not self.stopped.is_set():
+                    self.cond.wait()
+            t0 = time.monotonic()
+            try:
+                frame = snapshot(self.mount, self.seq + 1)
+            except Exception as e:        # never kill the stream; say what failed, once a frame
+                log.exception("console frame failed")
+                frame = {"seq": self.seq + 1, "connected": False, "error": f"console frame failed: {e}"}
+            data = f"id: {frame['seq']}\ndata: {json.dumps(frame)}\n\n".encode()
+            self.build_s = time.monotonic() - t0
+            with self.cond:
+                self.seq, self.frame = frame["seq"], data
+                self.cond.notify_all()
+            next_t = max(next_t + self.period_s, time.monotonic())   # no burst after a stall
+            self.stopped.wait(max(0.0, next_t - time.monotonic()))
+
+    def serve(self, wfile) -> None:
+        """Write frames to one client until it goes away or the publisher stops."""
+        with self.cond:
+            self.clients += 1
+            self.cond.notify_all()
+        seen = self.seq
+        try:
+            wfile.write(b"retry: 1000\n\n")
+            wfile.flush()
+            while not self.stopped.is_set():
+                with self.cond:
+                    while self.seq == seen and not self.stopped.is_set():
+                        self.cond.wait(1.0)
+                    seen, data = self.seq, self.frame
+                if data:
+                    wfile.write(data)
+                    wfile.flush()
+        except (BrokenPipeError, ConnectionResetError, OSError):
+            pass                           # the page closed: nothing to report
+        finally:
+            with self.cond:
+                self.clients -= 1
