@@ -136,7 +136,9 @@ class Astrometry:
         ri, di = erfa.atoi13("H", ha_rad, dec_rad, *args)
         for _ in range(4):
             _, _, h, d, _ = erfa.atio13(ri, di, *args)
-            dh, dd = (float(h) - ha_rad + math.pi) % TAU - math.pi, float(d) - dec_rad
+            # both differences wrapped: the Dec given may be unwrapped (pi - Dec axis, flipped side)
+            dh = (float(h) - ha_rad + math.pi) % TAU - math.pi
+            dd = (float(d) - dec_rad + math.pi) % TAU - math.pi
             if abs(dh) < 1e-10 and abs(dd) < 1e-10:          # 20 microarcsec
                 break
             ri, di = ri + dh, di - dd                         # HA grows as RA shrinks

@@ -41,6 +41,20 @@ def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
     return v
 
 
+
+def _json(obj) -> str:
+    """An action's answer as strict JSON: an undefined number (the sigma of a one-point fit) is
+    null, not Python's NaN, which JSON.parse and most clients refuse."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(obj), allow_nan=False)
+
 class TelescopeDevice:
     def __init__(self, mount: MountModel, name: str = "skyaxis MTM-500 mount",
                  aperture_m: float = 0.5, focal_length_m: float = 6.52, obstruction: float = 0.3):
@@ -119,7 +133,7 @@ class TelescopeDevice:
         if a.startswith("skyaxis:pointing"):
             return self._pointing_action(a, p.opt("Parameters").strip())
         if a == "skyaxis:limits":
-            return json.dumps(self.m.limit_report())
+            return _json(self.m.limit_report())
         if a.startswith("skyaxis:pec") or a == "skyaxis:backlash":
             return self._pec_action(a, p.opt("Parameters").strip())
         if a == "skyaxis:fieldrotation":
@@ -127,15 +141,15 @@ class TelescopeDevice:
             q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
             q1 = self.m.astro.parallactic_angle(pt.ha + 2 * math.pi / 86164.0905, pt.dec)   # one second on
             rate = math.degrees(((q1 - q0 + math.pi) % (2 * math.pi)) - math.pi)
-            return json.dumps({"parallactic_angle_deg": math.degrees(q0), "rate_deg_s": rate,
+            return _json({"parallactic_angle_deg": math.degrees(q0), "rate_deg_s": rate,
                                "field_rotates": self.m.altaz})
         if a == "skyaxis:ephemeris":
             path = p.opt("Parameters").strip()
             if not path:
                 self.m.stop_ephemeris()
-                return json.dumps({"following": None})
+                return _json({"following": None})
             try:
-                return json.dumps(self.m.follow_ephemeris(path))
+                return _json(self.m.follow_ephemeris(path))
             except (OSError, ValueError) as e:
                 raise E.InvalidValue(f"ephemeris {path!r}: {e}") from None
         raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
@@ -172,7 +186,7 @@ class TelescopeDevice:
                     raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
             elif a != "skyaxis:pointing":
                 raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return json.dumps(ps.report())
+            return _json(ps.report())
 
     def _pec_action(self, a, arg):
         """Periodic-error correction and backlash (docs/pec.md): report, record start|stop, learn,
@@ -225,7 +239,7 @@ class TelescopeDevice:
                 r = pec.set_backlash(axis, val, rate)
             else:
                 raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return json.dumps(r)
+            return _json(r)
 
     def put_commandblind(self, p):
         raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")

@@ -68,7 +68,7 @@ def snapshot(mount, seq: int = 0) -> Optional[dict]:
         "pier_side": {0: "east", 1: "west"}.get(pt.side, "unknown"), "lst_h": math.degrees(lst) / 15 % 24,
         "axes": axes,
         "slewing": any(m in _BUSY for m in modes) or mount.goto_pending is not None or any(mount.moving),
-        "tracking": s.ra.tracking, "parked": C.MODE_PARKED in modes, "at_home": mount.at_home,
+        "tracking": s.ra.tracking, "parked": all(m == C.MODE_PARKED for m in modes), "at_home": mount.at_home,
         "tracking_rate": mount.tracking_rate,
         "target": None if target[0] is None else {"ra_h": target[0], "dec_deg": target[1]},
         "guide": {"ra_pulses": s.guide_ra, "dec_pulses": s.guide_dec,

@@ -36,6 +36,10 @@ def test_round_trip_holds_down_to_the_horizon():
             assert abs(((math.degrees(ra2) / 15 - ra_h + 12) % 24) - 12) * 54e6 < 1, (ha_h, dec)
             assert abs(math.degrees(dec2) - dec) * 3.6e6 < 1, (ha_h, dec)
     assert n >= 6
+    # a Dec handed over unwrapped (pi - Dec axis on the flipped pier side comes out near 2 pi)
+    az, zd, ha, d = a.apparent_to_observed(math.radians(13.4 * 15), math.radians(-11.0), WHEN)
+    ra2, dec2 = a.observed_hd_to_apparent(ha, d + 2 * math.pi, WHEN)
+    assert abs(math.degrees(dec2) + 11.0) * 3.6e6 < 1
 
 
 def test_refraction_raises_the_object_by_erfas_amount():

@@ -158,3 +158,24 @@ def test_console_paths_and_refusals(tmp_path):
         assert json.loads(body)["telescope"] == "/api/v1/telescope/0"
         # the Alpaca face is unchanged beside it
         assert _get(p, "/management/apiversions")[0] == 200 and _get(p, "/api/v1/telescope/0/nothing")[0] == 400
+
+
+def test_faults_an_observer_must_see():
+    """Latched faults and limits with their reasons, drive alarms, a limit that stopped tracking
+    and a restart being recovered, named per axis (alt-az: azimuth and altitude)."""
+    from types import SimpleNamespace as NS
+    from axis import codes as C
+    from host.console.snapshot import faults
+
+    def axis(mode, reason=0, alarm=False):
+        return NS(mode=mode, reason=reason, drive_alarm=alarm, mode_name=C.MODE_NAMES[mode],
+                  reason_name=C.REASON_NAMES[reason])
+    quiet = NS(altaz=False, limit_latched=None, recovering=None)
+    ok = NS(ra=axis(C.MODE_TRACKING), dec=axis(C.MODE_TRACKING))
+    assert faults(quiet, ok) == []
+    bad = NS(ra=axis(C.MODE_FAULT, C.REASON_DRIVE_ALARM, alarm=True), dec=axis(C.MODE_LIMIT, C.REASON_SWITCH_POS))
+    out = faults(NS(altaz=False, limit_latched="horizon at az 120", recovering="calibrating"), bad)
+    assert out[0] == f"RA axis fault: {C.REASON_NAMES[C.REASON_DRIVE_ALARM]}" and out[1] == "RA drive alarm"
+    assert out[2] == f"Dec axis limit: {C.REASON_NAMES[C.REASON_SWITCH_POS]}"
+    assert "horizon at az 120" in out[3] and "calibrating" in out[4] and len(out) == 5
+    assert faults(NS(altaz=True, limit_latched=None, recovering=None), bad)[0].startswith("azimuth axis fault")

@@ -149,3 +149,66 @@ def test_altaz_mount_in_the_page(tmp_path, browser):
         assert _tube_vs_sky(page) < 0.5
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "console-altaz.png"))
+
+
+@pytest.mark.serial
+def test_panels_and_the_other_controls(tmp_path, browser):
+    """A moving object's path from its ephemeris (chart and 3D), a Sync from the page feeding the
+    pointing panel, the tracking-rate control, park (and a goto refused while parked), unpark."""
+    import json
+    table = str(Path(__file__).parent / "data" / "aurora_seed002.txt")
+    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
+    with alpaca_stack(tmp_path, board=fast_board(seed=7), speed=8.0, utc0=utc0, track_correction="full",
+                      console_hz=10) as (b, srv, mount, server, T):
+        T.Connected = True
+        T.Tracking = True
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(f"http://127.0.0.1:{server.port}/console/")
+        page.wait_for_function("window.skyaxis && window.skyaxis.events > 3 && window.skyaxis.last.connected",
+                               timeout=20000)
+        json.loads(T.Action("skyaxis:ephemeris", table))           # goto 94 Aurora and follow it
+        assert wait(lambda: not T.Slewing, 60)
+        page.wait_for_function("window.skyaxis.path && window.skyaxis.view.path", timeout=15000)
+        assert "94 Aurora" in page.text_content("#target")
+        path = page.evaluate("window.skyaxis.path")
+        f = _frame(page)
+        now = min(path, key=lambda p: abs(p[0] - f["t"]))           # the path passes through the object now
+        assert abs(now[0] - f["t"]) < 600
+        assert abs(now[2] - f["dec_deg"]) * 3600 < 20 and abs(now[1] - f["ra_h"]) * 54000 < 20, (now, f["ra_h"], f["dec_deg"], f["t"])
+
+        # Sync 30" north of where it points: one point in the model, shown in the pointing panel
+        page.select_option("#equinox", "JNow")
+        page.fill("#target-input", f"{f['ra_h']:.7f} {f['dec_deg'] + 30 / 3600:+.7f}")
+        page.click("#btn-sync")
+        page.wait_for_function("document.querySelector('#message').textContent.startsWith('synced')", timeout=5000)
+        page.wait_for_function("window.skyaxis.pointing && window.skyaxis.pointing.points === 1", timeout=15000)
+        rep = T.Action("skyaxis:pointing", "")
+        assert json.loads(rep)["points"] == 1 and "NaN" not in rep       # strict JSON for every client
+
+        # while it follows the object (rate offsets), lunar tracking is refused in Alpaca's words
+        page.select_option("#track-rate", "1")
+        page.wait_for_function("document.querySelector('#message').className === 'error'", timeout=5000)
+        assert "set RightAscensionRate = 0 first (0x40B)" in page.text_content("#message")
+        page.wait_for_function("document.querySelector('#track-rate').value === '0'", timeout=5000)
+        T.Action("skyaxis:ephemeris", "")                           # stop following: now it is taken
+        page.select_option("#track-rate", "1")
+        page.wait_for_function("document.querySelector('#message').textContent.includes('lunar')", timeout=5000)
+        assert T.TrackingRate == 1 and page.get_attribute("#message", "class") == "ok"
+        page.select_option("#track-rate", "0")
+        assert wait(lambda: T.TrackingRate == 0, 5)
+
+        page.click("#btn-park")
+        page.wait_for_function("window.skyaxis.last.parked", timeout=60000)
+        assert "parked" in page.text_content("#state") and T.AtPark
+        page.fill("#target-input", "Capella")
+        page.click("#btn-goto")
+        page.wait_for_function("document.querySelector('#message').className === 'error'", timeout=5000)
+        assert "Unpark" in page.text_content("#message")
+        page.click("#btn-unpark")
+        page.wait_for_function("!window.skyaxis.last.parked", timeout=10000)
+        assert not T.AtPark
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "console-panels.png"))
+        assert errors == []

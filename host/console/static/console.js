@@ -133,7 +133,10 @@ function onFrame(f) {
     $(`axis${i + 1}-name`).textContent = names[i];
     $(`mode-${i + 1}`).textContent = a.mode + (a.reason ? ` (${a.reason})` : "") + (a.guiding ? " · guiding" : "");
     $(`mode-${i + 1}`).className = ["fault", "limit"].includes(a.mode) ? "bad" : "";
-    $(`angle-${i + 1}`).textContent = `${a.angle_deg.toFixed(4)}° · X ${a.x}`;
+    // the Dec axis's angle within +-180 deg (the board counts it on from its zero: -280 is +80);
+    // the azimuth axis's is shown as it is: beyond 360 deg it tells the cable wrap
+    const ang = i === 1 ? ((a.angle_deg + 180) % 360 + 360) % 360 - 180 : a.angle_deg;
+    $(`angle-${i + 1}`).textContent = `${ang.toFixed(4)}° · X ${a.x}`;
   });
   $("state").textContent = [f.slewing ? "slewing" : "", f.tracking ? "tracking" : "not tracking",
     f.parked ? "parked" : "", f.at_home ? "at home" : "", f.pec_playing ? "PEC playing" : ""].filter(Boolean).join(" · ");
