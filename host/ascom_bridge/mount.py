@@ -119,6 +119,21 @@ class WallClock:
         return dt.datetime.fromtimestamp(t_s, dt.timezone.utc)
 
 
+def check_pulse(direction: int, duration_ms: int) -> None:
+    """PulseGuide's argument checks, the same for every face (Alpaca, LX200, EPICS)."""
+    if direction not in (0, 1, 2, 3):
+        raise E.InvalidValue(f"PulseGuide direction {direction} invalid: 0 north, 1 south, 2 east, 3 west")
+    if not 0 <= duration_ms <= 65535:
+        raise E.InvalidValue(f"PulseGuide duration {duration_ms} ms out of range 0..65535 ms")
+
+
+def pulse_refusal(s: Status, names=("RA", "Dec")) -> Optional[str]:
+    """Why a guide pulse is refused in this status (an axis slewing or stopping), or None."""
+    busy = (C.MODE_SLEWING, C.MODE_STOPPING)
+    what = ", ".join(f"{n} axis {C.MODE_NAMES[st.mode]}" for n, st in zip(names, (s.ra, s.dec)) if st.mode in busy)
+    return f"PulseGuide refused: the mount is slewing ({what})" if what else None
+
+
 class MountModel:
     def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
                  unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
@@ -878,10 +893,7 @@ class MountModel:
     # ---- guiding ----
 
     def pulse_guide(self, direction: int, duration_ms: int) -> None:
-        if direction not in (0, 1, 2, 3):
-            raise E.InvalidValue(f"PulseGuide direction {direction} invalid: 0 north, 1 south, 2 east, 3 west")
-        if not 0 <= duration_ms <= 65535:
-            raise E.InvalidValue(f"PulseGuide duration {duration_ms} ms out of range 0..65535 ms")
+        check_pulse(direction, duration_ms)
         with self.lock:
             b = self._need()
             s = self.fresh()
@@ -890,9 +902,8 @@ class MountModel:
             if s.ra.mode in busy or s.dec.mode in busy:
                 s = self.refresh()         # refuse only on the board's present state, not a cached one
             if s.ra.mode in busy or s.dec.mode in busy or any(self.moving):
-                what = ", ".join(f"{n} axis {C.MODE_NAMES[st.mode]}" for n, st in (("RA", s.ra), ("Dec", s.dec))
-                                 if st.mode in busy) or "a MoveAxis is running"
-                raise E.InvalidOperation(f"PulseGuide refused: the mount is slewing ({what})")
+                raise E.InvalidOperation(pulse_refusal(s) or "PulseGuide refused: the mount is slewing "
+                                                              "(a MoveAxis is running)")
             if duration_ms == 0:
                 return
             if self.altaz:

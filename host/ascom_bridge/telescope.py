@@ -32,7 +32,8 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits"]
 
 
-def _check(name, v, lo, hi, unit, lo_open=False, hi_open=False):
+def check_value(name, v, lo, hi, unit, lo_open=False, hi_open=False):
+    """A value's range check with the Alpaca face's message (the EPICS face uses it too)."""
     bad = v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi)
     if bad:
         lo_s = "(" if lo_open else "["
@@ -337,8 +338,8 @@ class TelescopeDevice:
     # ---- slewing ----
 
     def _radec(self, p):
-        ra = _check("RightAscension", p.float_("RightAscension"), 0, 24, "hours", hi_open=True)
-        dec = _check("Declination", p.float_("Declination"), -90, 90, "degrees")
+        ra = check_value("RightAscension", p.float_("RightAscension"), 0, 24, "hours", hi_open=True)
+        dec = check_value("Declination", p.float_("Declination"), -90, 90, "degrees")
         return ra, dec
 
     def _slewing(self):
@@ -385,8 +386,8 @@ class TelescopeDevice:
         self._wait_slew()
 
     def _altaz(self, p):
-        az = _check("Azimuth", p.float_("Azimuth"), 0, 360, "degrees", hi_open=True)
-        alt = _check("Altitude", p.float_("Altitude"), -90, 90, "degrees")
+        az = check_value("Azimuth", p.float_("Azimuth"), 0, 360, "degrees", hi_open=True)
+        alt = check_value("Altitude", p.float_("Altitude"), -90, 90, "degrees")
         return az, alt
 
     def put_slewtoaltazasync(self, p):
@@ -413,7 +414,7 @@ class TelescopeDevice:
         return self.target_ra
 
     def put_targetrightascension(self, p):
-        self.target_ra = _check("TargetRightAscension", p.float_("TargetRightAscension"), 0, 24, "hours",
+        self.target_ra = check_value("TargetRightAscension", p.float_("TargetRightAscension"), 0, 24, "hours",
                                 hi_open=True)
 
     def get_targetdeclination(self, p):
@@ -422,13 +423,13 @@ class TelescopeDevice:
         return self.target_dec
 
     def put_targetdeclination(self, p):
-        self.target_dec = _check("TargetDeclination", p.float_("TargetDeclination"), -90, 90, "degrees")
+        self.target_dec = check_value("TargetDeclination", p.float_("TargetDeclination"), -90, 90, "degrees")
 
     def get_slewsettletime(self, p):
         return self.m.slew_settle_s
 
     def put_slewsettletime(self, p):
-        self.m.slew_settle_s = _check("SlewSettleTime", p.int_("SlewSettleTime"), 0, 3600, "s")
+        self.m.slew_settle_s = check_value("SlewSettleTime", p.int_("SlewSettleTime"), 0, 3600, "s")
 
     # ---- tracking and rates ----
 
@@ -516,19 +517,19 @@ class TelescopeDevice:
         return self.m.astro.site.latitude_deg
 
     def put_sitelatitude(self, p):
-        self.m.set_site(latitude_deg=_check("SiteLatitude", p.float_("SiteLatitude"), -90, 90, "degrees"))
+        self.m.set_site(latitude_deg=check_value("SiteLatitude", p.float_("SiteLatitude"), -90, 90, "degrees"))
 
     def get_sitelongitude(self, p):
         return self.m.astro.site.longitude_deg
 
     def put_sitelongitude(self, p):
-        self.m.set_site(longitude_deg=_check("SiteLongitude", p.float_("SiteLongitude"), -180, 180, "degrees"))
+        self.m.set_site(longitude_deg=check_value("SiteLongitude", p.float_("SiteLongitude"), -180, 180, "degrees"))
 
     def get_siteelevation(self, p):
         return self.m.astro.site.elevation_m
 
     def put_siteelevation(self, p):
-        self.m.set_site(elevation_m=_check("SiteElevation", p.float_("SiteElevation"), -300, 10000, "m"))
+        self.m.set_site(elevation_m=check_value("SiteElevation", p.float_("SiteElevation"), -300, 10000, "m"))
 
     def get_utcdate(self, p):
         return _iso(self.m.clock.now())

@@ -182,6 +182,21 @@ def _words(kind: str, v: int) -> list[int]:
     raise ValueError(kind)
 
 
+def command_words(code: int, *args: int) -> tuple[str, list[int]]:
+    """A command's name and the holding-register words that run it (code, then its arguments by
+    the register map's layout); shared by the one-board client and the many-board buses."""
+    spec = _CMD_BY_CODE.get(code)
+    if spec is None:
+        raise ValueError(f"unknown command code {code}")
+    _, name, layout, _ = spec
+    if len(args) != len(layout):
+        raise TypeError(f"{name} takes {len(layout)} arguments ({', '.join(a for a, _ in layout)})")
+    words = [code]
+    for (arg, kind), v in zip(layout, args):
+        words += _words(kind, v)
+    return name, words
+
+
 def pec_period_words(period_pulses) -> tuple[int, int]:
     """A PEC period (pulses) as the firmware's pn/pd: pn < 2**29, pd <= 65535, closest fraction."""
     p = Fraction(period_pulses)
@@ -339,15 +354,7 @@ class BoardClient:
 
     def command(self, code: int, *args: int) -> None:
         """Write the command and its arguments in one request; raise CommandRefused on refusal."""
-        spec = _CMD_BY_CODE.get(code)
-        if spec is None:
-            raise ValueError(f"unknown command code {code}")
-        _, name, layout, _ = spec
-        if len(args) != len(layout):
-            raise TypeError(f"{name} takes {len(layout)} arguments ({', '.join(a for a, _ in layout)})")
-        words = [code]
-        for (arg, kind), v in zip(layout, args):
-            words += _words(kind, v)
+        name, words = command_words(code, *args)
         try:
             self.write_holding(R.HR_CMD, words)
         except ModbusExceptionError as e:

@@ -1,0 +1,213 @@
+"""The EPICS face: every board's state and commands as Channel Access process variables.
+
+A real Channel Access server (caproto's, on the host's own asyncio loop), so any EPICS client —
+CSS/Phoebus panels, the archiver, alarm handler, pyepics, `caget`/`caput` — sees the plant.
+Names, with PREFIX given (e.g. ``OBS:``), board B and axis A in RA, DEC (the board's two axes;
+on an alt-az board the same registers carry azimuth and altitude):
+
+    PREFIX B:ONLINE        enum offline|online     INVALID/COMM alarm while offline
+    PREFIX B:ERROR         text (char waveform)    why it is offline ("" when online)
+    PREFIX B:LST           float, h                the board's local sidereal time
+    PREFIX B:TRACKING      enum off|on
+    PREFIX B:A:POS         float, deg              axis angle (from the machine counter)
+    PREFIX B:A:X, :XD      int, pulses             machine counter, following error X_t - X
+    PREFIX B:A:RATE        float, pulses/s
+    PREFIX B:A:MODE        enum (the firmware's modes)   MAJOR when fault, MINOR at a limit or uncalibrated
+    PREFIX B:A:REASON      string                  the latched reason
+    PREFIX B:A:LIMIT       enum clear|limit        MAJOR while a limit switch or soft limit holds it
+    PREFIX B:A:GUIDING     enum no|yes
+    PREFIX B:A:SLEW        float, deg/s            the slew speed of the board's own profile
+    PREFIX BUS:N:UP        enum down|up            MAJOR/COMM while down;  BUS:N:ERROR text
+    PREFIX BUS:N:UTIL      float, %                time the bus spent in transactions
+
+Commands (output PVs: a refused write fails, and its reason goes to the text PV B:MSG; "ok"
+after a command the board took):
+
+    PREFIX B:GOTO_HA, B:GOTO_DEC   float, deg      setpoints; then write 1 to PREFIX B:GOTO
+    PREFIX B:ABORT                 write 1
+    PREFIX B:TRACK                 write 0 | 1
+    PREFIX B:PULSE_N|S|E|W         int, ms         a guide pulse (0..65535; refused while slewing)
+
+The checks and messages are the Alpaca face's (host/ascom_bridge/mount.py check_pulse,
+pulse_refusal; Declination range; "parked: Unpark first").
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+
+import caproto as ca
+
+from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger, ChannelString
+
+from axis import codes as C
+from host.ascom_bridge import errors as E
+
+log = logging.getLogger("skyaxis.epics")
+MAS_PER_DEG = 3_600_000
+TEXT = 255                # messages: char waveforms (a DBR_STRING holds only 39 characters)
+
+
+def _text(value: str) -> ChannelChar:
+    return ChannelChar(value=value, max_length=TEXT + 1, string_encoding="latin-1")
+
+
+class _Command:
+    """Mixin: a client's write runs the handler first; a refusal fails the write."""
+
+    def __init__(self, handler, msg, **kw):
+        super().__init__(**kw)
+        self.handler, self.msg = handler, msg
+
+    async def verify_value(self, value):
+        await self.handler(value)
+        await self.msg.write("ok", verify_value=False)
+        return value
+
+    async def auth_write(self, hostname, username, data, data_type, metadata, *, flags=0, user_address=None):
+        """A refusal answers the client's put with ECA_PUTFAIL (as an IOC's record does), its
+        reason in B:MSG, the PV's value unchanged."""
+        try:
+            return await super().auth_write(hostname, username, data, data_type, metadata, flags=flags,
+                                            user_address=user_address)
+        except E.MountError as e:
+            log.info("refused %s: %s", username, e)
+            await self.msg.write(str(e)[:TEXT], verify_value=False)
+            return ca.CAStatus.ECA_PUTFAIL.value.code_with_severity
+
+
+class CommandDouble(_Command, ChannelDouble):
+    pass
+
+
+class CommandInteger(_Command, ChannelInteger):
+    pass
+
+
+class EpicsFace:
+    def __init__(self, host, prefix: str, interfaces=("127.0.0.1",), period_s: float = 0.2):
+        self.host, self.prefix = host, prefix
+        self.interfaces, self.period_s = list(interfaces), period_s
+        self.pvdb: dict = {}
+        self.ctx = None
+
+    def _add(self, name: str, chan):
+        self.pvdb[self.prefix + name] = chan
+        return chan
+
+    def _build(self) -> None:
+        h = self.host
+        for b in (bs.name for spec in h.specs for bs in spec.boards):
+            self._add(f"{b}:ONLINE", ChannelEnum(value="offline", enum_strings=["offline", "online"]))
+            self._add(f"{b}:ERROR", _text("not polled yet"))
+            self._add(f"{b}:LST", ChannelDouble(value=0.0, precision=6, units="h"))
+            self._add(f"{b}:TRACKING", ChannelEnum(value="off", enum_strings=["off", "on"]))
+            msg = self._add(f"{b}:MSG", _text(""))
+            for ax in ("RA", "DEC"):
+                self._add(f"{b}:{ax}:POS", ChannelDouble(value=0.0, precision=6, units="deg"))
+                self._add(f"{b}:{ax}:X", ChannelInteger(value=0, units="pulses"))
+                self._add(f"{b}:{ax}:XD", ChannelInteger(value=0, units="pulses"))
+                self._add(f"{b}:{ax}:RATE", ChannelDouble(value=0.0, precision=4, units="pulses/s"))
+                self._add(f"{b}:{ax}:MODE", ChannelEnum(value=C.MODE_NAMES[0], enum_strings=list(C.MODE_NAMES)))
+                self._add(f"{b}:{ax}:REASON", ChannelString(value=""))
+                self._add(f"{b}:{ax}:LIMIT", ChannelEnum(value="clear", enum_strings=["clear", "limit"]))
+                self._add(f"{b}:{ax}:GUIDING", ChannelEnum(value="no", enum_strings=["no", "yes"]))
+                self._add(f"{b}:{ax}:SLEW", ChannelDouble(value=0.0, precision=3, units="deg/s"))
+            sp = {"ha": self._add(f"{b}:GOTO_HA", ChannelDouble(value=0.0, precision=6, units="deg")),
+                  "dec": self._add(f"{b}:GOTO_DEC", ChannelDouble(value=0.0, precision=6, units="deg"))}
+
+            async def go(v, b=b, sp=sp):
+                if int(v) == 1:
+                    await h.goto(b, float(sp["ha"].value), float(sp["dec"].value))
+
+            async def abort(v, b=b):
+                if int(v) == 1:
+                    await h.abort(b)
+
+            async def track(v, b=b):
+                if int(v) not in (0, 1):
+                    raise E.InvalidValue(f"TRACK {v}: 0 (off) or 1 (on)")
+                await h.tracking(b, bool(int(v)))
+            self._add(f"{b}:GOTO", CommandInteger(go, msg, value=0))
+            self._add(f"{b}:ABORT", CommandInteger(abort, msg, value=0))
+            self._add(f"{b}:TRACK", CommandInteger(track, msg, value=0))
+            for d, letter in enumerate("NSEW"):
+                async def pulse(v, b=b, d=d):
+                    await h.pulse(b, d, int(v))
+                self._add(f"{b}:PULSE_{letter}", CommandInteger(pulse, msg, value=0, units="ms"))
+        for n in (spec.name for spec in h.specs):
+            self._add(f"BUS:{n}:UP", ChannelEnum(value="down", enum_strings=["down", "up"]))
+            self._add(f"BUS:{n}:ERROR", _text(""))
+            self._add(f"BUS:{n}:UTIL", ChannelDouble(value=0.0, precision=1, units="%"))
+
+    async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):
+        ch = self.pvdb[self.prefix + name]
+        if isinstance(ch, ChannelString):
+            value = str(value)[:39]                 # DBR_STRING: 40 bytes with its NUL
+        elif isinstance(ch, ChannelChar):
+            value = str(value)[:TEXT]
+        if ch.value != value or ch.alarm.severity != severity:
+            await ch.write(value, verify_value=False, severity=severity, status=status)
+
+    async def _update(self) -> None:
+        import time
+        h = self.host
+        up_s = max(1e-9, time.monotonic() - h.t0)
+        for bname, (bus, st) in h.by_name.items():
+            b = bname
+            if not st.online:
+                await self._set(f"{b}:ONLINE", "offline", AlarmSeverity.INVALID_ALARM, AlarmStatus.COMM)
+                await self._set(f"{b}:ERROR", st.error)
+                continue
+            await self._set(f"{b}:ONLINE", "online")
+            await self._set(f"{b}:ERROR", "")
+            s = st.status
+            await self._set(f"{b}:LST", s.lst_ms / 3_600_000)
+            await self._set(f"{b}:TRACKING", "on" if s.ra.tracking else "off")
+            for ax, a, prof in (("RA", s.ra, 0), ("DEC", s.dec, 1)):
+                await self._set(f"{b}:{ax}:POS", float(a.angle_mas()) / MAS_PER_DEG)
+                await self._set(f"{b}:{ax}:X", a.x)
+                await self._set(f"{b}:{ax}:XD", a.xd)
+                await self._set(f"{b}:{ax}:RATE", float(a.rate_hz))
+                sev = {C.MODE_FAULT: AlarmSeverity.MAJOR_ALARM, C.MODE_LIMIT: AlarmSeverity.MINOR_ALARM,
+                       C.MODE_UNCALIBRATED: AlarmSeverity.MINOR_ALARM}.get(a.mode, AlarmSeverity.NO_ALARM)
+                await self._set(f"{b}:{ax}:MODE", a.mode_name, sev,
+                                AlarmStatus.STATE if sev != AlarmSeverity.NO_ALARM else AlarmStatus.NO_ALARM)
+                await self._set(f"{b}:{ax}:REASON", a.reason_name if a.reason else "")
+                held = a.limit_pos or a.limit_neg or a.mode == C.MODE_LIMIT
+                await self._set(f"{b}:{ax}:LIMIT", "limit" if held else "clear",
+                                AlarmSeverity.MAJOR_ALARM if held else AlarmSeverity.NO_ALARM,
+                                AlarmStatus.STATE if held else AlarmStatus.NO_ALARM)
+                await self._set(f"{b}:{ax}:GUIDING", "yes" if a.guiding else "no")
+                if st.profiles:
+                    await self._set(f"{b}:{ax}:SLEW", st.profiles[prof].get("slew_mdeg_s", 0) / 1000)
+        for n, bus in h.buses.items():
+            await self._set(f"BUS:{n}:UP", "up" if bus.up else "down",
+                            AlarmSeverity.NO_ALARM if bus.up else AlarmSeverity.MAJOR_ALARM,
+                            AlarmStatus.NO_ALARM if bus.up else AlarmStatus.COMM)
+            await self._set(f"BUS:{n}:ERROR", bus.error)
+            await self._set(f"BUS:{n}:UTIL", round(100 * bus.busy_s / up_s, 1))
+
+    async def run(self, host, stop: asyncio.Event) -> None:
+        from caproto.asyncio.server import Context
+        self._build()
+        self.ctx = Context(self.pvdb, interfaces=self.interfaces)
+        server = asyncio.create_task(self.ctx.run())
+        log.info("EPICS Channel Access: %d PVs under %r on %s", len(self.pvdb), self.prefix, self.interfaces)
+        try:
+            while not stop.is_set():
+                try:
+                    await self._update()
+                except Exception:                  # a bad value must not stop the face; say so
+                    log.exception("EPICS update failed")
+                try:
+                    await asyncio.wait_for(stop.wait(), self.period_s)
+                except asyncio.TimeoutError:
+                    pass
+        finally:
+            server.cancel()
+            try:
+                await server
+            except (asyncio.CancelledError, Exception):
+                pass
