@@ -49,9 +49,10 @@ FLAGGED = {("table1", 3): "k_n 1485 but break_n 1545 (copied from the T = 1.5 s 
            ("table1", 7): "k_0 + k_1 + k_n = 3570, not 3597"}
 
 
-def radius_mm(t_s: float) -> float:
-    """Eq (7) with eq (10): the node's radial length at time t."""
-    w = math.radians(15.0 * t_s / 3600.0)
+def radius_mm(t_s: float, w0_deg: float = 0.0) -> float:
+    """Eq (7) with eq (10): the node's radial length at time t; w0_deg: the node's polar angle
+    from the paraboloid's vertex at t = 0 (0: the paper's node, at the vertex then)."""
+    w = math.radians(w0_deg + 15.0 * t_s / 3600.0)
     c, s = math.cos(w), math.sin(w)
     return 2 * F_MM * R_MM / (F_MM * c + math.sqrt(F_MM * F_MM * c * c + F_MM * R_MM * s * s))
 

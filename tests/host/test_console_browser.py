@@ -193,8 +193,9 @@ def test_panels_and_the_other_controls(tmp_path, browser):
         assert "set RightAscensionRate = 0 first (0x40B)" in page.text_content("#message")
         page.wait_for_function("document.querySelector('#track-rate').value === '0'", timeout=5000)
         T.Action("skyaxis:ephemeris", "")                           # stop following: now it is taken
+        assert wait(lambda: T.RightAscensionRate == 0.0, 5)
         page.select_option("#track-rate", "1")
-        page.wait_for_function("document.querySelector('#message').textContent.includes('lunar')", timeout=5000)
+        assert wait(lambda: "lunar" in page.text_content("#message"), 10), page.text_content("#message")
         assert T.TrackingRate == 1 and page.get_attribute("#message", "class") == "ok"
         page.select_option("#track-rate", "0")
         assert wait(lambda: T.TrackingRate == 0, 5)
