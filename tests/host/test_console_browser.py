@@ -48,16 +48,24 @@ def _tube_vs_sky(page) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, sum(a * b for a, b in zip(r["d"], want))))))
 
 
+def _open_console(browser, server, T):
+    """Connect the telescope with tracking on, open the console and wait for its live frames;
+    returns the page and the list its JavaScript errors go to."""
+    T.Connected = True
+    T.Tracking = True
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"http://127.0.0.1:{server.port}/console/")
+    page.wait_for_function("window.skyaxis && window.skyaxis.events > 3 && window.skyaxis.last.connected",
+                           timeout=20000)
+    return page, errors
+
+
 @pytest.mark.serial
 def test_goto_from_the_page_moves_the_axes_and_converges(tmp_path, browser):
     with alpaca_stack(tmp_path, speed=4.0, utc0=UTC0, console_hz=10, board=fast_board()) as (b, srv, mount, server, T):
-        T.Connected = True
-        T.Tracking = True
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        errors = []
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(f"http://127.0.0.1:{server.port}/console/")
-        page.wait_for_function("window.skyaxis && window.skyaxis.events > 3", timeout=20000)
+        page, errors = _open_console(browser, server, T)
         assert page.evaluate("window.skyaxis.webgl"), page.text_content("#view3d")
         page.wait_for_function("window.skyaxis.rateHz > 0", timeout=10000)
         assert page.evaluate("window.skyaxis.rateHz") >= 5.0
@@ -133,12 +141,7 @@ def test_altaz_mount_in_the_page(tmp_path, browser):
         a.profile["accel_mdeg_s2"] = 3000
     with alpaca_stack(tmp_path, board=Board(az, alt, link=True, seed=9), speed=4.0, utc0=UTC0,
                       mount_type="altaz", track_correction="full", console_hz=10) as (b, srv, mount, server, T):
-        T.Connected = True
-        T.Tracking = True
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        page.goto(f"http://127.0.0.1:{server.port}/console/")
-        page.wait_for_function("window.skyaxis && window.skyaxis.events > 3 && window.skyaxis.last.connected",
-                               timeout=20000)
+        page, _ = _open_console(browser, server, T)
         assert page.text_content("#axis1-name") == "Az axis" and page.text_content("#pos-side") == "(alt-az)"
         page.fill("#target-input", "Capella")
         page.click("#btn-goto")
@@ -160,14 +163,7 @@ def test_panels_and_the_other_controls(tmp_path, browser):
     utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
     with alpaca_stack(tmp_path, board=fast_board(seed=7), speed=8.0, utc0=utc0, track_correction="full",
                       console_hz=10) as (b, srv, mount, server, T):
-        T.Connected = True
-        T.Tracking = True
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        errors = []
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(f"http://127.0.0.1:{server.port}/console/")
-        page.wait_for_function("window.skyaxis && window.skyaxis.events > 3 && window.skyaxis.last.connected",
-                               timeout=20000)
+        page, errors = _open_console(browser, server, T)
         json.loads(T.Action("skyaxis:ephemeris", table))           # goto 94 Aurora and follow it
         assert wait(lambda: not T.Slewing, 60)
         page.wait_for_function("window.skyaxis.path && window.skyaxis.view.path", timeout=15000)

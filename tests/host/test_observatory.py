@@ -187,7 +187,18 @@ def test_epics_face_read_and_written_with_channel_access_clients():
         assert wait(lambda: epics.caget("TST:T2:RA:MODE", as_string=True) == "slewing", 3)
         ctx.get_pvs("TST:T2:ABORT")[0].write([1], wait=True, timeout=3)
         assert wait(lambda: epics.caget("TST:T2:RA:MODE", as_string=True) in ("stopping", "idle"), 3)
-        # alarms: a silent board is INVALID/COMM, its error says why; back online: no alarm
+        # alarms: a drive alarm latches a fault (MODE in MAJOR alarm, its reason named); a tripped
+        # limit switch holds the other board's Dec axis (LIMIT in MAJOR alarm)
+        with a.lock:
+            a.boards[1].parts["ra"].servo.alarm = True
+            a.boards[2].parts["dec"].switches.forced_pos = True
+        mode = epics.PV("TST:T1:RA:MODE", form="time")
+        assert wait(lambda: mode.get(as_string=True, use_monitor=False) == "fault" and mode.severity == 2, 5)
+        assert "alarm" in epics.caget("TST:T1:RA:REASON")
+        lim = epics.PV("TST:T2:DEC:LIMIT", form="time")
+        assert wait(lambda: lim.get(as_string=True, use_monitor=False) == "limit" and lim.severity == 2, 5)
+        assert epics.PV("TST:T1:DEC:LIMIT", form="time").get(as_string=True) == "clear"
+        # a silent board is INVALID/COMM, its error says why; back online: no alarm
         a.silence(2)
         pv = epics.PV("TST:T2:ONLINE", form="time")
         assert wait(lambda: pv.get(as_string=True, use_monitor=False) == "offline" and pv.severity == 3, 6)

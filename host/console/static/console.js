@@ -80,14 +80,22 @@ function wireControls() {
   $("btn-abort").onclick = () => act("Abort", async () => { await alpaca("PUT", "abortslew"); return "slew aborted"; });
   $("btn-park").onclick = () => act("Park", async () => { await alpaca("PUT", "park"); return "parking"; });
   $("btn-unpark").onclick = () => act("Unpark", async () => { await alpaca("PUT", "unpark"); return "unparked"; });
-  $("tracking").onchange = e => act("Tracking", async () => {
-    await alpaca("PUT", "tracking", { Tracking: e.target.checked ? "True" : "False" });
-    return `tracking ${e.target.checked ? "on" : "off"}`;
-  });
-  $("track-rate").onchange = e => act("TrackingRate", async () => {
-    await alpaca("PUT", "trackingrate", { TrackingRate: e.target.value });
-    return `tracking rate ${e.target.selectedOptions[0].text}`;
-  });
+  // what was asked is read before the request: a live frame may reset the control meanwhile
+  // (it shows the mount's state, which changes only when the mount has taken the command)
+  $("tracking").onchange = e => {
+    const on = e.target.checked;
+    act("Tracking", async () => {
+      await alpaca("PUT", "tracking", { Tracking: on ? "True" : "False" });
+      return `tracking ${on ? "on" : "off"}`;
+    });
+  };
+  $("track-rate").onchange = e => {
+    const rate = e.target.value, name = e.target.selectedOptions[0].text;
+    act("TrackingRate", async () => {
+      await alpaca("PUT", "trackingrate", { TrackingRate: rate });
+      return `tracking rate ${name}`;
+    });
+  };
   for (const b of document.querySelectorAll("button.guide")) {
     b.onclick = () => act("PulseGuide", async () => {
       await alpaca("PUT", "pulseguide", { Direction: b.dataset.dir, Duration: $("guide-ms").value });
