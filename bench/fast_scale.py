@@ -59,7 +59,7 @@ def scale() -> None:
 
 
 # (levels mm/s, overshoot, nodes, the paper's row: table, break_n, k0, k1, kn)
-ROWS = [((1.6,), False, 10, ("Table 1, T = 1 s, 1.6 mm/s", 1563, 5634, 0, 1563)),
+ROWS = [((1.6,), False, 10, ("Table 1, one level 1.6 mm/s", 1563, 5634, 0, 1563)),
         ((0.25, 0.7), False, 1, ("Table 3, levels 0.25 + 0.7 mm/s", 692, 3118, 3387, 692)),
         ((0.25, 0.7), True, 1, ("Table 4, levels 0.25 + 0.7 mm/s with overshoot", 598, 3146, 3453, 598))]
 

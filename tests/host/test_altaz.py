@@ -32,7 +32,10 @@ def altaz_board():
 def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
     site = Site()
     sky = Sky(site, MountErrors.none(), mount="altaz")
-    with alpaca_stack(tmp_path, board=altaz_board(), speed=10.0, utc0=UTC0, mount_type="altaz",
+    # 6x real time, not 10x: at 10x a loaded CI machine let the simulator fall behind its pace
+    # once in five runs, and the host's counter instants (SimUtcClock.at_wall assumes the pace is
+    # kept) then put the near-zenith track 22" off (docs/pointing.md, simulator limits)
+    with alpaca_stack(tmp_path, board=altaz_board(), speed=6.0, utc0=UTC0, mount_type="altaz",
                       track_correction="full") as (b, srv, mount, server, t):
         t.Connected = True
         assert t.AlignmentMode == 0                       # algAltAz, truthfully
