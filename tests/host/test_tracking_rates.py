@@ -99,6 +99,7 @@ def test_corrected_rates_reproduce_king_high_up_and_depart_from_it_low_down():
         tracking.axis_rates_rad_s(astro, model, 0, 0, 0, 0, UTC0, 0, "bogus")
 
 
+@pytest.mark.serial
 def test_following_a_moving_object_from_its_ephemeris(tmp_path):
     """(94) Aurora from seed 002's Table 1 on 2005-03-10: goto through the Alpaca action, then the
     true pointing stays on the object's topocentric place while it moves ~1" in 3 minutes."""
