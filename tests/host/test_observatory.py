@@ -177,13 +177,17 @@ def test_epics_face_read_and_written_with_channel_access_clients():
         assert wait(lambda: "yes" in guiding, 3)
         ha, dec, go = ctx.get_pvs("TST:T2:GOTO_HA", "TST:T2:GOTO_DEC", "TST:T2:GOTO")
         ctx.get_pvs("TST:T2:TRACK")[0].write([1], wait=True, timeout=3)
+        assert wait(lambda: st["T2"].status.ra.mode_name == "tracking"
+                    and st["T2"].status.dec.mode_name == "tracking", 10)   # locked on first
         ha.write([20.0], wait=True)
         dec.write([95.0], wait=True)
         assert go.write([1], wait=True, timeout=3).status.name == "ECA_PUTFAIL"   # Dec 95: refused
         assert "Declination = 95.0 degrees out of range" in bytes(
             ctx.get_pvs("TST:T2:MSG")[0].read(data_type=ChannelType.CHAR).data).decode()
         dec.write([10.0], wait=True)
-        go.write([1], wait=True, timeout=3)
+        t2msg = ctx.get_pvs("TST:T2:MSG")[0]
+        assert go.write([1], wait=True, timeout=3).status.name == "ECA_NORMAL", bytes(
+            t2msg.read(data_type=ChannelType.CHAR).data).decode()
         assert wait(lambda: epics.caget("TST:T2:RA:MODE", as_string=True) == "slewing", 3)
         ctx.get_pvs("TST:T2:ABORT")[0].write([1], wait=True, timeout=3)
         assert wait(lambda: epics.caget("TST:T2:RA:MODE", as_string=True) in ("stopping", "idle"), 3)
