@@ -177,12 +177,9 @@ class ActuatorPlant:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(5)
+        from sim.serve import close_fds
         for b in self.buses:
-            for fd in (b.master_fd, b.slave_fd):
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
+            close_fds(b.master_fd, b.slave_fd)
 
 
 def build(n_boards: int, n_buses: int, levels_q_s=(16000,), limit_q: int = 7000, period_ms: int = 1000,

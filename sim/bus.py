@@ -95,10 +95,6 @@ class VirtualBus:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
-        for fd in (self.master_fd, self.slave_fd):
-            if fd is not None:
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
+        from sim.serve import close_fds
+        close_fds(self.master_fd, self.slave_fd)
         self.master_fd = self.slave_fd = None

@@ -166,12 +166,17 @@ class VirtualBoardServer:
             c.close()
         if self.listener is not None:
             self.listener.close()
-        for fd in (self.master_fd, self.slave_fd):
-            if fd is not None:
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
+        close_fds(self.master_fd, self.slave_fd)
+
+
+def close_fds(*fds) -> None:
+    """Close a simulated line's file descriptors (None and already-closed ones skipped)."""
+    for fd in fds:
+        if fd is not None:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
 
 
 class SimUtcClock:

@@ -197,6 +197,18 @@ def command_words(code: int, *args: int) -> tuple[str, list[int]]:
     return name, words
 
 
+def profile_words() -> int:
+    """How many holding registers one axis's profile takes (two per s32 field)."""
+    import profiles
+    return 2 * len(profiles.FIELDS)
+
+
+def decode_profile(w: Sequence[int]) -> dict:
+    """One axis's profile from its holding registers (HR_CONFIG_RA or HR_CONFIG_DEC on)."""
+    import profiles
+    return {f[0]: _s32(w, 2 * i) for i, f in enumerate(profiles.FIELDS)}
+
+
 def pec_period_words(period_pulses) -> tuple[int, int]:
     """A PEC period (pulses) as the firmware's pn/pd: pn < 2**29, pd <= 65535, closest fraction."""
     p = Fraction(period_pulses)
@@ -510,13 +522,8 @@ class BoardClient:
 
     def read_config(self) -> tuple[dict, dict]:
         """The staged (normally: active) profiles of both axes."""
-        import profiles
-        n = len(profiles.FIELDS)
-        out = []
-        for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC):
-            w = self.read_holding(base, 2 * n)
-            out.append({f[0]: _s32(w, 2 * i) for i, f in enumerate(profiles.FIELDS)})
-        return out[0], out[1]
+        return tuple(decode_profile(self.read_holding(base, profile_words()))
+                     for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC))
 
     def write_config(self, ra: dict, dec: dict) -> None:
         """Validate on the host (same rules as the board), unlock, stage and commit.

@@ -177,13 +177,11 @@ class AsyncBus:
             self.on_status(st)
 
     async def _read_profiles(self, unit: int) -> tuple[dict, dict]:
-        import profiles
-        from host.link.client import _s32
-        n = len(profiles.FIELDS)
+        from host.link.client import decode_profile, profile_words
         out = []
         for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC):
-            w = (await self._io(unit, "read_holding_registers", address=base, count=2 * n)).registers
-            out.append({f[0]: _s32(w, 2 * i) for i, f in enumerate(profiles.FIELDS)})
+            rr = await self._io(unit, "read_holding_registers", address=base, count=profile_words())
+            out.append(decode_profile(rr.registers))
         return out[0], out[1]
 
     def _all_offline(self, why: str) -> None:
