@@ -92,6 +92,7 @@ def _guide_star(img):
     return good[0]
 
 
+@pytest.mark.serial
 def test_a_guide_pulse_moves_the_stars_by_scale_rate_and_duration(stack):
     (b, srv, mount, server, t), cam = stack
     scale = cam.PixelSizeX * 1e-3 / 240.0 * 206264.806              # 3.22"/px
