@@ -98,7 +98,10 @@ def main() -> None:
     b.set_time(dt.datetime.now(dt.timezone.utc))
     srv = VirtualBoardServer(b, pty=True, speed=1.0).start()
     tmp = tempfile.mkdtemp()
-    mount = MountModel(port=srv.pty_path, state_path=os.path.join(tmp, "bridge.json"))
+    from host import wiring
+    clock = wiring.WallClock()
+    mount = MountModel(wiring.board_client(srv.pty_path, clock=clock), clock,
+                       state_path=os.path.join(tmp, "bridge.json"))
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0,
                           web=ConsoleApp(mount, hz=10.0)).start()
     try:

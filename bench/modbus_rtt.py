@@ -17,6 +17,7 @@ sys.path.insert(0, ROOT)
 from sim.board import Board  # noqa: E402
 from sim.serve import VirtualBoardServer  # noqa: E402
 from host.link import BoardClient  # noqa: E402
+from host.wiring import board_client  # noqa: E402
 import regmap as R  # noqa: E402
 
 
@@ -40,8 +41,8 @@ def main() -> None:
     b = Board(link=True)
     srv = VirtualBoardServer(b, pty=True, tcp_port=0).start()
     try:
-        for name, client in (("pty", BoardClient(srv.pty_path)),
-                             ("tcp", BoardClient(tcp=("127.0.0.1", srv.tcp_port)))):
+        for name, client in (("pty", board_client(srv.pty_path)),
+                             ("tcp", board_client(tcp=("127.0.0.1", srv.tcp_port)))):
             with client as c:
                 lat = measure(c)
             lat.sort()

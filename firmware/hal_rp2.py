@@ -95,6 +95,14 @@ def _axis(prefix, profile, sm_step, sm_count, pins):
                        lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM, index)
 
 
+def boot_id():
+    """A fresh 30-bit number at every power-up (the ring oscillator's noise, os.urandom):
+    the host tells a restarted board from a running one by it."""
+    import os
+    b = os.urandom(4)
+    return ((b[0] & 0x3F) << 24) | (b[1] << 16) | (b[2] << 8) | b[3]
+
+
 def build(ra_profile, dec_profile, baud, pins=PINS):
     ra = _axis("ra", ra_profile, 0, 1, pins)
     dec = _axis("dec", dec_profile, 2, 3, pins)

@@ -17,11 +17,11 @@ from version import VERSION_CODE
 
 class Link:
     def __init__(self, mount, uart, store, ra_profile, dec_profile, unit_id, baud,
-                 ticks_us, ticks_diff):
+                 ticks_us, ticks_diff, boot_id=0):
         self.m = mount
         self.ticks_us = ticks_us
         self.ticks_diff = ticks_diff
-        self.bank = RegisterBank(mount, store, ra_profile, dec_profile, unit_id, ticks_us, ticks_diff)
+        self.bank = RegisterBank(mount, store, ra_profile, dec_profile, unit_id, ticks_us, ticks_diff, boot_id)
         self.bank.firmware_code = VERSION_CODE
         self.slave = RtuSlave(uart, self.bank, unit_id, baud, ticks_us, ticks_diff)
         self.watchdog_trips = 0
@@ -44,4 +44,5 @@ class Link:
             m.ra.stop_slew(C.REASON_COMM_TIMEOUT)
             m.dec.stop_slew(C.REASON_COMM_TIMEOUT)
             bank.comm_timeout = True
+            bank.watchdog_trips += 1
             self.watchdog_trips += 1

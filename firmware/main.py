@@ -46,9 +46,11 @@ def main(loops=-1):
         return None
     ra_hal, dec_hal, uart, services = hal_rp2.build(ra_p, dec_p, BAUD)
     mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us)
-    link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff)
+    link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff,
+                hal_rp2.boot_id())
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
                    (link,) + tuple(services))
+    link.bank.runloop = loop            # its overrun count and lateness go into the status
     print("  running: Modbus RTU unit %d at %d baud" % (UNIT_ID, BAUD))
     if loops < 0:
         while True:

@@ -7,6 +7,14 @@ which may allocate (long-int angle conversions), outside the control tick.
 Command results map onto Modbus exceptions: ERR_RANGE and ERR_LIMIT -> 03
 (illegal data value), every other refusal -> 04 (server device failure);
 the exact code is in the last-result input register either way.
+
+Exactly once: a command written with a host-chosen id (HR_CMD_ID, in the
+same request) runs once; a repeat of the same id and the same words - the
+host retrying after a lost or late reply - is answered with the kept
+result and not run again (counted in IN_DUP_CMDS).  An FC23 request that
+writes the command from HR_CMD_ID and reads HR_ACK gets the id, the result
+and cmd_seq back in its own reply, refusals included, so a reply can never
+be taken for another command's.
 """
 
 from array import array
@@ -17,6 +25,7 @@ from axis import codes as C
 from axis.config import AxisConfig
 
 _NFIELDS = len(profiles.FIELDS)
+_HIST = 8                      # command ids whose results the bank keeps for the host's retries
 
 
 def _s16(v):
@@ -24,7 +33,7 @@ def _s16(v):
 
 
 class RegisterBank:
-    def __init__(self, mount, store, ra_profile, dec_profile, unit_id, ticks_us, ticks_diff):
+    def __init__(self, mount, store, ra_profile, dec_profile, unit_id, ticks_us, ticks_diff, boot_id=0):
         self.m = mount
         self.store = store
         self.ticks_us = ticks_us
@@ -35,6 +44,17 @@ class RegisterBank:
         self.hold[R.HR_UNIT_ID] = unit_id
         self.last_cmd = 0
         self.last_result = 0
+        self.last_cmd_id = 0
+        self.hist_id = array("H", [0] * _HIST)     # the last commands run with an id ...
+        self.hist_sig = array("H", [0] * _HIST)    # ... their words, folded: a repeat must match
+        self.hist_err = array("H", [0] * _HIST)    # ... and their results
+        self.hist_used = bytearray(_HIST)
+        self.hist_next = 0
+        self.dup_cmds = 0
+        self.stale_cmds = 0
+        self.watchdog_trips = 0
+        self.boot_id = boot_id & 0x3FFFFFFF
+        self.runloop = None            # main.py hands the run loop in: its overrun counts are reported
         self.cmd_seq = 0
         self.frames_ok = 0
         self.config_pending = False
@@ -45,13 +65,14 @@ class RegisterBank:
         self.ppr_words = array("H", [0] * 12)    # RA num(4) den(2), Dec num(4) den(2)
         self.active = (ra_profile, dec_profile)
         self._stage(ra_profile, dec_profile)
+        self._stage(ra_profile, dec_profile, R.HR_ACTIVE_RA, R.HR_ACTIVE_DEC)
         self._cache_ppr()
 
     # ---- helpers ----
 
-    def _stage(self, ra, dec):
+    def _stage(self, ra, dec, base_ra=R.HR_CONFIG_RA, base_dec=R.HR_CONFIG_DEC):
         h = self.hold
-        for base, p in ((R.HR_CONFIG_RA, ra), (R.HR_CONFIG_DEC, dec)):
+        for base, p in ((base_ra, ra), (base_dec, dec)):
             for i in range(_NFIELDS):
                 v = p[profiles.FIELDS[i][0]] & 0xFFFFFFFF
                 h[base + 2 * i] = v >> 16
@@ -193,6 +214,15 @@ class RegisterBank:
         self._put32(R.IN_RT_MS, clock.rt_ms)
         s[R.IN_CMD_SEQ] = self.cmd_seq
         s[R.IN_FRAMES_OK] = self.frames_ok & 0xFFFF
+        s[R.IN_LAST_CMD_ID] = self.last_cmd_id
+        self._put32(R.IN_BOOT_ID, self.boot_id)
+        s[R.IN_WATCHDOG_TRIPS] = self.watchdog_trips & 0xFFFF
+        s[R.IN_DUP_CMDS] = self.dup_cmds & 0xFFFF
+        loop = self.runloop
+        if loop is not None:
+            s[R.IN_TICK_OVERRUNS] = loop.overruns & 0xFFFF
+            late = loop.max_late_us
+            s[R.IN_TICK_LATE_MAX_US] = late if late < 65535 else 65535
         self._fill_axis(R.IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
         self._fill_axis(R.IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
         self._put32(R.IN_GUIDE_RA, m.ra.guide_count())
@@ -226,7 +256,8 @@ class RegisterBank:
 
     @staticmethod
     def _mapped(addr, end):
-        if addr >= R.HR_CMD and end <= R.HR_ARG0 + R.HR_ARGS:
+        """The holding registers a read may cover (writes: _writable)."""
+        if addr >= R.HR_CMD_ID and end <= R.HR_ACK + R.ACK_COUNT:
             return True
         if addr >= R.HR_WATCHDOG_MS and end <= R.HR_UNIT_ID + 1:
             return True
@@ -234,9 +265,22 @@ class RegisterBank:
             return True
         return addr >= R.HR_CONFIG_RA and end <= R.HOLDING_END
 
-    def write_regs(self, addr, qty, buf, off):
+    @staticmethod
+    def _writable(addr, end):
+        if addr >= R.HR_CMD_ID and end <= R.HR_ARG0 + R.HR_ARGS:
+            return True
+        if addr >= R.HR_WATCHDOG_MS and end <= R.HR_UNIT_ID:
+            return True
+        if addr >= R.HR_UNLOCK and end <= R.HR_CONFIG_CMD + 1:
+            return True
+        return addr >= R.HR_CONFIG_RA and end <= R.HR_ACTIVE_RA
+
+    def write_regs(self, addr, qty, buf, off, report=False):
+        """Store the registers and run what they trigger; the Modbus exception code, 0 if none.
+        report: the request reads the result back (FC23), so a command that ran - refused or
+        not - is answered normally and its result travels in HR_ACK."""
         end = addr + qty
-        if not self._mapped(addr, end) or (addr <= R.HR_UNIT_ID < end):
+        if not self._writable(addr, end):
             return 2
         if addr < R.HOLDING_END and end > R.HR_CONFIG_RA:
             if not self._unlocked():
@@ -244,6 +288,7 @@ class RegisterBank:
                 return 4
             self.unlock_us = self.ticks_us()     # each config write extends the window
         h = self.hold
+        sig = 0
         for i in range(qty):
             v = (buf[off] << 8) | buf[off + 1]
             off += 2
@@ -251,13 +296,52 @@ class RegisterBank:
             if reg == R.HR_UNLOCK:
                 self._unlock_key(v)
             h[reg] = v
+            if reg >= R.HR_CMD:
+                sig = ((sig << 3) ^ (sig >> 13) ^ v) & 0xFFFF
         if addr <= R.HR_CONFIG_CMD < end:
             code = h[R.HR_CONFIG_CMD]
             h[R.HR_CONFIG_CMD] = 0
             return self._exc(self._guarded(self._config_cmd, code))
         if addr <= R.HR_CMD < end:
-            return self._exc(self._guarded(self.execute, h[R.HR_CMD]))
+            cid = h[R.HR_CMD_ID] if addr <= R.HR_CMD_ID else 0
+            sig = ((sig << 3) ^ (sig >> 13) ^ qty) & 0xFFFF
+            err = self._once(cid, sig)
+            h[R.HR_ACK] = cid               # this request's own id and result, kept or fresh
+            h[R.HR_ACK + 1] = err
+            h[R.HR_ACK + 2] = self.cmd_seq
+            return 0 if report else self._exc(err)
         return 0
+
+    def _once(self, cid, sig):
+        """Run the command just written unless its id says it already ran (or is a late copy).
+
+        Ids come from the host in increasing order (mod 2**16).  An id ahead of the last one
+        runs; a kept one (the last _HIST ids, same words) gets its kept result; any other id
+        at or behind the last is a delayed copy of a request the host has given up on or
+        retried since, and is refused without running (ERR_STALE_ID).  Id 0: no id, runs."""
+        h = self.hold
+        if cid:
+            hi = self.hist_id
+            for k in range(_HIST):
+                if hi[k] == cid and self.hist_sig[k] == sig and self.hist_used[k]:
+                    self.dup_cmds += 1
+                    h[R.HR_CMD] = 0
+                    return self.hist_err[k]
+            if self.last_cmd_id and ((cid - self.last_cmd_id) & 0xFFFF) >= 0x8000 \
+                    or cid == self.last_cmd_id:
+                self.stale_cmds += 1
+                h[R.HR_CMD] = 0
+                return C.ERR_STALE_ID
+        err = self._guarded(self.execute, h[R.HR_CMD])
+        self.last_cmd_id = cid
+        if cid:
+            k = self.hist_next
+            self.hist_id[k] = cid
+            self.hist_sig[k] = sig
+            self.hist_err[k] = err
+            self.hist_used[k] = 1
+            self.hist_next = (k + 1) % _HIST
+        return err
 
     def _guarded(self, fn, code):
         """A command that raises must not take the link (and the tick) down with it:
@@ -292,10 +376,11 @@ class RegisterBank:
     def _unlock_key(self, v):
         now = self.ticks_us()
         if v == R.UNLOCK_1:
-            self.unlock_state = 1
-            self.unlock_us = now
-        elif v == R.UNLOCK_2 and self.unlock_state == 1 \
-                and self.ticks_diff(now, self.unlock_us) <= 2000000:
+            if not self._unlocked():     # a repeated first key (a host's retry) keeps an open lock
+                self.unlock_state = 1
+                self.unlock_us = now
+        elif v == R.UNLOCK_2 and (self._unlocked() or (
+                self.unlock_state == 1 and self.ticks_diff(now, self.unlock_us) <= 2000000)):
             self.unlock_state = 2
             self.unlock_us = now
         else:
@@ -319,14 +404,25 @@ class RegisterBank:
             for p, name in ((ra, "ra"), (dec, "dec")):
                 profiles.validate(p, name)
                 AxisConfig(p, name)
-        except ValueError:
+        except ValueError as e:
+            self._config_error(str(e))
             self.last_result = C.ERR_RANGE
             return C.ERR_RANGE
+        self._config_error("")
         self.store.save(ra, dec)
         self.config_pending = True
         self.unlock_state = 0
         self.last_result = C.OK
         return C.OK
+
+    def _config_error(self, text):
+        """The refusal's words (field, value, allowed range) where the host can read them."""
+        h = self.hold
+        n = len(text)
+        for i in range(R.CFG_ERROR_REGS):
+            hi = ord(text[2 * i]) & 0x7F if 2 * i < n else 0
+            lo = ord(text[2 * i + 1]) & 0x7F if 2 * i + 1 < n else 0
+            h[R.HR_CFG_ERROR + i] = (hi << 8) | lo
 
     # ---- commands ----
 

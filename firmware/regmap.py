@@ -39,10 +39,16 @@ IN_GUIDE_DEC = const(82)      # s32 the same for the Dec/altitude axis
 IN_XT_FRAC_RA = const(84)     # u16 sub-pulse phase of the RA object counter X_t, 1/65536 pulse
 IN_XT_FRAC_DEC = const(85)    # u16 the same for Dec
 IN_TICK_AGE_US = const(86)    # u16 time from the last control tick (when X, X_t were taken) to this read, us
+IN_LAST_CMD_ID = const(87)    # u16 host-chosen id of the last command executed (0: sent without one)
+IN_BOOT_ID = const(88)        # u32 drawn at power-up: a change means the board restarted
+IN_WATCHDOG_TRIPS = const(90) # u16 slews the comms watchdog stopped since power-up, wraps
+IN_DUP_CMDS = const(91)       # u16 repeated commands answered without running them again, wraps
+IN_TICK_OVERRUNS = const(92)  # u16 control ticks that started a whole period late, wraps
+IN_TICK_LATE_MAX_US = const(93)  # u16 the latest a control tick has started, us (65535: or later)
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
-STATUS_COUNT = const(87)      # registers 0..86: the whole status in one read
+STATUS_COUNT = const(94)      # registers 0..93: the whole status in one read
 
 # offsets inside an axis block
 AX_MODE = const(0)            # u16 codes.MODE_*
@@ -84,9 +90,12 @@ AXF_BACKLASH = const(256)         # backlash take-up configured
 AXF_TAKING_UP = const(512)        # crossing the dead zone now
 
 # ---- holding registers (FC 03, 06, 16, 23) ----
+HR_CMD_ID = const(255)        # u16 host-chosen command id, written with the command (1..65535; 0 = none)
 HR_CMD = const(256)           # u16 command code; written last (or in the same FC16 as its args)
 HR_ARG0 = const(257)          # arguments, layout per command (COMMANDS)
 HR_ARGS = const(16)
+HR_ACK = const(273)           # read only: id, result (codes.ERR_*), cmd_seq of the last command; an
+ACK_COUNT = const(3)          # FC23 command writes its block from HR_CMD_ID and reads these back
 HR_WATCHDOG_MS = const(384)   # u16 host silence that stops a slew, ms (0 = off); default 5000
 HR_UNIT_ID = const(385)       # u16 read-only here: this board's unit id
 HR_UNLOCK = const(512)        # u16 write UNLOCK_1 then UNLOCK_2 within 2 s to unlock config writes
@@ -94,7 +103,11 @@ HR_CONFIG_CMD = const(513)    # u16 CFG_COMMIT / CFG_REVERT
 HR_CONFIG_RA = const(528)     # s32 per profile field, in profiles.FIELDS order
 HR_CONFIG_DEC = const(592)
 CONFIG_BLOCK = const(64)
-HOLDING_END = const(656)      # one past the last holding register
+HR_ACTIVE_RA = const(656)     # read only: the profiles the board runs now (staged ones above may differ)
+HR_ACTIVE_DEC = const(720)
+HR_CFG_ERROR = const(784)     # read only: why the last commit was refused, ASCII, 2 characters a register
+CFG_ERROR_REGS = const(32)
+HOLDING_END = const(816)      # one past the last holding register
 
 UNLOCK_1 = const(0x5AFE)
 UNLOCK_2 = const(0xC0DE)
@@ -204,7 +217,7 @@ INPUTS = (
     ("ut1_us", IN_UT1_US, "u16", "us", "microseconds within ut1_ms (0..999), at the moment of the read"),
     ("lst_ms", IN_LST_MS, "u32", "ms", "local mean sidereal time (eq 10)"),
     ("rt_ms", IN_RT_MS, "u32", "ms", "R_t, ms since the time was set"),
-    ("cmd_seq", IN_CMD_SEQ, "u16", "", "commands executed, wraps"),
+    ("cmd_seq", IN_CMD_SEQ, "u16", "", "commands executed, wraps (a repeated command id is not executed again)"),
 )
 AFTER_AXES = (
     ("frames_ok", IN_FRAMES_OK, "u16", "", "valid frames to this unit, wraps"),
@@ -213,6 +226,12 @@ AFTER_AXES = (
     ("xt_frac_ra", IN_XT_FRAC_RA, "u16", "1/65536 pulse", "sub-pulse phase of the RA (azimuth) object counter X_t"),
     ("xt_frac_dec", IN_XT_FRAC_DEC, "u16", "1/65536 pulse", "the same for the Dec (altitude) axis"),
     ("tick_age_us", IN_TICK_AGE_US, "u16", "us", "time from the last control tick (the counters' instant) to this read"),
+    ("last_cmd_id", IN_LAST_CMD_ID, "u16", "", "host-chosen id of the last command executed (0: written without one)"),
+    ("boot_id", IN_BOOT_ID, "u32", "", "drawn at power-up: a new value means the board restarted"),
+    ("watchdog_trips", IN_WATCHDOG_TRIPS, "u16", "", "slews stopped by the comms watchdog since power-up, wraps"),
+    ("dup_cmds", IN_DUP_CMDS, "u16", "", "repeated command ids answered with the kept result, not run again, wraps"),
+    ("tick_overruns", IN_TICK_OVERRUNS, "u16", "ticks", "control ticks that started a whole period late, wraps"),
+    ("tick_late_max_us", IN_TICK_LATE_MAX_US, "u16", "us", "the latest a control tick started since power-up (65535: or later)"),
 )
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),
@@ -239,12 +258,20 @@ AXIS_INPUTS = (
      "train (neither is pointing); M is the PEC phase reference"),
 )
 HOLDINGS = (
+    ("cmd_id", HR_CMD_ID, "u16", "", "host-chosen command id written with the command: the board runs an id once "
+     "and answers a repeat with the kept result (0 = no id)"),
     ("cmd", HR_CMD, "u16", "", "command code (COMMANDS); executes when written"),
     ("args", HR_ARG0, "16 x u16", "", "command arguments, from register 257"),
+    ("ack", HR_ACK, "3 x u16", "", "read only: id, result (codes.ERR_*) and cmd_seq of the last command; an FC23 "
+     "writing the command from 255 reads these back in the same transaction"),
     ("watchdog_ms", HR_WATCHDOG_MS, "u16", "ms", "host silence that stops a slew (0 off; default 5000)"),
     ("unit_id", HR_UNIT_ID, "u16", "", "this board's unit id (read only)"),
     ("unlock", HR_UNLOCK, "u16", "", "write 0x5AFE then 0xC0DE within 2 s: config writes unlocked for 30 s"),
     ("config_cmd", HR_CONFIG_CMD, "u16", "", "1 commit staged config (validated, stored atomically), 2 revert"),
     ("config_ra", HR_CONFIG_RA, "25 x s32", "", "RA profile fields in profiles.FIELDS order (staged)"),
     ("config_dec", HR_CONFIG_DEC, "25 x s32", "", "Dec profile fields (staged)"),
+    ("active_ra", HR_ACTIVE_RA, "25 x s32", "", "read only: the RA profile the board runs now"),
+    ("active_dec", HR_ACTIVE_DEC, "25 x s32", "", "read only: the Dec profile the board runs now"),
+    ("config_error", HR_CFG_ERROR, "32 x u16", "ASCII", "read only: why the last commit was refused (field, value, "
+     "allowed range), 2 characters a register, high byte first, NUL-padded"),
 )

@@ -185,7 +185,9 @@ def start_bridge(srv, args):
     from host.ascom_bridge.telescope import TelescopeDevice
     pty_path = srv.pty_path
     site = Site(longitude_deg=args.longitude)
-    mount = MountModel(port=pty_path, site=site,
+    from host import wiring
+    clock = wiring.WallClock()
+    mount = MountModel(wiring.board_client(pty_path, clock=clock), clock, site=site,
                        state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
                        pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
                        pec_path=os.path.expanduser("~/.config/skyaxis/pec-sim.json"),

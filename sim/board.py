@@ -127,8 +127,11 @@ class Board:
     def _build_link(self, unit_id: int, baud: int) -> None:
         from link import Link
         self.uart = SimUart(self.clock, baud)
+        import random
+        # a fresh number at every power-up, as the board's ring oscillator gives (hal_rp2.boot_id)
+        boot_id = random.Random(self._seed * 1_000_003 + self.clock.t_us).getrandbits(30)
         self.link = Link(self.mount, self.uart, self.store, self.ra_sim.profile, self.dec_sim.profile,
-                         unit_id, baud, self.clock.ticks_us, VirtualClock.ticks_diff)
+                         unit_id, baud, self.clock.ticks_us, VirtualClock.ticks_diff, boot_id)
 
     # ---- stepping ----
 

@@ -194,6 +194,18 @@ class SimUtcClock:
         import datetime as dt
         return self.utc0 + dt.timedelta(microseconds=self.server.board.clock.t_us - self.t0_us)
 
+    utc = now
+
+    @staticmethod
+    def monotonic() -> float:
+        """Intervals in wall-clock seconds: the link's timeouts and waits are the wall's."""
+        return time.monotonic()
+
+    @staticmethod
+    def sleep(seconds: float) -> None:
+        if seconds > 0:
+            time.sleep(seconds)
+
     def at_wall(self, t_s: float):
         """The simulated UTC the server's pacing assigns to a wall-clock instant (what the
         board's clock reads then, if the simulation keeps up)."""

@@ -120,7 +120,9 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
     board = ctx.Process(target=_board_process, args=(seed, speed, bcmd, bout), daemon=True)
     board.start()
     pty_path = bout.get(timeout=600)
-    mount = MountModel(port=pty_path, state_path=tmp_state, time_check_s=0)
+    from host import wiring
+    clock = wiring.WallClock()
+    mount = MountModel(wiring.board_client(pty_path, clock=clock), clock, state_path=tmp_state, time_check_s=0)
     server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
     lx = Lx200Server(mount, port=0).start()
     stop = threading.Event()

@@ -37,6 +37,7 @@ ERR_NOT_TRACKING = const(9)    # guide pulses need the axis tracking (position l
 ERR_LOCKED = const(10)         # configuration writes need the unlock sequence
 ERR_UNKNOWN_CMD = const(11)    # no such command code
 ERR_INTERNAL = const(12)       # the command raised: a firmware bug, counted and reported
+ERR_STALE_ID = const(13)       # a command id older than the last one run: a late frame, not run
 
 # reasons of a latched fault or limit state
 REASON_NONE = const(0)
@@ -54,7 +55,8 @@ MODE_NAMES = ("uncalibrated", "calibrating", "idle", "slewing", "tracking",
 ERR_NAMES = ("ok", "value out of range", "target outside the software limits",
              "not calibrated", "parked", "fault latched", "busy",
              "motion toward the tripped limit", "UTC not set", "axis not tracking",
-             "configuration locked", "unknown command", "internal error (firmware bug)")
+             "configuration locked", "unknown command", "internal error (firmware bug)",
+             "stale command id (a late copy of an earlier request): not run")
 REASON_NAMES = ("none", "positive limit switch", "negative limit switch",
                 "upper software limit", "lower software limit", "drive alarm",
                 "calibration failed", "encoder fault", "host silent during slew")

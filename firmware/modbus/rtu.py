@@ -8,7 +8,8 @@ the Modbus over Serial Line specification V1.02:
   unit id        1..247 answered; 0 = broadcast, executed for writes, never answered;
                  any other id: another unit's traffic, ignored
   functions      03 read holding, 04 read input, 06 write single,
-                 16 write multiple, 23 read/write multiple (write first, then read)
+                 16 write multiple, 23 read/write multiple (write first, then read;
+                 a command written this way reports its result in the data read)
   exceptions     01 illegal function, 02 illegal data address,
                  03 illegal data value (quantity, byte count, frame length, or an
                     argument out of range), 04 server device failure (the command
@@ -150,7 +151,7 @@ class RtuSlave:
                     or rx[10] != wqty * 2 or n != 13 + wqty * 2:
                 exc = 3
             else:
-                exc = self.bank.write_regs((rx[6] << 8) | rx[7], wqty, rx, 11)
+                exc = self.bank.write_regs((rx[6] << 8) | rx[7], wqty, rx, 11, True)
                 if not exc:
                     exc = self.bank.read_regs(False, (rx[2] << 8) | rx[3], rqty, tx, 3)
                     tx[2] = rqty * 2

@@ -38,7 +38,10 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
                     max_alt_deg=args.max_alt, meridian_past_deg=args.meridian_past,
                     meridian_before_deg=args.meridian_before)
     limits.validate()
-    mount = MountModel(port=args.port, tcp=tcp, unit_id=args.unit, site=site, state_path=args.state,
+    from host import wiring
+    clock = wiring.WallClock()
+    link = wiring.board_client(args.port, tcp, clock=clock, unit_id=args.unit)
+    mount = MountModel(link, clock, site=site, state_path=args.state,
                        auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt,
                        pointing_path=args.pointing_model,
                        track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"

@@ -158,6 +158,13 @@ class AlpacaServer:
         class Handler(BaseHTTPRequestHandler):
             protocol_version = "HTTP/1.1"
 
+            def setup(self):
+                super().setup()
+                # a response goes out as one segment: with Nagle's algorithm on, a body sent after
+                # its headers waits for the client's delayed ACK (40 ms on Linux) on a kept-alive
+                # connection - every poll of PHD2 and N.I.N.A. would pay it
+                self.connection.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
             def log_message(self, fmt, *args):
                 log.debug("%s " + fmt, self.address_string(), *args)
 
@@ -274,12 +281,8 @@ class AlpacaServer:
         self._send(h, 200, json.dumps(body).encode(), "application/json")
 
     @staticmethod
-    def _send(h, code: int, data: bytes, ctype: str) -> None:
-        h.send_response(code)
-        h.send_header("Content-Type", ctype)
-        h.send_header("Content-Length", str(len(data)))
-        h.end_headers()
-        h.wfile.write(data)
+    def _send(h, code: int, data: bytes, ctype: str, extra: tuple = ()) -> None:
+        send_whole(h, code, data, ctype, extra)
 
     def _management(self, parts, method):
         if method != "GET":
@@ -292,6 +295,18 @@ class AlpacaServer:
         if parts == ["management", "v1", "configureddevices"]:
             return [d.info(t, n) for (t, n), d in sorted(self.devices.items())]
         raise E.BadRequest(f"unknown management path /{'/'.join(parts)}")
+
+
+def send_whole(h: BaseHTTPRequestHandler, code: int, data: bytes, ctype: str, extra: tuple = ()) -> None:
+    """Status line, headers and body in one write (one TCP segment for a small answer)."""
+    h.send_response(code)
+    h.send_header("Content-Type", ctype)
+    h.send_header("Content-Length", str(len(data)))
+    for k, v in extra:
+        h.send_header(k, v)
+    head = b"".join(h._headers_buffer) + b"\r\n"
+    h._headers_buffer = []
+    h.wfile.write(head + data)
 
 
 def _version() -> str:

@@ -298,6 +298,7 @@ class Lx200Session:
             return f"1{e}#"
         if not self.m.fresh().ra.tracking:
             self.m.set_tracking(True)
+        self.m.slew_owner = "lx200"
         self.m.slew_to_apparent(self.target_ra, self.target_dec)
         return "0"
 

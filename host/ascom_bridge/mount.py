@@ -1,6 +1,8 @@
 """The mount model shared by the Alpaca and LX200 faces: sky <-> axes, pier side, rates, guiding, time.
 
-Owns the connection to the board (host/link), a status poller, and every
+Is handed its board link (host/link, on a port the wiring chose) and its
+clock, and owns a status poller that never dies (every failure is caught,
+counted and reported as the link's health), and every
 decision that needs astronomy or state: which pier side a slew uses, the
 observed (refracted) place the axes must point at, Sync as the firmware's
 eq (12) constants, tracking-rate fractions, guide-pulse direction mapping,
@@ -23,7 +25,6 @@ import logging
 import math
 import os
 import threading
-import time
 from collections import deque
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
@@ -40,6 +41,8 @@ from host.pointing import geometry as G
 from host.pointing.model import Point
 from host.link import BoardClient, CommandRefused, LinkError
 from host.link.client import Status
+from host.link.rtu import BITS_PER_CHAR
+from host.link.timesync import BoardClockFilter
 
 log = logging.getLogger("skyaxis.mount")
 MAS_PER_RAD = 1_296_000_000 / (2 * math.pi)
@@ -105,18 +108,19 @@ class Pointing:
     alt: float
 
 
-class WallClock:
-    """UTC from the host's clock (NTP-disciplined on an observatory computer)."""
-    speed = 1.0
-
-    @staticmethod
-    def now() -> dt.datetime:
-        return dt.datetime.now(dt.timezone.utc)
-
-    @staticmethod
-    def at_wall(t_s: float) -> dt.datetime:
-        """The UTC of a time.time() stamp."""
-        return dt.datetime.fromtimestamp(t_s, dt.timezone.utc)
+@dataclass
+class LinkHealth:
+    """What the poller knows of the link: "ok", "degraded" (a read failed, answers since) or
+    "down" (no answer in the last poll), with the counts and the last error."""
+    state: str = "ok"
+    since_utc: Optional[str] = None
+    polls: int = 0
+    poll_errors: int = 0
+    consecutive_errors: int = 0
+    last_error: str = ""
+    longest_gap_s: float = 0.0     # longest time between two good status reads
+    restarts: int = 0
+    watchdog_stops: int = 0
 
 
 def check_pulse(direction: int, duration_ms: int) -> None:
@@ -135,18 +139,18 @@ def pulse_refusal(s: Status, names=("RA", "Dec")) -> Optional[str]:
 
 
 class MountModel:
-    def __init__(self, port: Optional[str] = None, tcp: Optional[tuple[str, int]] = None,
-                 unit_id: int = 1, site: Optional[Site] = None, state_path: Optional[str] = None,
+    def __init__(self, link: BoardClient, clock, site: Optional[Site] = None, state_path: Optional[str] = None,
                  auto_calibrate: bool = True, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
-                 time_check_s: float = 60.0, clock=None, pointing_path: Optional[str] = None,
+                 time_check_s: float = 60.0, pointing_path: Optional[str] = None,
                  track_correction: str = "off", track_update_s: Optional[float] = None,
                  mount_type: str = "german", pec_path: Optional[str] = None,
                  backlash_arcsec: tuple[float, float] = (0.0, 0.0), backlash_rate_arcsec_s: float = 150.0,
                  pec_parts: str = "", limits=None):
-        self.port, self.tcp, self.unit_id = port, tcp, unit_id
-        # the UTC clock: the wall clock, or a simulation's (faster than real time); its
-        # .speed converts wall-clock delays (wire times) into its own seconds
-        self.clock = clock or WallClock()
+        self.link = link
+        # the clock (monotonic(), sleep(), utc()/now()): the wall clock, a paced simulation's or
+        # a virtual one; its .speed converts wall-clock delays (wire times) into its own seconds
+        self.clock = clock
+        self.speed = getattr(clock, "speed", 1.0)
         self.state_path = state_path
         self.state = BridgeState.load(state_path)
         site = site or Site()
@@ -186,7 +190,13 @@ class MountModel:
         self.board: Optional[BoardClient] = None
         self.lock = threading.RLock()
         self.status: Optional[Status] = None
-        self.status_time = 0.0
+        self.status_time = -1e9            # clock.monotonic() of the last good status read
+        self.health = LinkHealth()
+        self.down_after_s = 2.0            # no good read for this long: the link is down, say so at once
+        self.timefilter = BoardClockFilter()
+        self.interrupted: Optional[str] = None   # a slew the board did not finish (restart, watchdog) ...
+        self.interrupted_owner: Optional[str] = None   # ... and who asked for it (a face's client)
+        self.slew_owner: Optional[str] = None          # the client of the slew running now
         self._poller: Optional[threading.Thread] = None
         self._stop = threading.Event()
         self.tracking_rate = 0
@@ -204,7 +214,7 @@ class MountModel:
         self.homing = False
         self.one_way_s = 0.002
         self.cfg = None                    # the board's AxisConfig pair, read at connect
-        self.status_utc = self.clock.now()
+        self.status_utc = self.clock.utc()
         self.goto_pending = None           # (ra_h, dec_deg, side, touch-ups so far) until landed
         self.landing_arcsec = 0.3          # a slew has landed when within this of the target
         self.recovering: Optional[str] = None   # after a board restart: "time", "calibrating", "park"
@@ -218,28 +228,33 @@ class MountModel:
     def connected(self) -> bool:
         return self.board is not None
 
-    def connect(self) -> None:
+    def connect(self, poller: bool = True) -> None:
+        """Open the link, read the board's profiles, set its clock, calibrate it if asked, restore
+        park/PEC/limits, then poll it (poller=False: the caller runs poll_once, as a virtual-time
+        test or an event loop does)."""
         with self.lock:
             if self.board is not None:
                 return
-            b = BoardClient(self.port, tcp=self.tcp, unit_id=self.unit_id)
+            b = self.link
             try:
                 b.connect()
                 s = b.read_status()
             except LinkError as e:
                 b.close()
-                raise E.DriverError(f"board not answering on {self.port or self.tcp}: {e}") from None
+                raise E.DriverError(f"board not answering on {b.where()}: {e}") from None
             if s.protocol != R.PROTOCOL_VERSION:
                 b.close()
                 raise E.DriverError(f"board speaks protocol {s.protocol}, this bridge {R.PROTOCOL_VERSION}")
             from axis.config import AxisConfig
             try:
-                ra_p, dec_p = b.read_config()
+                ra_p, dec_p = b.read_config()          # the profiles the board runs, not staged ones
                 self.cfg = (AxisConfig(ra_p, "ra"), AxisConfig(dec_p, "dec"))
             except (LinkError, ValueError) as e:
                 b.close()
                 raise E.DriverError(f"cannot read the board's configuration: {e}") from None
             self.board = b
+            self.status = None
+            self.health = LinkHealth(since_utc=self.clock.utc().isoformat())
             self.refresh()
             self.sync_time()
             if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
@@ -251,44 +266,88 @@ class MountModel:
             self.pec.apply()
             self._arm_meridian_window(self.status)
         self._stop.clear()
-        self._poller = threading.Thread(target=self._poll_loop, name="status-poller", daemon=True)
-        self._poller.start()
+        if poller:
+            self._poller = threading.Thread(target=self._poll_loop, name="status-poller", daemon=True)
+            self._poller.start()
 
     def disconnect(self) -> None:
         self._stop.set()
         if self._poller is not None:
-            self._poller.join(timeout=2)
+            self._poller.join(timeout=5)
+            self._poller = None
         with self.lock:
             if self.board is not None:
                 self.board.close()
             self.board = None
 
     def _poll_loop(self) -> None:
-        last_time_check = time.monotonic()
-        last_rates = time.monotonic()
         while not self._stop.wait(self.poll_s):
-            try:
-                s = self.refresh()
-                if self.recovering is not None:
-                    self._recover_step()
-                else:
-                    with self.lock:
-                        self._arm_meridian_window(s)
-                        self._watch_limits(s)
-                if (self.track_correction != "off" or self.ephemeris is not None) and \
-                        time.monotonic() - last_rates > self.track_update_s / self.clock.speed:
-                    last_rates = time.monotonic()
-                    with self.lock:
-                        if self.ephemeris is not None:
-                            self._ephemeris_rates()
-                        if self._corrected_rates_apply(s) or self.ephemeris is not None:
-                            self._apply_rates()
-                if self.time_check_s and time.monotonic() - last_time_check > self.time_check_s:
-                    last_time_check = time.monotonic()
-                    with self.lock:
-                        self.sync_time()
-            except (LinkError, E.MountError) as e:
-                log.warning("status poll failed: %s", e)
+            self.poll_once()
+
+    def poll_once(self) -> None:
+        """One poll: the status, then what it calls for (restart recovery, limits, rates, the clock).
+        Never raises: every failure - the link's, a bug's - is counted, logged once per change of
+        state and reported as the link's health; the next poll tries again."""
+        now = self.clock.monotonic()
+        if self._last_rates is None:
+            self._last_rates = self._last_time_check = now
+        try:
+            s = self.refresh()
+            if self.recovering is not None:
+                self._recover_step()
+            else:
+                with self.lock:
+                    self._arm_meridian_window(s)
+                    self._watch_limits(s)
+            if (self.track_correction != "off" or self.ephemeris is not None) and \
+                    now - self._last_rates > self.track_update_s / self.speed:
+                self._last_rates = now
+                with self.lock:
+                    if self.ephemeris is not None:
+                        self._ephemeris_rates()
+                    if self._corrected_rates_apply(s) or self.ephemeris is not None:
+                        self._apply_rates()
+            if self.time_check_s and now - self._last_time_check > self.time_check_s:
+                self._last_time_check = now
+                with self.lock:
+                    self.sync_time()
+        except Exception as e:              # the poller must outlive anything (issue 23)
+            self._poll_failed(e)
+
+    _last_rates: Optional[float] = None
+    _last_time_check: Optional[float] = None
+
+    def _poll_failed(self, e: Exception) -> None:
+        h = self.health
+        h.poll_errors += 1
+        h.consecutive_errors += 1
+        h.last_error = f"{type(e).__name__}: {e}"
+        state = "down" if self.clock.monotonic() - self.status_time > self.down_after_s else "degraded"
+        if state != h.state:
+            h.state, h.since_utc = state, self.clock.utc().isoformat()
+            log.warning("board link %s: %s", state, h.last_error)
+        if not isinstance(e, (LinkError, E.MountError)):
+            log.exception("status poll failed (a bug, reported and survived)")
+
+    def _poll_ok(self) -> None:
+        h = self.health
+        h.polls += 1
+        h.consecutive_errors = 0
+        if h.state != "ok":
+            h.state, h.since_utc = "ok", self.clock.utc().isoformat()
+            log.info("board link ok again")
+
+    def link_health(self) -> dict:
+        """The link as the poller sees it, for clients (Alpaca skyaxis:link, the console, EPICS)."""
+        h = self.health
+        st = self.link.stats
+        age = self.clock.monotonic() - self.status_time
+        return dict(asdict(h), status_age_s=round(age, 3) if self.status is not None else None,
+                    stale_statuses=self.link.stale_statuses, commands=self.link.commands_sent,
+                    requests=st.requests, sent=st.sent, retries=st.retries, timeouts=st.timeouts,
+                    frames_discarded=st.frames_discarded, bytes_dropped=st.bytes_dropped + st.stale_dropped,
+                    reconnects=st.reconnects, board_duplicates=self.status.dup_cmds if self.status else None,
+                    board_restarts=self.board_restarts, interrupted=self.interrupted)
 
     def _need(self) -> BoardClient:
         if self.board is None:
@@ -299,27 +358,22 @@ class MountModel:
         with self.lock:
             b = self._need()
             try:
-                t0 = time.monotonic()
-                w0 = time.time()
                 s = b.read_status()
-                w1 = time.time()
-                self.one_way_s = 0.8 * self.one_way_s + 0.2 * (time.monotonic() - t0) / 2
             except LinkError as e:
                 raise E.DriverError(f"board not answering: {e}") from None
             prev = self.status
-            self.status, self.status_time = s, time.monotonic()
+            gap = s.rx_s - self.status_time
+            if prev is not None and gap > self.health.longest_gap_s:
+                self.health.longest_gap_s = gap
+            self.status, self.status_time = s, s.rx_s
+            self.one_way_s = 0.8 * self.one_way_s + 0.2 * (s.rx_s - s.tx_s) / 2
+            self._poll_ok()
             self.pstate.to_frame((s.ra.zero_mas, s.dec.zero_mas))
-            if prev is not None and self.recovering is None and self._restarted(prev, s):
-                self.board_restarts += 1
-                self.goto_pending = None
-                self.moving = [0.0, 0.0]
-                self.at_home = False
-                self.recovering = "time"
-                log.warning("the board restarted (power cut or watchdog reset): its time, calibration, "
-                            "park position and Sync are gone; recovering (time, %s, park). Sync again "
-                            "before precise work.", "calibration" if self.auto_calibrate else "no auto-calibration")
-            # the instant the board read its counters: the answer's wire time before its arrival
-            self.status_utc = self.clock.at_wall(w1 - self._wire_s(5 + 2 * R.STATUS_COUNT))
+            self._date(s)
+            if prev is not None and prev.boot_id != s.boot_id:
+                self._board_restarted(prev, s)
+            elif prev is not None and s.watchdog_trips != prev.watchdog_trips:
+                self._watchdog_stopped(s)
             self.last_read = (s, self.status_utc)      # one assignment: readers without the lock
             self.pec.on_status(self.status_utc.timestamp(), s)
             if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
@@ -333,13 +387,68 @@ class MountModel:
                 self.goto_pending = None
             return s
 
-    @staticmethod
-    def _restarted(prev: Status, s: Status) -> bool:
-        """The board lost what only a restart loses: its time, or its calibration without a fault."""
-        lost_time = (prev.flags & R.FLAG_TIME_SET) and not (s.flags & R.FLAG_TIME_SET)
-        lost_cal = (prev.ra.calibrated or prev.dec.calibrated) and not (s.ra.calibrated or s.dec.calibrated) \
-            and s.ra.mode == C.MODE_UNCALIBRATED and s.dec.mode == C.MODE_UNCALIBRATED
-        return bool(lost_time or lost_cal)
+    def _date(self, s: Status) -> None:
+        """Date the status by the board's clock: the UTC of the tick whose counters it holds.
+
+        The board's own UT1 at that tick, less DUT1, less the filtered board-host offset (0 when the
+        board's clock is set to within a millisecond); never the host's receive time, which a
+        loaded host or a slow line makes late.  Before the board's clock is set: the host's clock
+        at the reply's arrival, less the reply's wire time and the tick's age."""
+        dut1 = dt.timedelta(seconds=self.astro.site.dut1_s)
+        host_rx = self.clock.utc() - dt.timedelta(seconds=(self.clock.monotonic() - s.rx_s) * self.speed)
+        b = self.board
+        if s.time_set:
+            slack = (s.rx_s - s.tx_s) - (b.t.wire_s(8) + b.t.t35_s + s.wire_reply_s)
+            self.timefilter.add(s.read_ut1 - dut1, host_rx - dt.timedelta(seconds=s.wire_reply_s * self.speed),
+                                slack, s.rx_s)
+            est = self.timefilter.estimate(s.rx_s)
+            off_ms = est[0] if est else 0.0
+            self.status_utc = s.counters_ut1 - dut1 - dt.timedelta(milliseconds=off_ms)
+        else:
+            self.status_utc = host_rx - dt.timedelta(seconds=s.wire_reply_s * self.speed,
+                                                     microseconds=s.tick_age_us)
+
+    def _board_restarted(self, prev: Status, s: Status) -> None:
+        """A new boot id: the board lost its RAM (time, calibration, park, PEC, limits, Sync zero).
+        Re-establish what the bridge knows, report it, and never replay an interrupted goto."""
+        self.board_restarts += 1
+        self.health.restarts += 1
+        was_slewing = self.goto_pending is not None or any(
+            st.mode in (C.MODE_SLEWING, C.MODE_STOPPING) for st in (prev.ra, prev.dec))
+        self.goto_pending = None
+        self.moving = [0.0, 0.0]
+        self.at_home = False
+        self.homing = False
+        self._window_zero = None            # the meridian window must be armed again
+        self.timefilter.clear()
+        if was_slewing:
+            self.interrupted = ("the slew was interrupted: the board restarted (power cut or watchdog reset) "
+                                "during it; it is not resumed - slew again")
+            self.interrupted_owner = self.slew_owner
+        self.recovering = "time"
+        log.warning("the board restarted (boot id %08x -> %08x): its time, calibration, park position, "
+                    "limits, PEC and Sync are gone; recovering (time, %s, park, limits, PEC, backlash). "
+                    "The next Sync re-zeroes.", prev.boot_id, s.boot_id,
+                    "calibration" if self.auto_calibrate else "no auto-calibration")
+
+    def _watchdog_stopped(self, s: Status) -> None:
+        """The board's comms watchdog stopped a slew (the host was silent past watchdog_ms)."""
+        self.health.watchdog_stops += 1
+        if self.goto_pending is not None or any(st.reason == C.REASON_COMM_TIMEOUT for st in (s.ra, s.dec)):
+            self.interrupted = ("the slew was stopped by the board's watchdog: the host was silent past "
+                                "its limit (host silent during slew); it is not resumed - slew again")
+            self.interrupted_owner = self.slew_owner
+        self.goto_pending = None
+        self.moving = [0.0, 0.0]
+        log.error("board watchdog: %s", self.interrupted or "a slew was stopped (host silent)")
+
+    def take_interrupted(self, owner: Optional[str] = None) -> Optional[str]:
+        """The interrupted slew's report, once, to the client that asked for the slew (any client
+        if it is not known); other clients simply see the mount not slewing."""
+        if self.interrupted is None or self.interrupted_owner not in (None, owner):
+            return None
+        why, self.interrupted = self.interrupted, None
+        return why
 
     def _recover_step(self) -> None:
         """After a board restart: set its clock, calibrate it (if allowed), send the park position.
@@ -363,14 +472,22 @@ class MountModel:
                 if self.state.park_ha_axis_mas is not None and s.ra.calibrated:
                     self._send_park()
                 if s.ra.calibrated and s.dec.calibrated:
-                    self.pec.apply()
+                    self.pec.apply()          # PEC terms and backlash settings
+                self._arm_meridian_window(s)
                 self.recovering = None
                 log.info("recovered from the board restart")
 
     def fresh(self, max_age_s: float = 0.25) -> Status:
-        if self.status is None or time.monotonic() - self.status_time > max_age_s:
-            return self.refresh()
-        return self.status
+        """A status at most max_age_s old; a new read if the last is older.  While the link is
+        down (the poller has had no answer for down_after_s) this fails at once with the reason,
+        rather than waiting out another read or handing out the last position as if it were new."""
+        age = self.clock.monotonic() - self.status_time
+        if self.status is not None and age <= max_age_s:
+            return self.status
+        if self.health.state == "down" and self.health.consecutive_errors:
+            raise E.DriverError(f"board unreachable since {self.health.since_utc} (no status for {age:.1f} s): "
+                                f"{self.health.last_error}")
+        return self.refresh()
 
     def _cmd(self, fn, *args):
         """Run a board command; translate refusals into Alpaca-numbered errors."""
@@ -386,78 +503,67 @@ class MountModel:
             raise E.DriverError(f"board not answering: {e}") from None
 
     def _wait_calibrated(self, timeout_s: float) -> None:
-        t_end = time.monotonic() + timeout_s
-        while time.monotonic() < t_end:
+        t_end = self.clock.monotonic() + timeout_s
+        while self.clock.monotonic() < t_end:
             s = self.refresh()
             if s.ra.calibrated and s.dec.calibrated:
                 return
             if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
                 raise E.DriverError(f"calibration failed: RA {s.ra.reason_name}, Dec {s.dec.reason_name}")
-            time.sleep(0.1)
+            self.clock.sleep(0.1)
         raise E.DriverError("calibration did not finish")
 
     # ---- time: keep the board's UTC within 1 ms (item 5) ----
 
     def _wire_s(self, nbytes: int) -> float:
-        return nbytes * 11 / self._need().baudrate
+        """nbytes' time on the line, in the clock's seconds."""
+        return nbytes * BITS_PER_CHAR / self._need().baudrate * self.speed if self._need().baudrate else 0.0
 
     def measure_time_offset(self, samples: int = 9) -> tuple[float, float]:
-        """(board UTC - host UTC, uncertainty), ms, from reads of the 4 time registers.
-
-        The board reads its clock when it handles the request (after the request's
-        wire time and 3.5 characters of silence) and its 15-byte answer then takes
-        its own wire time: the host's clock at the board's reading is t1 minus that
-        answer's wire time.  The sample with the smallest unexplained latency wins
-        (NTP-style); the uncertainty is that latency, at least the board's 1 ms
-        resolution.
-        """
+        """(board UTC - host UTC, uncertainty), ms, from the status reads (host/link/timesync.py):
+        the least-slack of the recent reads and of ``samples`` more taken now."""
         with self.lock:
             return self._measure_time_offset(samples)
 
-    def _measure_time_offset(self, samples: int) -> tuple[float, float]:
-        b = self._need()
-        best = None
-        wire_req, wire_resp = self._wire_s(8), self._wire_s(15)
-        gap = 0.00175
-        for _ in range(samples):
-            try:
-                day, ms, us, t0, t1 = b.read_time_raw()
-            except LinkError as e:
-                raise E.DriverError(f"board clock probe failed: {e}") from None
-            board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
-                     + dt.timedelta(days=day, milliseconds=ms, microseconds=us)
-                     - dt.timedelta(seconds=self.astro.site.dut1_s)).timestamp()
-            at_board = self.clock.at_wall(t1 - wire_resp).timestamp()
-            slack = (t1 - t0) - (wire_req + gap + wire_resp)
-            off = (board - at_board) * 1000
-            if best is None or slack < best[1]:
-                best = (off, slack)
-        return best[0], max(0.05, best[1] * 1000)
+    def _measure_time_offset(self, samples: int, good_ms: float = 0.5, most: int = 60) -> tuple[float, float]:
+        """Read the status at least ``samples`` times, and on until the filter holds a sample whose
+        slack is within good_ms (a loaded host makes most of them late) or ``most`` reads."""
+        est = None
+        for n in range(1, most + 1):
+            self.refresh()
+            if n >= samples:
+                est = self.timefilter.estimate(self.status_time)
+                if est is not None and est[1] <= good_ms:
+                    break
+        if est is None:
+            raise E.DriverError("the board's clock is not set: no offset to measure")
+        return est
 
     def sync_time(self) -> None:
-        """Set the board's clock if it is off by more than 1 ms, compensating the link delay."""
+        """Set the board's clock if it is off by more than 0.5 ms, compensating the link delay."""
         with self.lock:
             self._sync_time()
 
     def _sync_time(self) -> None:
         b = self._need()
-        s = b.read_status()
+        s = self.refresh()
         off = unc = None
         if s.time_set:
             off, unc = self._measure_time_offset(9)
-        # the set_utc request (25 bytes) is executed after its wire time and the
-        # silence; pymodbus adds its own delay before sending, so the first setting
-        # is measured and the delay estimate corrected by what is left (feedback)
-        delay = self._wire_s(25) + 0.00175
+        # the set_utc request is executed after its wire time and the silence; what the host's
+        # own send path adds is measured after the first setting and taken off (feedback)
+        n_req = 13 + 2 * (2 + 7)                   # FC23: id, code and 7 argument words
+        delay = self._wire_s(n_req) + b.t.t35_s * self.speed
         tries = 0
         while (off is None or abs(off) > 0.5) and tries < 4:
-            when = self.clock.now() + dt.timedelta(seconds=delay * self.clock.speed)
+            when = self.clock.utc() + dt.timedelta(seconds=delay)
             self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
+            self.timefilter.clear()                # the old samples describe the old clock
             off, unc = self._measure_time_offset(9)
             delay -= off / 1000
             tries += 1
         self.time_offset_ms, self.time_uncertainty_ms = off, unc
-        log.info("board clock offset %.2f ms (+- %.2f ms)", off, unc)
+        log.info("board clock offset %.3f ms (+- %.3f ms)", off, unc)
 
     # ---- geometry ----
 
@@ -538,7 +644,7 @@ class MountModel:
             at_limit = s.ra.mode == C.MODE_LIMIT or s.dec.mode == C.MODE_LIMIT
             if not s.ra.tracking and not at_limit:      # at a limit tracking cannot run: a goto is the way out
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
-            when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+            when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
             if self.altaz:
                 # the object counters move with the target during the slew: its rates first
@@ -553,7 +659,7 @@ class MountModel:
         with self.lock:
             s = self.fresh()
             self._check_not_parked(s)
-            when = self.clock.now()
+            when = self.clock.utc()
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
             return self._check_observed(s, ha, dec, 90 - math.degrees(zd))
 
@@ -662,7 +768,7 @@ class MountModel:
         repeated from a fresh ERFA computation until within ``landing_arcsec``.
         """
         ra_h, dec_deg, side, n = self.goto_pending
-        when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+        when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
         _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
         ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
@@ -690,7 +796,7 @@ class MountModel:
             ps = self.pstate
             self.target = (ra_h, dec_deg)
             if ps.wants_rezero():
-                when = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+                when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
                 _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
                                                                 when)
                 side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
@@ -832,7 +938,7 @@ class MountModel:
         from host.ephemeris.formats import read
         eph = Ephemeris(read(path))
         with self.lock:
-            now = self.clock.now() + dt.timedelta(seconds=self.one_way_s * self.clock.speed)
+            now = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
             ra, dec = eph.apparent(now, self.astro.site)      # refuses a time outside the table
             self.ephemeris = eph
             self._ephemeris_rates()
@@ -850,7 +956,7 @@ class MountModel:
 
     def _ephemeris_rates(self) -> None:
         try:
-            self.ra_rate, self.dec_rate = self.ephemeris.rates(self.clock.now(), self.astro.site)
+            self.ra_rate, self.dec_rate = self.ephemeris.rates(self.clock.utc(), self.astro.site)
         except ValueError as e:                       # the table has run out: stop following, say so
             log.error("moving object: %s; back to sidereal tracking", e)
             self.ephemeris = None
@@ -908,18 +1014,18 @@ class MountModel:
                 return
             if self.altaz:
                 altaz_stream.pulse_guide(self, b, s, direction, duration_ms)
-                self.guide_log.append((self.clock.now().timestamp(), direction, duration_ms))
-                self.guide_confirm_after = time.monotonic()
+                self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
+                self.guide_confirm_after = self.clock.monotonic()
                 return
             d = direction
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
                 d = 1 - d                  # flipped: sky north is Dec-axis minus
             self._cmd(b.pulse_guide, d, duration_ms)
-            self.guide_log.append((self.clock.now().timestamp(), direction, duration_ms))
-            self.pec.on_pulse(self.clock.now().timestamp(), d, duration_ms)
+            self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
+            self.pec.on_pulse(self.clock.utc().timestamp(), d, duration_ms)
             # IsPulseGuiding is true from the moment this returns: until a status read taken
             # after the command can show the board's own guide flag
-            self.guide_confirm_after = time.monotonic()
+            self.guide_confirm_after = self.clock.monotonic()
 
     def is_pulse_guiding(self) -> bool:
         """True while the board's guide engine still runs a pulse."""

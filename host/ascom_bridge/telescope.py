@@ -29,7 +29,8 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
            "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
-           "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits"]
+           "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
+           "skyaxis:link"]
 
 
 def check_value(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -125,6 +126,8 @@ class TelescopeDevice:
         a = p.raw("Action").lower()
         if a == "skyaxis:timeoffset":
             return {"offset_ms": self.m.time_offset_ms, "uncertainty_ms": self.m.time_uncertainty_ms}
+        if a == "skyaxis:link":
+            return self.m.link_health()
         if a == "skyaxis:status":
             s = self.m.refresh()
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
@@ -351,6 +354,9 @@ class TelescopeDevice:
                 or s.dec.mode == C.MODE_CALIBRATING)
 
     def get_slewing(self, p):
+        why = self.m.take_interrupted(_client(p))
+        if why is not None:                # the slew this client asked for ended short: say so once
+            raise E.DriverError(why)
         return self._slewing()
 
     def _wait_slew(self, timeout_s=400):
@@ -358,6 +364,9 @@ class TelescopeDevice:
         time.sleep(0.05)
         while time.monotonic() < t_end:
             self.m.refresh()
+            why = self.m.take_interrupted(self.m.slew_owner)
+            if why is not None:
+                raise E.DriverError(why)
             if not self._slewing():
                 time.sleep(self.m.slew_settle_s)
                 return
@@ -366,6 +375,7 @@ class TelescopeDevice:
 
     def put_slewtocoordinatesasync(self, p):
         ra, dec = self._radec(p)
+        self.m.slew_owner = _client(p)
         self.m.slew_to_apparent(ra, dec)
         self.target_ra, self.target_dec = ra, dec
 
@@ -379,6 +389,7 @@ class TelescopeDevice:
         return self.target_ra, self.target_dec
 
     def put_slewtotargetasync(self, p):
+        self.m.slew_owner = _client(p)
         self.m.slew_to_apparent(*self._target())
 
     def put_slewtotarget(self, p):
@@ -391,6 +402,7 @@ class TelescopeDevice:
         return az, alt
 
     def put_slewtoaltazasync(self, p):
+        self.m.slew_owner = _client(p)
         self.m.slew_to_altaz(*self._altaz(p))
 
     def put_slewtoaltaz(self, p):
@@ -565,3 +577,8 @@ def _axis(p: Params) -> int:
 
 def _iso(t: dt.datetime) -> str:
     return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
+
+
+def _client(p) -> str:
+    """Who is asking: the Alpaca ClientID (every ASCOM client sends one), for reports owed to it."""
+    return "alpaca:" + p.opt("ClientID", "?")

@@ -21,6 +21,7 @@ import mimetypes
 from pathlib import Path
 from urllib.parse import parse_qsl
 
+from host.ascom_bridge.alpaca import send_whole
 from host.console import catalog
 from host.console.snapshot import ephemeris_path
 from host.console.stream import Publisher
@@ -134,12 +135,7 @@ class ConsoleApp:
 
     @staticmethod
     def _send(h, code: int, data: bytes, ctype: str) -> None:
-        h.send_response(code)
-        h.send_header("Content-Type", ctype)
-        h.send_header("Content-Length", str(len(data)))
-        h.send_header("Cache-Control", "no-store")
-        h.end_headers()
-        h.wfile.write(data)
+        send_whole(h, code, data, ctype, (("Cache-Control", "no-store"),))
 
 
 def console_url(server) -> str:

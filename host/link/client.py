@@ -1,12 +1,16 @@
-"""Typed host client for a skyaxis board over Modbus RTU (pymodbus, pyserial).
+"""Typed host client for a skyaxis board over Modbus RTU.
 
-``BoardClient`` speaks RTU on a serial port (a real board, or the virtual
-board's pseudo-terminal) or RTU framing over TCP (the virtual board's
-``--tcp`` port).  It owns timeouts, bounded retries and reconnection: when
-the port disappears (cable pulled, board reset, virtual board restarted) a
-call closes it, reopens it and retries, and raises ``LinkDown`` only when the
-board stays silent.  Every Modbus exception becomes an error naming the
-registers, and every refused command one naming the board's reason.
+``BoardClient`` talks to one board through a byte port it is handed (a
+serial line, RTU over TCP - ``host/link/ports.py`` - or the simulator's
+in-process port) on an injected clock; the transactions (``rtu.py``: pymodbus
+frames, every reply checked against its request, late replies discarded,
+bounded retries, reconnection) are the same for all of them.  Every command
+carries a host-chosen command id and is written with the FC23 request that
+reads the board's acknowledgement back, so a retry after a lost reply is
+answered from the board's kept result instead of running again, and no
+reply can be taken for another command's.  Every Modbus exception becomes
+an error naming the registers, every refused command one naming the
+board's reason.
 
 Units are the board's (regmap.py): angles in mas, rates in pulses/s as exact
 fractions, time as UT1 day/ms.  Astronomy lives above this layer.
@@ -19,15 +23,9 @@ import logging
 import math
 import os
 import sys
-import time
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Optional, Sequence
-
-from pymodbus.client import ModbusSerialClient, ModbusTcpClient
-from pymodbus.exceptions import ModbusException
-from pymodbus.framer import FramerType
-from pymodbus.pdu import ExceptionResponse
 
 _FW = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "firmware")
 if _FW not in sys.path:
@@ -37,6 +35,7 @@ import regmap as R  # noqa: E402  (firmware/regmap.py: the one register map)
 from axis import codes as C  # noqa: E402
 
 from host.link.errors import CommandRefused, LinkDown, ModbusExceptionError  # noqa: E402
+from host.link.rtu import RtuTransport  # noqa: E402
 
 log = logging.getLogger("skyaxis.link")
 REV_MAS = 1_296_000_000
@@ -141,6 +140,26 @@ class Status:
     guide_dec: int = 0
     ut1_us: int = 0            # us within ut1_ms at the read
     tick_age_us: int = 0       # the counters were taken this long before the read (the last tick)
+    last_cmd_id: int = 0       # the id of the last command the board ran
+    boot_id: int = 0           # changes at every power-up
+    watchdog_trips: int = 0    # slews the comms watchdog stopped since power-up (wraps at 65536)
+    dup_cmds: int = 0          # repeated command ids answered without running again
+    tick_overruns: int = 0     # control ticks a whole period late
+    tick_late_max_us: int = 0
+    tx_s: float = 0.0          # host clock (monotonic) when the request went out ...
+    rx_s: float = 0.0          # ... and when the reply's last byte came in
+    wire_reply_s: float = 0.0  # the reply's own wire time
+
+    @property
+    def read_ut1(self) -> dt.datetime:
+        """The board's UT1 when it answered this read (its own clock, to the microsecond)."""
+        return J2000 + dt.timedelta(days=self.ut1_day, milliseconds=self.ut1_ms, microseconds=self.ut1_us)
+
+    @property
+    def counters_ut1(self) -> dt.datetime:
+        """The board's UT1 at the control tick whose counters this status holds: the instant
+        every position and rate in it describes, whenever the host happened to receive it."""
+        return self.read_ut1 - dt.timedelta(microseconds=self.tick_age_us)
 
     time_set = property(lambda s: bool(s.flags & R.FLAG_TIME_SET))
     config_pending = property(lambda s: bool(s.flags & R.FLAG_CONFIG_PENDING))
@@ -160,6 +179,9 @@ class Status:
             dec=replace(AxisStatus.decode(w, R.IN_AXIS_DEC), xt_frac=w[R.IN_XT_FRAC_DEC]),
             guide_ra=_s32(w, R.IN_GUIDE_RA), guide_dec=_s32(w, R.IN_GUIDE_DEC),
             ut1_us=w[R.IN_UT1_US], tick_age_us=w[R.IN_TICK_AGE_US],
+            last_cmd_id=w[R.IN_LAST_CMD_ID], boot_id=_u32(w, R.IN_BOOT_ID),
+            watchdog_trips=w[R.IN_WATCHDOG_TRIPS], dup_cmds=w[R.IN_DUP_CMDS],
+            tick_overruns=w[R.IN_TICK_OVERRUNS], tick_late_max_us=w[R.IN_TICK_LATE_MAX_US],
         )
 
 
@@ -203,6 +225,11 @@ def profile_words() -> int:
     return 2 * len(profiles.FIELDS)
 
 
+def config_words_span() -> tuple[int, int]:
+    """(offset of the Dec profile, registers) of one read covering both axes' profiles."""
+    return R.CONFIG_BLOCK, R.CONFIG_BLOCK + profile_words()
+
+
 def decode_profile(w: Sequence[int]) -> dict:
     """One axis's profile from its holding registers (HR_CONFIG_RA or HR_CONFIG_DEC on)."""
     import profiles
@@ -221,47 +248,45 @@ def pec_period_words(period_pulses) -> tuple[int, int]:
 
 
 class BoardClient:
-    """One board on one serial line (or RTU-over-TCP), addressed by its unit id."""
+    """One board (unit id) on one byte port, on an injected clock."""
 
-    def __init__(self, port: Optional[str] = None, *, tcp: Optional[tuple[str, int]] = None,
-                 unit_id: int = 1, baudrate: int = 115200, timeout_s: float = 0.5,
+    def __init__(self, port, clock, *, unit_id: int = 1, timeout_s: float = 0.5,
                  retries: int = 2, reconnect_s: float = 5.0):
-        if (port is None) == (tcp is None):
-            raise ValueError("give exactly one of port (serial device) or tcp=(host, port)")
         _check_range("unit_id", unit_id, 1, 247, "")
         self.port = port
-        self.tcp = tcp
+        self.clock = clock
         self.unit_id = unit_id
-        self.baudrate = baudrate
-        self.timeout_s = timeout_s
-        self.retries = retries
-        self.reconnect_s = reconnect_s
-        self.reconnects = 0
-        self._client = None
+        self.t = RtuTransport(port, clock, unit_id, timeout_s, retries, reconnect_s)
+        self._next_id = 1
+        self._ids_seeded = False
+        self._last_seen: Optional[tuple[int, int, int]] = None   # (boot id, tick_seq, tick age) of the last status
+        self.stale_statuses = 0          # status replies older than one already taken, dropped
+        self.commands_sent = 0           # commands asked for (each once, whatever the retries)
 
     # ---- connection ----
 
-    def _make(self):
-        if self.port is not None:
-            return ModbusSerialClient(self.port, framer=FramerType.RTU, baudrate=self.baudrate,
-                                      timeout=self.timeout_s, retries=0)
-        host, port = self.tcp
-        return ModbusTcpClient(host, port=port, framer=FramerType.RTU, timeout=self.timeout_s, retries=0)
+    @property
+    def baudrate(self) -> Optional[int]:
+        return self.port.baudrate
+
+    @property
+    def stats(self):
+        return self.t.stats
+
+    @property
+    def reconnects(self) -> int:
+        return self.t.stats.reconnects
+
+    def where(self) -> str:
+        return self.port.where
 
     def connect(self) -> "BoardClient":
-        if self._client is None:
-            self._client = self._make()
-        if not self._client.connect():
-            self._client = None
-            raise LinkDown(f"cannot open {self._where()}")
+        if not self.t.is_open:
+            self.t.open()
         return self
 
     def close(self) -> None:
-        if self._client is not None:
-            try:
-                self._client.close()
-            finally:
-                self._client = None
+        self.t.close()
 
     def __enter__(self) -> "BoardClient":
         return self.connect()
@@ -269,112 +294,64 @@ class BoardClient:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _where(self) -> str:
-        return self.port if self.port is not None else f"tcp://{self.tcp[0]}:{self.tcp[1]}"
-
-    def _call(self, what: str, method: str, **kw):
-        """Run one pymodbus request with retries and reconnection; return the response."""
-        deadline = time.monotonic() + self.reconnect_s
-        attempt = 0
-        last: Exception | None = None
-        while True:
-            try:
-                if self._client is None:
-                    self.connect()
-                    self.reconnects += 1
-                rr = getattr(self._client, method)(device_id=self.unit_id, **kw)
-            except (ModbusException, OSError, LinkDown) as e:
-                rr = None
-                last = e
-            if rr is not None and isinstance(rr, ExceptionResponse):
-                raise ModbusExceptionError(rr.exception_code, what)
-            if rr is not None and not rr.isError():
-                return rr
-            attempt += 1
-            if attempt > self.retries:
-                # reopen the port: it may have gone and come back
-                self.close()
-                if time.monotonic() > deadline:
-                    raise LinkDown(f"board {self.unit_id} on {self._where()} silent: {what}"
-                                   + (f" ({last})" if last else ""))
-                time.sleep(0.05)
-
     # ---- registers ----
 
     def read_input(self, address: int, count: int) -> list[int]:
-        rr = self._call(f"reading input registers {address}..{address + count - 1}",
-                        "read_input_registers", address=address, count=count)
-        return list(rr.registers)
+        return self.t.read_input(address, count)
 
     def read_holding(self, address: int, count: int) -> list[int]:
-        rr = self._call(f"reading holding registers {address}..{address + count - 1}",
-                        "read_holding_registers", address=address, count=count)
-        return list(rr.registers)
+        return self.t.read_holding(address, count)
 
     def write_holding(self, address: int, values: Sequence[int]) -> None:
-        what = f"writing holding registers {address}..{address + len(values) - 1}"
-        if len(values) == 1:
-            self._call(what, "write_register", address=address, value=values[0])
-        else:
-            self._call(what, "write_registers", address=address, values=list(values))
-
-    def read_time_raw(self) -> tuple[int, int, int, float, float]:
-        """Board UT1 (day, ms, us) by one raw fixed-length exchange, with host times around it.
-
-        pymodbus ends a received frame by waiting out the line's silence, which
-        delays the caller by up to 3.5 characters; for clock comparison the
-        request is written and the 15-byte answer read directly on the port,
-        so t1 is the arrival of the last byte.  Returns (day, ms, us, t0, t1)
-        with t0/t1 from time.time().
-        """
-        from pymodbus.framer.rtu import FramerRTU
-        if self._client is None:
-            self.connect()
-        body = bytes((self.unit_id, 4, 0, R.IN_UT1_DAY, 0, 5))     # day, ms, us: 15-byte answer
-        crc = FramerRTU.compute_CRC(body)
-        frame = body + bytes((crc >> 8, crc & 0xFF))
-        sock = self._client.socket            # pyserial Serial, or a TCP socket
-        if sock is None:
-            raise LinkDown(f"time probe: {self._where()} is not open")
-        is_serial = hasattr(sock, "reset_input_buffer")
-        if is_serial:
-            sock.reset_input_buffer()
-        got = b""
-        t_end = time.monotonic() + self.timeout_s
-        t0 = time.time()
-        if is_serial:
-            sock.write(frame)
-            got = sock.read(15)                   # returns when 15 bytes are in (or on timeout)
-        else:
-            sock.sendall(frame)
-            sock.settimeout(self.timeout_s)
-            while len(got) < 15 and time.monotonic() < t_end:
-                chunk = sock.recv(15 - len(got))
-                if not chunk:
-                    break
-                got += chunk
-        t1 = time.time()
-        if len(got) != 15 or got[1] != 4 or FramerRTU.compute_CRC(got[:13]) != (got[13] << 8 | got[14]):
-            raise LinkDown(f"time probe to board {self.unit_id} on {self._where()}: bad or no answer")
-        w = [got[3 + 2 * i] << 8 | got[4 + 2 * i] for i in range(5)]
-        return _s32(w, 0), _u32(w, 2), w[4], t0, t1
+        self.t.write_holding(address, values)
 
     def read_status(self) -> Status:
-        return Status.decode(self.read_input(0, R.STATUS_COUNT))
+        """The whole status in one read, dated by the board's clock; a reply older than one
+        already taken (a late answer to an earlier read) is dropped and the read repeated."""
+        for _ in range(self.t.retries + 1):
+            w = self.read_input(0, R.STATUS_COUNT)
+            s = Status.decode(w)
+            key = (s.boot_id, s.tick_seq, s.tick_age_us)
+            last = self._last_seen
+            if last is not None and last[0] == s.boot_id:
+                d = (s.tick_seq - last[1]) & 0xFFFF
+                if d >= 0x8000 or (d == 0 and s.tick_age_us < last[2]):
+                    self.stale_statuses += 1
+                    continue
+            self._last_seen = key
+            if not self._ids_seeded or (last is not None and last[0] != s.boot_id):
+                self._seed_ids(s.last_cmd_id)
+            return replace(s, tx_s=self.t.last_tx_s, rx_s=self.t.last_rx_s,
+                           wire_reply_s=self.t.wire_s(5 + 2 * R.STATUS_COUNT))
+        raise LinkDown(f"board {self.unit_id} on {self.where()}: only stale status replies")
 
     # ---- commands ----
 
+    def _seed_ids(self, board_last: int) -> None:
+        """Command ids go on from the board's last one, so a new host never repeats it by chance."""
+        self._next_id = board_last % 65535 + 1
+        self._ids_seeded = True
+
+    def _take_id(self) -> int:
+        if not self._ids_seeded:
+            self.read_status()
+        cid = self._next_id
+        self._next_id = cid % 65535 + 1
+        return cid
+
     def command(self, code: int, *args: int) -> None:
-        """Write the command and its arguments in one request; raise CommandRefused on refusal."""
+        """Run a command exactly once: written with its id and read back acknowledged (FC23);
+        raise CommandRefused on refusal, LinkDown when the board stays silent (then it may or may
+        not have run: the status's last_cmd_id tells)."""
         name, words = command_words(code, *args)
-        try:
-            self.write_holding(R.HR_CMD, words)
-        except ModbusExceptionError as e:
-            if e.code not in (3, 4):
-                raise
-            err = self.read_input(R.IN_LAST_RESULT, 1)[0]
+        cid = self._take_id()
+        self.commands_sent += 1
+        ack = self.t.write_read(R.HR_CMD_ID, [cid] + words, R.HR_ACK, R.ACK_COUNT,
+                                lambda r: r[0] == cid, f"running command {name} (id {cid})")
+        err = ack[1]
+        if err != C.OK:
             reason = C.ERR_NAMES[err] if err < len(C.ERR_NAMES) else f"error {err}"
-            raise CommandRefused(name, err, reason, f"Modbus exception {e.code:02d}") from None
+            raise CommandRefused(name, err, reason, f"command id {cid}")
 
     def goto_radec(self, ra_mas: int, dec_mas: int) -> None:
         _check_range("ra_mas", ra_mas, 0, REV_MAS - 1, "mas")
@@ -520,10 +497,17 @@ class BoardClient:
 
     # ---- configuration (profile values, behind the unlock sequence) ----
 
-    def read_config(self) -> tuple[dict, dict]:
-        """The staged (normally: active) profiles of both axes."""
-        return tuple(decode_profile(self.read_holding(base, profile_words()))
-                     for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC))
+    def read_config(self, staged: bool = False) -> tuple[dict, dict]:
+        """The profiles the board runs now (both axes, one read); staged=True: the ones staged
+        for the next commit instead."""
+        off, n = config_words_span()
+        w = self.read_holding(R.HR_CONFIG_RA if staged else R.HR_ACTIVE_RA, n)
+        return decode_profile(w[:profile_words()]), decode_profile(w[off:off + profile_words()])
+
+    def config_error(self) -> str:
+        """The board's own words for its last refused commit (field, value, allowed range)."""
+        w = self.read_holding(R.HR_CFG_ERROR, R.CFG_ERROR_REGS)
+        return bytes(b for v in w for b in (v >> 8, v & 0xFF)).split(b"\0", 1)[0].decode("ascii", "replace")
 
     def write_config(self, ra: dict, dec: dict) -> None:
         """Validate on the host (same rules as the board), unlock, stage and commit.
@@ -546,7 +530,9 @@ class BoardClient:
             self.write_holding(R.HR_CONFIG_CMD, [R.CFG_COMMIT])
         except ModbusExceptionError as e:
             err = self.read_input(R.IN_LAST_RESULT, 1)[0]
-            raise CommandRefused("config commit", err, C.ERR_NAMES[err], f"Modbus exception {e.code:02d}") from None
+            why = self.config_error() if err == C.ERR_RANGE else ""
+            raise CommandRefused("config commit", err, C.ERR_NAMES[err],
+                                 why or f"Modbus exception {e.code:02d}") from None
 
     def watchdog_ms(self, ms: Optional[int] = None) -> int:
         if ms is not None:

@@ -47,6 +47,7 @@ class BoardState:
     last_ok: float = 0.0                     # time.monotonic() of the last answer
     next_try: float = 0.0
     backoff_s: float = 0.0
+    next_cmd_id: int = 0                     # 0: not seeded yet (from the board's last command id)
 
 
 @dataclass
@@ -132,13 +133,31 @@ class AsyncBus:
         return await job.future
 
     async def _run_job(self, job: _Job) -> None:
+        """The command with its id, written and acknowledged in one FC23 (firmware/registers.py):
+        the board runs an id once, so the bus's retry after a lost reply cannot run it twice."""
         name, words = command_words(job.code, *job.args)
+        st = self.boards[job.unit]
         try:
-            rr = await self._io(job.unit, "write_registers", address=R.HR_CMD, values=words)
-            if isinstance(rr, ExceptionResponse):
-                err = (await self._io(job.unit, "read_input_registers", address=R.IN_LAST_RESULT, count=1)).registers[0]
+            if not st.next_cmd_id:
+                rr = await self._io(job.unit, "read_input_registers", address=R.IN_LAST_CMD_ID, count=1)
+                if isinstance(rr, ExceptionResponse):
+                    raise LinkDown(f"board {job.unit} refused the command-id read (exception {rr.exception_code})")
+                st.next_cmd_id = rr.registers[0] % 65535 + 1
+            cid = st.next_cmd_id
+            st.next_cmd_id = cid % 65535 + 1
+            for _ in range(3):
+                rr = await self._io(job.unit, "readwrite_registers", read_address=R.HR_ACK, read_count=R.ACK_COUNT,
+                                    write_address=R.HR_CMD_ID, values=[cid] + words)
+                if isinstance(rr, ExceptionResponse):
+                    raise LinkDown(f"board {job.unit} refused command {name} (exception {rr.exception_code})")
+                if rr.registers[0] == cid:
+                    break                    # this command's own acknowledgement
+            else:
+                raise LinkDown(f"board {job.unit}: no acknowledgement of command {name} (id {cid})")
+            err = rr.registers[1]
+            if err != C.OK:
                 reason = C.ERR_NAMES[err] if err < len(C.ERR_NAMES) else f"error {err}"
-                raise CommandRefused(name, err, reason, f"Modbus exception {rr.exception_code:02d}")
+                raise CommandRefused(name, err, reason, f"command id {cid}")
             job.future.set_result(None)
         except Exception as e:               # to the caller, whatever it was
             if not job.future.done():
@@ -177,12 +196,13 @@ class AsyncBus:
             self.on_status(st)
 
     async def _read_profiles(self, unit: int) -> tuple[dict, dict]:
-        from host.link.client import decode_profile, profile_words
-        out = []
-        for base in (R.HR_CONFIG_RA, R.HR_CONFIG_DEC):
-            rr = await self._io(unit, "read_holding_registers", address=base, count=profile_words())
-            out.append(decode_profile(rr.registers))
-        return out[0], out[1]
+        from host.link.client import config_words_span, decode_profile, profile_words
+        off, n = config_words_span()
+        rr = await self._io(unit, "read_holding_registers", address=R.HR_ACTIVE_RA, count=n)
+        if isinstance(rr, ExceptionResponse):
+            raise LinkDown(f"board {unit} refused the profile read (exception {rr.exception_code})")
+        w = rr.registers                      # the profiles the board runs, both in one read
+        return decode_profile(w[:profile_words()]), decode_profile(w[off:off + profile_words()])
 
     def _all_offline(self, why: str) -> None:
         for st in self.boards.values():

@@ -59,11 +59,30 @@ def test_config_needs_unlock_and_commit_validates():
     assert bank.write_regs(reg, 2, words(0, 0), 0) == 0
     assert bank.write_regs(R.HR_CONFIG_CMD, 1, words(R.CFG_COMMIT), 0) == 3
     assert bank.last_result == C.ERR_RANGE and bank.store.seq == 1
+    # the board says which field and which range, in its refusal-text registers
+    text = bytes(b for r in bank.hold[R.HR_CFG_ERROR:R.HR_CFG_ERROR + R.CFG_ERROR_REGS]
+                 for b in (r >> 8, r & 0xFF)).rstrip(b"\0").decode()
+    assert text.startswith("ra.track_hz = 0 out of range"), text
+    # the active profile is what runs, whatever is staged
+    assert bank.hold[R.HR_ACTIVE_RA + 2 * i + 1] == 100 and bank.hold[reg + 1] == 0
     assert bank.write_regs(R.HR_CONFIG_CMD, 1, words(R.CFG_REVERT), 0) == 0
     assert bank.hold[reg + 1] == 100               # staged values back to the active ones
-    # wrong key order stays locked
+    # the active profiles cannot be written
+    assert bank.write_regs(R.HR_ACTIVE_RA + 2 * i, 2, words(0, 150), 0) == 2
+    # wrong key order stays locked (once the open window has expired)
+    clock.advance(31000000)
     unlock(bank, R.UNLOCK_2, R.UNLOCK_1)
     assert bank.write_regs(reg, 2, words(0, 120), 0) == 4
+
+
+def test_a_repeated_unlock_key_keeps_the_lock_open():
+    """A host retrying a key write whose reply was lost must not lock itself out."""
+    m, link, uart, clock, hals = make_link()
+    bank = link.bank
+    unlock(bank)
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(R.UNLOCK_2), 0) == 0     # the retry of key 2
+    assert bank.write_regs(R.HR_UNLOCK, 1, words(R.UNLOCK_1), 0) == 0     # or of key 1
+    assert bank.write_regs(R.HR_CONFIG_RA, 2, words(0, 338), 0) == 0
 
 
 def test_unlock_expires():

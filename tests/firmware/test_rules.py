@@ -21,7 +21,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FW = os.path.join(ROOT, "firmware")
 ALLOWED = {"time", "gc", "struct", "array", "micropython"}
-BOARD_ONLY = {"machine", "rp2"}
+BOARD_ONLY = {"machine", "rp2", "os"}   # os: the board HAL's urandom (boot id) only
 BOARD_FILES = re.compile(r"(^main\.py$|^hal_rp2.*\.py$)")
 BOARD_HAL = {"hal_rp2"}           # the RP2040 HAL module (issue 9), imported by main.py only
 STAMP = re.compile(r"(^|_)(now|last|start|t0|stamp)(_us|_ms)?$")

@@ -5,6 +5,7 @@ import time
 
 from alpaca.telescope import Telescope
 
+from host import wiring
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
@@ -30,6 +31,12 @@ def wait_camera(srv, cam, t_s, step_s=0.002):
         if last >= t_s:
             return
         time.sleep(step_s)
+
+
+def pty_mount(path, clock=None, **kw):
+    """A bridge's mount model on a pty (the wall clock unless another is given)."""
+    clock = clock or wiring.WallClock()
+    return MountModel(wiring.board_client(path, clock=clock), clock, **kw)
 
 
 def fast_board(seed=4, clean_mechanics=True):
@@ -58,10 +65,13 @@ def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=No
     b = board or Board(link=True, seed=seed)
     b.calibrate()                          # faster than real time, before the clock is paced
     srv = VirtualBoardServer(b, pty=True, speed=speed).start()
+    clock = wiring.WallClock()
     if utc0 is not None:
         from sim.serve import SimUtcClock
-        mount_kw.update(clock=SimUtcClock(srv, utc0), time_check_s=0)
-    mount = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"), **mount_kw)
+        clock = SimUtcClock(srv, utc0)
+        mount_kw.update(time_check_s=0)
+    mount = MountModel(wiring.board_client(srv.pty_path, clock=clock), clock,
+                       state_path=str(tmp_path / "bridge.json"), **mount_kw)
     devices = {("telescope", 0): TelescopeDevice(mount)}
     srv.cameras = []
     if cameras is not None:

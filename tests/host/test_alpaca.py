@@ -174,6 +174,7 @@ def test_bad_inputs_give_the_right_error_and_change_nothing(stack):
     b, srv, mount, server, T = stack
     T.Connected = True
     T.Tracking = True
+    assert wait(lambda: not T.Slewing, 10)          # locked on to the sky: the baseline to compare with
     before = (T.RightAscension, T.Declination, T.Tracking)
     for ra, dec in ((24.0, 10), (-0.1, 10), (1.0, 90.5), (1.0, -91)):
         with pytest.raises(AE.InvalidValueException) as e:

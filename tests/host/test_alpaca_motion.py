@@ -10,9 +10,8 @@ import pytest
 from alpaca.telescope import PierSide, Telescope, TelescopeAxes
 
 from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, fast_board, wait
+from hostutil import alpaca_stack, fast_board, pty_mount, wait
 
 SPEED = 10
 
@@ -63,7 +62,7 @@ def test_park_position_survives_a_bridge_restart(fast, tmp_path):
     T.Connected = False
     server.stop()
     # a new bridge process: same state file
-    m2 = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+    m2 = pty_mount(srv.pty_path, state_path=str(tmp_path / "bridge.json"))
     s2 = AlpacaServer({("telescope", 0): TelescopeDevice(m2)}, port=0, discovery_port=0).start()
     try:
         T2 = Telescope(f"127.0.0.1:{s2.port}", 0)

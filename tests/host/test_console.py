@@ -85,8 +85,8 @@ def test_frames_come_from_the_last_read_without_the_link_and_stream_at_the_rate(
         assert wait(lambda: mount.fresh().ra.mode_name == "tracking", 5)
         # a frame never touches the board: every link call would be counted here
         calls = []
-        real = mount.board._call
-        mount.board._call = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
+        real = mount.board.t.transact
+        mount.board.t.transact = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
         with mount.lock:                   # the poller is held off: only frames could call now
             frames = [snapshot(mount, k) for k in range(20)]
         assert calls == []

@@ -10,9 +10,8 @@ from alpaca.telescope import Telescope, GuideDirections
 
 from axis import codes as C
 from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, pty_mount, wait
 
 SPEED = 10
 
@@ -76,7 +75,7 @@ def test_host_restarted_mid_guiding(tmp_path):
             assert abs(b.ra.guide.nco.count - g0 - rate * 2.0) <= 1      # the board finished it exactly
             assert b.ra.mode == C.MODE_TRACKING                          # and kept tracking
         # a new bridge: no recalibration, guiding goes on
-        m2 = MountModel(port=srv.pty_path, state_path=str(tmp_path / "bridge.json"))
+        m2 = pty_mount(srv.pty_path, state_path=str(tmp_path / "bridge.json"))
         s2 = AlpacaServer({("telescope", 0): TelescopeDevice(m2)}, port=0, discovery_port=0).start()
         try:
             T2 = Telescope(f"127.0.0.1:{s2.port}", 0)

@@ -8,7 +8,8 @@ import pytest
 
 import regmap as R
 from axis import codes as C
-from host.link import BoardClient, CommandRefused, ModbusExceptionError
+from host.link import CommandRefused, ModbusExceptionError
+from host.wiring import board_client as BoardClient
 from host.link.errors import LinkDown
 from hostutil import wait
 
@@ -55,8 +56,8 @@ def test_modbus_exceptions_name_the_registers(virtual_board):
     b, srv = virtual_board
     with BoardClient(srv.pty_path) as c:
         with pytest.raises(ModbusExceptionError) as e:
-            c.read_input(70, 20)
-        assert e.value.code == 2 and "input registers 70..89" in str(e.value)
+            c.read_input(R.STATUS_COUNT - 10, 20)
+        assert e.value.code == 2 and f"input registers {R.STATUS_COUNT - 10}..{R.STATUS_COUNT + 9}" in str(e.value)
         with pytest.raises(ModbusExceptionError) as e:
             c.write_holding(R.HR_UNIT_ID, [3])
         assert e.value.code == 2 and "illegal data address" in str(e.value)
@@ -83,7 +84,7 @@ def test_reconnects_when_the_port_goes_and_comes_back(virtual_board, tmp_path):
     c.close()                                   # the host closes its port mid-session
     assert c.read_status().protocol == R.PROTOCOL_VERSION     # and reopens it on the next call
     os.unlink(link)                             # the port disappears (USB adapter pulled)
-    c._client.close()
+    c.port.close()
     with pytest.raises(LinkDown):
         c.read_status()
     os.symlink(srv.pty_path, link)              # and comes back
@@ -125,7 +126,8 @@ def test_configuration_round_trip_over_the_link(virtual_board):
         c.write_config(dict(ra, accel_mdeg_s2=600), dec)
         s = c.read_status()
         assert s.config_pending
-        assert c.read_config()[0]["accel_mdeg_s2"] == 600
+        assert c.read_config(staged=True)[0]["accel_mdeg_s2"] == 600     # stored, for the next start
+        assert c.read_config()[0]["accel_mdeg_s2"] == ra["accel_mdeg_s2"]   # what runs now
     with srv.lock:
         assert b.store.seq == 1
 

@@ -13,11 +13,10 @@ import math
 import erfa
 import pytest
 
-from hostutil import fast_board, wait
+from hostutil import fast_board, pty_mount, wait
 from sim.serve import SimUtcClock, VirtualBoardServer
 from sim.sky import AS2R, MountErrors, Sky, board_axes
 from host.ascom_bridge.astro import Site
-from host.ascom_bridge.mount import MountModel
 from host.ascom_bridge import tracking
 from host.pointing.model import PointingModel
 from axis import codes as C
@@ -31,7 +30,7 @@ def test_tracking_follows_the_refracted_path(tmp_path):
     srv = VirtualBoardServer(b, pty=True, speed=12.0).start()
     site = Site()
     sky = Sky(site, MountErrors.none())
-    m = MountModel(port=srv.pty_path, site=Site(), clock=SimUtcClock(srv, UTC0), time_check_s=0,
+    m = pty_mount(srv.pty_path, clock=SimUtcClock(srv, UTC0), site=Site(), time_check_s=0,
                    state_path=str(tmp_path / "b.json"), track_correction="off")
     try:
         m.connect()

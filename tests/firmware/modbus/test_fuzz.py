@@ -25,10 +25,19 @@ def crc_bytes(body):
 
 
 def holding_mapped(addr, end):
-    return ((R.HR_CMD <= addr and end <= R.HR_ARG0 + R.HR_ARGS)
+    """Readable: the command block with its ack, watchdog and unit id, unlock, the configuration."""
+    return ((R.HR_CMD_ID <= addr and end <= R.HR_ACK + R.ACK_COUNT)
             or (R.HR_WATCHDOG_MS <= addr and end <= R.HR_UNIT_ID + 1)
             or (R.HR_UNLOCK <= addr and end <= R.HR_CONFIG_CMD + 1)
             or (R.HR_CONFIG_RA <= addr and end <= R.HOLDING_END))
+
+
+def holding_writable(addr, end):
+    """Writable: not the ack, the unit id, the active profiles or the refusal text."""
+    return ((R.HR_CMD_ID <= addr and end <= R.HR_ARG0 + R.HR_ARGS)
+            or (R.HR_WATCHDOG_MS <= addr and end <= R.HR_UNIT_ID)
+            or (R.HR_UNLOCK <= addr and end <= R.HR_CONFIG_CMD + 1)
+            or (R.HR_CONFIG_RA <= addr and end <= R.HR_ACTIVE_RA))
 
 
 def expected(req, bank):
@@ -58,7 +67,7 @@ def expected(req, bank):
                 return ("exc", 3)
             addr = req[2] << 8 | req[3]
         end = addr + qty
-        if not holding_mapped(addr, end) or addr <= R.HR_UNIT_ID < end:
+        if not holding_writable(addr, end):
             return ("exc", 2)
         if end > R.HR_CONFIG_RA:
             return ("exc", 4)                   # configuration locked in this run

@@ -75,7 +75,7 @@ def test_exceptions_01_to_03():
     m, link, uart, clock, hals = make_link()
     r = check(exchange(link, uart, clock, frame(1, 5, w16(0), w16(0xFF00))))
     assert r[1] == 0x85 and r[2] == 1                   # coils: not supported
-    r = check(exchange(link, uart, clock, frame(1, 4, w16(70), w16(20))))
+    r = check(exchange(link, uart, clock, frame(1, 4, w16(R.STATUS_COUNT - 10), w16(20))))
     assert r[1] == 0x84 and r[2] == 2                   # past the status block
     r = check(exchange(link, uart, clock, frame(1, 3, w16(0), w16(1))))
     assert r[1] == 0x83 and r[2] == 2                   # unmapped holding address
