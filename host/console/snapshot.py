@@ -28,7 +28,8 @@ def _axis(name: str, st, angle_rad: float) -> dict:
 
 
 def faults(mount, s) -> list[str]:
-    """What an observer must see in red: latched faults and limits, drive alarms, a restart."""
+    """What an observer must see in red: latched faults and limits, drive alarms, a restart, the link's
+    health when it is not ok (docs/link.md), a slew the board did not finish."""
     out = []
     names = ("azimuth", "altitude") if mount.altaz else ("RA", "Dec")
     for n, st in zip(names, (s.ra, s.dec)):
@@ -40,6 +41,11 @@ def faults(mount, s) -> list[str]:
         out.append(f"tracking stopped at a limit: {mount.limit_latched}")
     if mount.recovering:
         out.append(f"recovering from a board restart ({mount.recovering})")
+    h = mount.health
+    if h.state != "ok":
+        out.append(f"board link {h.state} since {h.since_utc}: {h.last_error} (the position shown is the last read)")
+    if mount.interrupted:
+        out.append(mount.interrupted)
     return out
 
 

@@ -170,12 +170,19 @@ def test_faults_an_observer_must_see():
     def axis(mode, reason=0, alarm=False):
         return NS(mode=mode, reason=reason, drive_alarm=alarm, mode_name=C.MODE_NAMES[mode],
                   reason_name=C.REASON_NAMES[reason])
-    quiet = NS(altaz=False, limit_latched=None, recovering=None)
+    good = NS(state="ok")
+    quiet = NS(altaz=False, limit_latched=None, recovering=None, health=good, interrupted=None)
     ok = NS(ra=axis(C.MODE_TRACKING), dec=axis(C.MODE_TRACKING))
     assert faults(quiet, ok) == []
     bad = NS(ra=axis(C.MODE_FAULT, C.REASON_DRIVE_ALARM, alarm=True), dec=axis(C.MODE_LIMIT, C.REASON_SWITCH_POS))
-    out = faults(NS(altaz=False, limit_latched="horizon at az 120", recovering="calibrating"), bad)
+    out = faults(NS(altaz=False, limit_latched="horizon at az 120", recovering="calibrating", health=good,
+                    interrupted=None), bad)
     assert out[0] == f"RA axis fault: {C.REASON_NAMES[C.REASON_DRIVE_ALARM]}" and out[1] == "RA drive alarm"
     assert out[2] == f"Dec axis limit: {C.REASON_NAMES[C.REASON_SWITCH_POS]}"
     assert "horizon at az 120" in out[3] and "calibrating" in out[4] and len(out) == 5
-    assert faults(NS(altaz=True, limit_latched=None, recovering=None), bad)[0].startswith("azimuth axis fault")
+    assert faults(NS(altaz=True, limit_latched=None, recovering=None, health=good, interrupted=None),
+                  bad)[0].startswith("azimuth axis fault")
+    down = NS(state="down", since_utc="2026-12-13T20:00:00", last_error="LinkDown: board 1 silent")
+    out = faults(NS(altaz=False, limit_latched=None, recovering=None, health=down,
+                    interrupted="the slew was interrupted: the board restarted"), ok)
+    assert out[0].startswith("board link down since 2026-12-13T20:00:00: LinkDown") and "interrupted" in out[1]

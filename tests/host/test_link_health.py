@@ -128,3 +128,47 @@ def test_staged_configuration_is_not_taken_for_the_active_one(tmp_path):
     dev = TelescopeDevice(st.mount)
     from alpaca.telescope import TelescopeAxes  # noqa: F401  (the enum the rates answer for)
     assert alpaca(dev, "GET", "axisrates", Axis=0)[0]["Maximum"] == ra["slew_mdeg_s"] / 1000
+
+
+def test_the_poller_lives_through_a_night_of_line_faults_with_clients_guiding_and_slewing(tmp_path):
+    """Five virtual minutes of polling at 10 Hz through the default fault mix (~20 % of frames),
+    with a client guiding every 2 s and slewing twice: the poller never stops, every reply it takes
+    is the board's own, and the longest gap between good reads stays within one retry cycle."""
+    import random
+    st = vstack(tmp_path, mix=FaultMix(), seed=5)
+    m = st.mount
+    dev = TelescopeDevice(m)
+    rng = random.Random(5)
+    for _ in range(5):                     # a client does what it was told failed again
+        try:
+            m.set_tracking(True)
+            break
+        except E.MountError:
+            continue
+    refused = 0
+    t_end = st.clock.monotonic() + 300
+    n = 0
+    while st.clock.monotonic() < t_end:
+        m.poll_once()
+        n += 1
+        if n % 20 == 0:
+            try:
+                alpaca(dev, "PUT", "pulseguide", Direction=rng.randint(0, 3), Duration=rng.randint(50, 800))
+            except E.MountError:
+                refused += 1               # slewing, or the link failed this once: the client was told
+        if n in (300, 1800):
+            try:
+                alpaca(dev, "PUT", "slewtocoordinatesasync",
+                       RightAscension=(alpaca(dev, "GET", "siderealtime") + rng.uniform(-3, 3)) % 24,
+                       Declination=rng.uniform(0, 60))
+            except E.MountError:
+                refused += 1
+        st.clock.sleep(0.1)
+    h = m.link_health()
+    print(f"\npolls {h['polls']} ok, {h['poll_errors']} failed, longest gap {h['longest_gap_s']:.2f} s, "
+          f"retries {h['retries']}, frames discarded {h['frames_discarded']}, stale statuses {h['stale_statuses']}, "
+          f"board duplicates {h['board_duplicates']}; line {dict(st.line.counts)}; client refusals {refused}")
+    assert h["polls"] > 0.9 * n and h["state"] == "ok"
+    assert h["longest_gap_s"] < 2.5 and sum(st.line.counts.values()) > 300     # the faults did happen
+    # what the poller took is the board's own: its last status names the board's last command
+    assert m.status.last_cmd_id == st.board.link.bank.last_cmd_id

@@ -5,6 +5,7 @@ correction of seed 000 §5.4; and every way a frame can fail to solve, leaving m
 import datetime as dt
 import json
 import math
+import re
 import os
 import shutil
 import stat
@@ -132,7 +133,10 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
         # the mount still points where it did: no Sync moved its idea of the sky
         pointed = (t.RightAscension - ra) * 15 * math.cos(math.radians(25.0)) * 3600, (t.Declination - 25.0) * 3600
     print("\n" + "\n".join(f"{k}: not solved: {v}" for k, v in cases.items()))
-    assert "clouds" in cases["clouds"] and "no stars in the frame" in cases["empty"]
+    assert "clouds" in cases["clouds"]
+    # an empty field: no star, or a noise peak or two the detector kept - named as too few, with the causes
+    assert re.search(r"no stars in the frame|only [12] star images? in the frame", cases["empty"]), cases["empty"]
+    assert "clouds, a closed cover or too short an exposure" in cases["empty"]
     assert "3.22" in cases["scale"] or "2.9" in cases["scale"]        # the hinted scale is named
     assert "not a readable FITS image" in cases["corrupt"]
     assert "stopped" in cases["hang"] and hung_s < 15                  # the fake solver sleeps 120 s

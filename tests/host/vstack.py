@@ -50,11 +50,12 @@ def vstack(tmp_path, board=None, seed=11, mix=None, timeout_s=0.25, **mount_kw) 
     w = World(b)
     clock = VirtualHostClock(w, UTC0)
     port = InProcessPort(w)
-    line = FaultyLine(port, w, seed=seed, mix=mix or FaultMix.none())
+    line = FaultyLine(port, w, seed=seed, mix=FaultMix.none())     # connected on a clean line ...
     link = BoardClient(line, clock, timeout_s=timeout_s, retries=2, reconnect_s=0.5)
     mount_kw.setdefault("state_path", str(tmp_path / "bridge.json"))
     mount_kw.setdefault("pointing_path", str(tmp_path / "pointing.json"))
     mount_kw.setdefault("pec_path", str(tmp_path / "pec.json"))
     m = MountModel(link, clock, **mount_kw)
     m.connect(poller=False)
+    line.mix = mix or FaultMix.none()                                # ... then the faults, if asked
     return VStack(b, w, clock, port, line, link, m)
