@@ -108,7 +108,9 @@ class ActuatorBank:
             off += 2
         return 0
 
-    def write_regs(self, addr, qty, buf, off):
+    def write_regs(self, addr, qty, buf, off, report=False):
+        """Store the registers, run the period's planner step; report (FC23) changes nothing here:
+        this board has no refusals to carry in the data (the interface of registers.py)."""
         end = addr + qty
         if end > HOLD_COUNT:
             return 2

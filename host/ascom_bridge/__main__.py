@@ -47,7 +47,8 @@ def build(args) -> tuple[MountModel, AlpacaServer]:
                        track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
                                          else args.track_correction), mount_type=args.mount_type,
                        pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
-                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits)
+                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits,
+                       sync_radius_deg=args.sync_radius)
     host = "0.0.0.0" if args.lan else args.host
     web = None
     if not args.no_console:
@@ -95,6 +96,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                         "the target, updated every 10 s; off: the board's sidereal rate (docs/pointing.md)")
     g.add_argument("--pointing-model", default=os.path.expanduser("~/.config/skyaxis/pointing.json"),
                    help="file keeping the pointing model and its Sync points (docs/pointing.md)")
+    g.add_argument("--sync-radius", type=float, default=2.0, metavar="DEG",
+                   help="refuse a Sync farther than this from where the model says the mount points, degrees "
+                        "(default 2; the first Sync after connecting, and the action skyaxis:sync.rezero, "
+                        "re-zero at any distance)")
     g = ap.add_argument_group("limits (docs/limits.md)")
     g.add_argument("--min-alt", type=float, default=0.0,
                    help="lowest altitude a goto may target and tracking may reach, degrees (default 0)")

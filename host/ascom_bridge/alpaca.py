@@ -9,7 +9,8 @@ parameters case-insensitively -> call the device's member -> answer JSON
 or member, missing or non-numeric parameter) is answered HTTP 400 with a
 plain-text reason; a well-formed request whose value is refused is HTTP 200
 with the ASCOM error number (0x401 invalid value, 0x407 not connected,
-0x40B invalid operation, ...).  Loopback only unless told otherwise.
+0x40B invalid operation, ...).  Loopback only unless told otherwise.  The HTTP framing,
+limits and timeouts are host/ascom_bridge/http.py's (aiohttp); discovery is discovery.py's.
 """
 
 from __future__ import annotations
@@ -17,12 +18,11 @@ from __future__ import annotations
 import json
 import logging
 import math
-import socket
+import re
 import threading
 import uuid
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Optional
-from urllib.parse import parse_qsl, urlsplit
+from urllib.parse import parse_qsl
 
 from host.ascom_bridge import errors as E
 
@@ -90,8 +90,17 @@ class ImageValue:
         return {"Type": 2, "Rank": 2, "Value": self.a.tolist()}
 
 
+_FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+_INT = re.compile(r"[+-]?[0-9]+\Z")
+
+
 class Params:
-    """Alpaca parameters: names case-insensitive, values strings until asked for a type."""
+    """Alpaca parameters: names case-insensitive, values strings until asked for a type.
+
+    Numbers are read as the Alpaca API defines them (invariant culture): ASCII digits, an
+    optional sign, a '.' decimal point and an exponent - no spaces, no digit separators
+    ('1_2'), no other scripts' digits (full-width or Arabic-Indic), no 'NaN'/'Infinity'.
+    Anything else is a malformed request (HTTP 400), never silently read as a number."""
 
     def __init__(self, pairs):
         self._d = {}
@@ -113,109 +122,77 @@ class Params:
 
     def float_(self, name: str) -> float:
         v = self.raw(name)
-        try:
-            f = float(v)
-        except ValueError:
-            raise E.BadRequest(f"parameter {name} = {v!r} is not a number") from None
+        if not _FLOAT.match(v):
+            raise E.BadRequest(f"parameter {name} = {v!r} is not a number (ASCII digits, '.' decimal point)")
+        f = float(v)
         if not math.isfinite(f):
             raise E.InvalidValue(f"{name} = {v} is not a finite number")
         return f
 
     def int_(self, name: str) -> int:
         v = self.raw(name)
-        try:
-            return int(v)
-        except ValueError:
-            raise E.BadRequest(f"parameter {name} = {v!r} is not an integer") from None
+        if not _INT.match(v):
+            raise E.BadRequest(f"parameter {name} = {v!r} is not an integer (ASCII digits)")
+        return int(v)
 
     def bool_(self, name: str) -> bool:
-        v = self.raw(name).strip().lower()
+        v = self.raw(name).lower()
         if v in ("true", "false"):
             return v == "true"
         raise E.BadRequest(f"parameter {name} = {v!r} is not True or False")
 
     def uint32(self, name: str) -> int:
-        try:
-            v = int(self._d.get(name.lower(), "0"))
-        except ValueError:
+        """ClientID, ClientTransactionID: a uint32, else 0 (the API says such a value is ignored)."""
+        v = self._d.get(name.lower(), "0")
+        if not _INT.match(v) or v.startswith(("+", "-")):
             return 0
+        v = int(v)
         return v if 0 <= v <= 0xFFFFFFFF else 0
 
 
 class AlpacaServer:
+    """The Alpaca devices (and the console's paths) on the HTTP stack of host/ascom_bridge/http.py,
+    with UDP discovery beside it."""
+
     def __init__(self, devices: dict, host: str = "127.0.0.1", port: int = 11111,
                  discovery_port: Optional[int] = DISCOVERY_PORT, server_name: str = "skyaxis bridge",
-                 web=None):
+                 web=None, limits=None):
         """devices: {(device_type_lower, number): device}; each device has handle() and info().
         web: an app answering the paths it ``handles`` (the console, host/console/app.py)."""
+        from host.ascom_bridge.http import HttpServer
         self.devices = devices
         self.web = web
         self.server_name = server_name
         self._stid = 0
         self._stid_lock = threading.Lock()
-        outer = self
-
-        class Handler(BaseHTTPRequestHandler):
-            protocol_version = "HTTP/1.1"
-
-            def setup(self):
-                super().setup()
-                # a response goes out as one segment: with Nagle's algorithm on, a body sent after
-                # its headers waits for the client's delayed ACK (40 ms on Linux) on a kept-alive
-                # connection - every poll of PHD2 and N.I.N.A. would pay it
-                self.connection.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-
-            def log_message(self, fmt, *args):
-                log.debug("%s " + fmt, self.address_string(), *args)
-
-            def do_GET(self):
-                outer._serve(self, "GET")
-
-            def do_PUT(self):
-                outer._serve(self, "PUT")
-
-        self.httpd = ThreadingHTTPServer((host, port), Handler)
-        self.httpd.daemon_threads = True
-        self.host, self.port = self.httpd.server_address[:2]
-        self._threads: list[threading.Thread] = []
-        self.udp: Optional[socket.socket] = None
+        self.http = HttpServer(self.respond, host, port, limits, name="alpaca")
+        self.host, self.port = self.http.host, self.http.port
+        self.udp = None
+        self.discovery = None
         if discovery_port is not None:
-            self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            self.udp.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.udp.bind((host, discovery_port))
-            self.discovery_port = self.udp.getsockname()[1]
+            from host.ascom_bridge.discovery import DiscoveryResponder
+            try:
+                self.discovery = DiscoveryResponder(self.port, discovery_port, lan=host not in ("127.0.0.1", "localhost", "::1"))
+            except OSError:
+                self.http.stop()
+                raise
+            self.udp = self.discovery.sock
+            self.discovery_port = self.discovery.port
 
     # ---- lifecycle ----
 
     def start(self) -> "AlpacaServer":
-        t = threading.Thread(target=self.httpd.serve_forever, name="alpaca-http", daemon=True)
-        t.start()
-        self._threads.append(t)
-        if self.udp is not None:
-            u = threading.Thread(target=self._discovery, name="alpaca-discovery", daemon=True)
-            u.start()
-            self._threads.append(u)
+        self.http.start()
+        if self.discovery is not None:
+            self.discovery.start()
         return self
 
     def stop(self) -> None:
         if self.web is not None:
             self.web.stop()
-        self.httpd.shutdown()
-        self.httpd.server_close()
-        if self.udp is not None:
-            self.udp.close()
-
-    def _discovery(self) -> None:
-        while True:
-            try:
-                data, addr = self.udp.recvfrom(1024)
-            except OSError:
-                return
-            if data.startswith(b"alpacadiscovery1"):
-                try:
-                    self.udp.sendto(json.dumps({"AlpacaPort": self.port}).encode(), addr)
-                except OSError:
-                    pass
+        self.http.stop()
+        if self.discovery is not None:
+            self.discovery.stop()
 
     # ---- one request ----
 
@@ -224,65 +201,58 @@ class AlpacaServer:
             self._stid = (self._stid + 1) & 0xFFFFFFFF or 1
             return self._stid
 
-    def _serve(self, h: BaseHTTPRequestHandler, method: str) -> None:
-        url = urlsplit(h.path)
-        if self.web is not None and self.web.handles(url.path):
-            if method != "GET":
-                h.close_connection = True          # its body is not read
-            self.web.handle(h, method, url.path, url.query)
-            return
-        pairs = parse_qsl(url.query, keep_blank_values=True)
-        if method == "PUT":
-            n = int(h.headers.get("Content-Length") or 0)
-            body = h.rfile.read(n).decode("utf-8", "replace") if n > 0 else ""
-            pairs += parse_qsl(body, keep_blank_values=True)
+    def respond(self, req):
+        """One request, read whole, to its answer (http.Response) or the console's event stream."""
+        from host.ascom_bridge.http import Response
+        if self.web is not None and self.web.handles(req.path):
+            return self.web.handle(req)
+        try:
+            pairs = parse_qsl(req.query, keep_blank_values=True, strict_parsing=False, errors="strict")
+            if req.method == "PUT" and req.body:
+                pairs += parse_qsl(req.body.decode("utf-8"), keep_blank_values=True, errors="strict")
+        except UnicodeDecodeError as e:
+            return Response(400, f"parameters are not valid UTF-8: {e}\n".encode(), "text/plain; charset=utf-8")
         p = Params(pairs)
         ctid = p.uint32("ClientTransactionID")
-        parts = [x for x in url.path.split("/") if x]
+        parts = [x for x in req.path.split("/") if x]
         try:
+            if req.method not in ("GET", "PUT"):
+                raise E.BadRequest(f"method {req.method} not allowed: Alpaca is GET and PUT")
             if parts[:1] == ["management"]:
-                value = self._management(parts, method)
+                value = self._management(parts, req.method)
             elif len(parts) == 5 and parts[0] == "api" and parts[1] == "v1":
                 dev_type, num, member = parts[2], parts[3], parts[4]
-                if not num.isdigit() or (dev_type, int(num)) not in self.devices:
+                if not (num.isascii() and num.isdigit()) or (dev_type, int(num)) not in self.devices:
                     raise E.BadRequest(f"no {dev_type} device number {num} on this server "
                                        f"(configured: {', '.join(f'{t} {n}' for t, n in self.devices)})")
                 if member != member.lower():
                     raise E.BadRequest(f"member names are lower case: {member!r}")
-                value = self.devices[(dev_type, int(num))].handle(method, member, p)
+                value = self.devices[(dev_type, int(num))].handle(req.method, member, p)
             else:
-                raise E.BadRequest(f"not an Alpaca path: {url.path}")
+                raise E.BadRequest(f"not an Alpaca path: {req.path}")
         except E.BadRequest as e:
-            self._send(h, 400, str(e).encode(), "text/plain; charset=utf-8")
-            return
+            return Response(400, str(e).encode(), "text/plain; charset=utf-8")
         except E.MountError as e:
-            self._json(h, {"ErrorNumber": e.number, "ErrorMessage": str(e)}, ctid)
-            return
+            return self._json({"ErrorNumber": e.number, "ErrorMessage": str(e)}, ctid)
         except Exception as e:                 # a bug must not kill the server; report it
-            log.exception("internal error in %s %s", method, url.path)
-            self._json(h, {"ErrorNumber": 0x500, "ErrorMessage": f"internal error: {e}"}, ctid)
-            return
+            log.exception("internal error in %s %s", req.method, req.path)
+            return self._json({"ErrorNumber": 0x500, "ErrorMessage": f"internal error: {e}"}, ctid)
         if isinstance(value, ImageValue):
-            if "application/imagebytes" in (h.headers.get("Accept") or "").lower():
-                self._send(h, 200, value.imagebytes(ctid, self._next_stid()), "application/imagebytes")
-            else:
-                out = value.json_value()
-                out.update({"ErrorNumber": 0, "ErrorMessage": ""})
-                self._json(h, out, ctid)
-            return
+            if "application/imagebytes" in req.headers.get("accept", "").lower():
+                return Response(200, value.imagebytes(ctid, self._next_stid()), "application/imagebytes")
+            out = value.json_value()
+            out.update({"ErrorNumber": 0, "ErrorMessage": ""})
+            return self._json(out, ctid)
         out = {"ErrorNumber": 0, "ErrorMessage": ""}
-        if method == "GET" or value is not None:
+        if req.method == "GET" or value is not None:
             out["Value"] = value
-        self._json(h, out, ctid)
+        return self._json(out, ctid)
 
-    def _json(self, h, body: dict, ctid: int) -> None:
+    def _json(self, body: dict, ctid: int):
+        from host.ascom_bridge.http import Response
         body["ClientTransactionID"] = ctid
         body["ServerTransactionID"] = self._next_stid()
-        self._send(h, 200, json.dumps(body).encode(), "application/json")
-
-    @staticmethod
-    def _send(h, code: int, data: bytes, ctype: str, extra: tuple = ()) -> None:
-        send_whole(h, code, data, ctype, extra)
+        return Response(200, json.dumps(body).encode(), "application/json")
 
     def _management(self, parts, method):
         if method != "GET":
@@ -295,18 +265,6 @@ class AlpacaServer:
         if parts == ["management", "v1", "configureddevices"]:
             return [d.info(t, n) for (t, n), d in sorted(self.devices.items())]
         raise E.BadRequest(f"unknown management path /{'/'.join(parts)}")
-
-
-def send_whole(h: BaseHTTPRequestHandler, code: int, data: bytes, ctype: str, extra: tuple = ()) -> None:
-    """Status line, headers and body in one write (one TCP segment for a small answer)."""
-    h.send_response(code)
-    h.send_header("Content-Type", ctype)
-    h.send_header("Content-Length", str(len(data)))
-    for k, v in extra:
-        h.send_header(k, v)
-    head = b"".join(h._headers_buffer) + b"\r\n"
-    h._headers_buffer = []
-    h.wfile.write(head + data)
 
 
 def _version() -> str:

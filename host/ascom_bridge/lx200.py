@@ -68,8 +68,16 @@ def dms(deg: float, high: bool, sign: bool = True, deg_digits: int = 2) -> str:
     return (sg if sign else "") + body
 
 
+def ascii_number(text: str) -> Optional[float]:
+    """A decimal number as handsets write it: ASCII digits, optional sign and '.'; else None
+    (no other scripts' digits, no '1_2', no exponent, no NaN)."""
+    if not re.fullmatch(r" *[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+) *", text):
+        return None
+    return float(text)
+
+
 def parse_hms(text: str) -> Optional[float]:
-    m = re.fullmatch(r"\s*(\d{1,2}):(\d{1,2})(?::(\d{1,2}(?:\.\d+)?)|\.(\d))?\s*", text)
+    m = re.fullmatch(r" *([0-9]{1,2}):([0-9]{1,2})(?::([0-9]{1,2}(?:\.[0-9]+)?)|\.([0-9]))? *", text)
     if not m:
         return None
     h, mi = int(m.group(1)), int(m.group(2))
@@ -80,7 +88,7 @@ def parse_hms(text: str) -> Optional[float]:
 
 
 def parse_dms(text: str, max_deg: float = 90, signed: bool = True) -> Optional[float]:
-    m = re.fullmatch(r"\s*([+-]?)(\d{1,3})[*:\xdf ](\d{1,2})(?:[:'](\d{1,2}(?:\.\d+)?))?\s*", text)
+    m = re.fullmatch(r" *([+-]?)([0-9]{1,3})[*:\xdf ]([0-9]{1,2})(?:[:']([0-9]{1,2}(?:\.[0-9]+)?))? *", text)
     if not m:
         return None
     if m.group(1) and not signed:
@@ -410,7 +418,7 @@ class Lx200Session:
              arg=True)
     def _mg(self, a):
         d = {"n": 0, "s": 1, "e": 2, "w": 3}.get(a[:1])
-        if d is None or not a[1:].isdigit() or len(a) > 6:
+        if d is None or not re.fullmatch(r"[0-9]{1,4}", a[1:]):
             return ""                               # malformed: ignored, as a handset does
         self.m.pulse_guide(d, int(a[1:]))
         return ""
@@ -450,11 +458,8 @@ class Lx200Session:
     @cmd("ST", "1 valid, 0 invalid", "set the custom tracking frequency TT.T Hz (56.4..64.0; 60.1 = sidereal)",
              arg=True)
     def _st(self, a):
-        try:
-            f = float(a)
-        except ValueError:
-            return "0"
-        if not 56.4 <= f <= 64.0:
+        f = ascii_number(a)
+        if f is None or not 56.4 <= f <= 64.0:
             return "0"
         old = self.custom_freq_hz
         self.custom_freq_hz = f
@@ -579,11 +584,8 @@ class Lx200Session:
     @cmd("SG", "1 valid, 0 invalid", "set the hours added to local time to give UTC (sHH[.H], -24..24)",
              arg=True)
     def _sg(self, a):
-        try:
-            v = float(a)
-        except ValueError:
-            return "0"
-        if not -24 <= v <= 24:
+        v = ascii_number(a)
+        if v is None or not -24 <= v <= 24:
             return "0"
         self.utc_offset_h = v
         return "1"

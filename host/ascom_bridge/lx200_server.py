@@ -33,20 +33,38 @@ def _answer(mount: MountModel, session: Lx200Session, data: bytes) -> bytes:
 
 
 class Lx200Server:
-    """LX200 over TCP: one session per connection."""
+    """LX200 over TCP: one session per connection.
+
+    Limits (docs/lx200.md): at most ``max_clients`` connections at once (32); a connection
+    silent for ``idle_timeout_s`` (120 s; INDI, Stellarium and SkySafari poll every second or
+    two) is closed; when the limit is reached the connection idle longest is closed to make room
+    if it has been idle at least ``evict_idle_s`` (2 s), otherwise the newcomer is refused - so
+    idle connections can never lock a working client out."""
 
     def __init__(self, mount: MountModel, host: str = "127.0.0.1", port: int = 4030,
-                 sock: Optional[socket.socket] = None, max_clients: int = 8):
+                 sock: Optional[socket.socket] = None, max_clients: int = 32, idle_timeout_s: float = 120.0,
+                 evict_idle_s: float = 2.0, backlog: int = 64):
+        if max_clients < 1:
+            raise ValueError(f"LX200 max_clients {max_clients}: at least 1")
+        if not 1.0 <= idle_timeout_s <= 86400:
+            raise ValueError(f"LX200 idle timeout {idle_timeout_s} s: 1..86400 s")
         self.mount = mount
         self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind((host, port))
-        self.sock.listen(max_clients)
+        self.sock.listen(backlog)
         self.host, self.port = self.sock.getsockname()[:2]
         self.max_clients = max_clients
-        self.clients = 0
+        self.idle_timeout_s = idle_timeout_s
+        self.evict_idle_s = evict_idle_s
+        self.refused = self.evicted = self.timed_out = 0
+        self._active: dict = {}              # connection -> monotonic time of its last byte
         self._stop = threading.Event()
         self._count_lock = threading.Lock()
+
+    @property
+    def clients(self) -> int:
+        return len(self._active)
 
     def start(self) -> "Lx200Server":
         threading.Thread(target=self._accept, name="lx200-accept", daemon=True).start()
@@ -58,6 +76,10 @@ class Lx200Server:
             self.sock.close()
         except OSError:
             pass
+        with self._count_lock:
+            conns = list(self._active)
+        for c in conns:
+            _hang_up(c)
 
     def _accept(self) -> None:
         while not self._stop.is_set():
@@ -66,15 +88,26 @@ class Lx200Server:
             except OSError:
                 return
             with self._count_lock:
-                full = self.clients >= self.max_clients
-                if not full:
-                    self.clients += 1
-            if full:
-                log.warning("LX200: refusing %s: %d clients already", peer, self.max_clients)
-                conn.close()
-                continue
+                if len(self._active) >= self.max_clients:
+                    now = self._now()
+                    oldest = min(self._active, key=self._active.get)
+                    if now - self._active[oldest] >= self.evict_idle_s:
+                        del self._active[oldest]
+                        self.evicted += 1
+                        _hang_up(oldest)
+                        log.info("LX200: closed an idle connection to make room for %s", peer)
+                    else:
+                        self.refused += 1
+                        log.warning("LX200: refusing %s: %d clients already, all active", peer, self.max_clients)
+                        _hang_up(conn)
+                        continue
+                self._active[conn] = self._now()
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            conn.settimeout(self.idle_timeout_s)
             threading.Thread(target=self._serve, args=(conn,), name="lx200-client", daemon=True).start()
+
+    def _now(self) -> float:
+        return self.mount.clock.monotonic()
 
     def _serve(self, conn: socket.socket) -> None:
         session = Lx200Session(self.mount)
@@ -83,10 +116,17 @@ class Lx200Server:
                 while not self._stop.is_set():
                     try:
                         data = conn.recv(256)
+                    except socket.timeout:
+                        self.timed_out += 1
+                        return
                     except OSError:
                         return
                     if not data:
                         return
+                    with self._count_lock:
+                        if conn not in self._active:
+                            return           # evicted meanwhile
+                        self._active[conn] = self._now()
                     reply = _answer(self.mount, session, data)
                     if reply:
                         try:
@@ -95,7 +135,18 @@ class Lx200Server:
                             return
         finally:
             with self._count_lock:
-                self.clients -= 1
+                self._active.pop(conn, None)
+
+
+def _hang_up(conn: socket.socket) -> None:
+    try:
+        conn.shutdown(socket.SHUT_RDWR)
+    except OSError:
+        pass
+    try:
+        conn.close()
+    except OSError:
+        pass
 
 
 class Lx200SerialServer:
@@ -191,6 +242,10 @@ def add_lx200_arguments(ap) -> None:
     g.add_argument("--lx200-link", metavar="PATH",
                    help="with --lx200-serial pty: a stable symlink to the pty (e.g. /tmp/skyaxis-lx200)")
     g.add_argument("--lx200-baud", type=int, default=9600, help="baud rate of --lx200-serial DEVICE (default 9600)")
+    g.add_argument("--lx200-max-clients", type=int, default=32,
+                   help="LX200 TCP connections at once (default 32; an idle one is closed to make room)")
+    g.add_argument("--lx200-idle-timeout", type=float, default=120.0,
+                   help="close an LX200 TCP connection silent this long, s (default 120)")
 
 
 def start_lx200(mount: MountModel, args, host: str) -> list:
@@ -199,7 +254,9 @@ def start_lx200(mount: MountModel, args, host: str) -> list:
     started = []
     if args.lx200_port >= 0:
         try:
-            lx = Lx200Server(mount, host=host, port=args.lx200_port).start()
+            lx = Lx200Server(mount, host=host, port=args.lx200_port,
+                             max_clients=getattr(args, "lx200_max_clients", 32),
+                             idle_timeout_s=getattr(args, "lx200_idle_timeout", 120.0)).start()
             started.append(lx)
             print(f"LX200 over TCP at {lx.host}:{lx.port} (INDI 'LX200 Generic' over the network, SkySafari)",
                   flush=True)

@@ -123,6 +123,12 @@ class LinkHealth:
     watchdog_stops: int = 0
 
 
+def _separation_deg(ra1: float, dec1: float, ra2: float, dec2: float) -> float:
+    """Angle between two places (radians in), degrees: the haversine form, exact at small angles."""
+    h = math.sin((dec2 - dec1) / 2) ** 2 + math.cos(dec1) * math.cos(dec2) * math.sin((ra2 - ra1) / 2) ** 2
+    return math.degrees(2 * math.asin(min(1.0, math.sqrt(h))))
+
+
 def check_pulse(direction: int, duration_ms: int) -> None:
     """PulseGuide's argument checks, the same for every face (Alpaca, LX200, EPICS)."""
     if direction not in (0, 1, 2, 3):
@@ -145,7 +151,7 @@ class MountModel:
                  track_correction: str = "off", track_update_s: Optional[float] = None,
                  mount_type: str = "german", pec_path: Optional[str] = None,
                  backlash_arcsec: tuple[float, float] = (0.0, 0.0), backlash_rate_arcsec_s: float = 150.0,
-                 pec_parts: str = "", limits=None):
+                 pec_parts: str = "", limits=None, sync_radius_deg: float = 2.0):
         self.link = link
         # the clock (monotonic(), sleep(), utc()/now()): the wall clock, a paced simulation's or
         # a virtual one; its .speed converts wall-clock delays (wire times) into its own seconds
@@ -196,6 +202,10 @@ class MountModel:
         self.timefilter = BoardClockFilter()
         self.interrupted: Optional[str] = None   # a slew the board did not finish (restart, watchdog) ...
         self.interrupted_owner: Optional[str] = None   # ... and who asked for it (a face's client)
+        if not 0 < sync_radius_deg <= 180:
+            raise ValueError(f"sync radius {sync_radius_deg} deg: more than 0, at most 180 deg")
+        self.sync_radius_deg = sync_radius_deg     # a Sync farther from the model's idea is refused
+        self.syncs_since_connect = 0
         self.slew_owner: Optional[str] = None          # the client of the slew running now
         self._poller: Optional[threading.Thread] = None
         self._stop = threading.Event()
@@ -206,6 +216,7 @@ class MountModel:
         self.guide_rate_dec_deg_s = 0.5 * SIDEREAL_ARCSEC_S / 3600
         self.moving = [0.0, 0.0]           # MoveAxis rates, deg/s
         self.guide_confirm_after = 0.0
+        self.pulse_end_s = -1e9            # clock.monotonic() by which the acknowledged pulses end
         self.target: tuple[Optional[float], Optional[float]] = (None, None)   # hours, degrees
         self.slew_settle_s = 0
         self.time_offset_ms: Optional[float] = None
@@ -254,6 +265,7 @@ class MountModel:
                 raise E.DriverError(f"cannot read the board's configuration: {e}") from None
             self.board = b
             self.status = None
+            self.syncs_since_connect = 0
             self.health = LinkHealth(since_utc=self.clock.utc().isoformat())
             self.refresh()
             self.sync_time()
@@ -783,19 +795,52 @@ class MountModel:
         self._cmd(self._need().goto_hadec, _mas(ha_axis),
                   _mas(dec_axis), True)
 
-    def sync_to_apparent(self, ra_h: float, dec_deg: float) -> Optional[dict]:
+    def sync_refusal(self, s: Status) -> Optional[str]:
+        """Why a Sync is refused in this state, or None: not while the axes move (a slew, its
+        stop, a MoveAxis, the lock-on to tracking, a calibration), a guide pulse runs, or parked
+        - the board's zero would be set from a position that is not where the mount rests."""
+        moving = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_CALIBRATING)
+        busy = [f"{n} axis {st.mode_name}" for n, st in (("RA", s.ra), ("Dec", s.dec)) if st.mode in moving]
+        if busy or self.goto_pending is not None or any(self.moving):
+            return "Sync refused: the mount is slewing (" + (", ".join(busy) or "a goto or MoveAxis runs") + \
+                "); Sync once it has stopped"
+        if s.ra.mode == C.MODE_PARKED or s.dec.mode == C.MODE_PARKED:
+            return "Sync refused: the mount is parked; Unpark first"
+        if s.ra.guiding or s.dec.guiding:
+            return "Sync refused: a guide pulse is running; Sync between pulses"
+        return None
+
+    def sync_to_apparent(self, ra_h: float, dec_deg: float, rezero: bool = False) -> Optional[dict]:
         """Seed 000 P0-3: the mount now points at this apparent place.
 
-        Re-zeroes the board (its eq (12) constants) on the first Sync, in sync mode
-        "zero" and after a board restart; otherwise adds a pointing-model point and
-        refits (host/ascom_bridge/pointing_state.py).  Returns the fit, if any."""
+        Refused (InvalidOperation, with the reason) while the mount moves, guides or is parked.
+        Re-zeroes the board (its eq (12) constants) on the first Sync since the bridge connected,
+        in sync mode "zero", after a board restart, or when asked (rezero: the action
+        skyaxis:sync.rezero); otherwise adds a pointing-model point and refits
+        (host/ascom_bridge/pointing_state.py).  A Sync farther than ``sync_radius_deg`` from
+        where the model says the mount points is refused with the distance, unless it re-zeroes
+        as the first Sync or by request: one wrong star must not poison the model.  Returns the
+        fit, if any."""
         with self.lock:
             b = self._need()
             s = self.refresh()
-            self._check_not_parked(s)
+            why = self.sync_refusal(s)
+            if why is not None:
+                raise E.InvalidOperation(why)
             ps = self.pstate
+            first = self.syncs_since_connect == 0
+            if not (first or rezero):
+                pt = self.pointing(s)
+                sep = _separation_deg(pt.ra_app, pt.dec_app, math.radians(ra_h * 15), math.radians(dec_deg))
+                if sep > self.sync_radius_deg:
+                    raise E.InvalidValue(
+                        f"Sync refused: the target is {sep:.2f} deg from where the mount points "
+                        f"(RA {math.degrees(pt.ra_app) / 15:.4f} h, Dec {math.degrees(pt.dec_app):+.3f} deg); "
+                        f"the plausibility radius is {self.sync_radius_deg:g} deg - a wrong star? To re-zero on "
+                        "it deliberately use the action skyaxis:sync.rezero")
             self.target = (ra_h, dec_deg)
-            if ps.wants_rezero():
+            self.syncs_since_connect += 1
+            if ps.wants_rezero() or rezero:
                 when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
                 _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
                                                                 when)
@@ -805,17 +850,24 @@ class MountModel:
                 self._cmd(b.command, R.CMD_SYNC_DEC, _mas(dec_axis))
                 s = self.refresh()
                 ps.to_frame((s.ra.zero_mas, s.dec.zero_mas), ours=True)
-                first = not ps.points and ps.sync_mode == "model"
+                first_point = not ps.points and ps.sync_mode == "model"
                 ps.needs_rezero = False
-                if first:
-                    return asdict(ps.add(Point(ha, dec, ha_axis, dec_axis, when.isoformat(), "first Sync")))
+                if first_point:
+                    return asdict(self._add_point(Point(ha, dec, ha_axis, dec_axis, when.isoformat(), "first Sync")))
                 return None
             # a model point: the star's observed place at the instant the axes were read
             _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
                                                             self.status_utc)
             p = Point(ha, dec, float(s.ra.angle_mas()) / MAS_PER_RAD, float(s.dec.angle_mas()) / MAS_PER_RAD,
                       self.status_utc.isoformat())
-            return asdict(ps.add(p))
+            return asdict(self._add_point(p))
+
+    def _add_point(self, p: Point):
+        """Add a Sync point and refit; a point the refit refuses is not kept (the model stays as it was)."""
+        try:
+            return self.pstate.add(p)
+        except ValueError as e:
+            raise E.InvalidValue(f"Sync point not added: {e}") from None
 
     def abort_slew(self) -> None:
         with self.lock:
@@ -1015,7 +1067,7 @@ class MountModel:
             if self.altaz:
                 altaz_stream.pulse_guide(self, b, s, direction, duration_ms)
                 self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
-                self.guide_confirm_after = self.clock.monotonic()
+                self._pulse_sent(duration_ms)
                 return
             d = direction
             if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
@@ -1023,15 +1075,35 @@ class MountModel:
             self._cmd(b.pulse_guide, d, duration_ms)
             self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
             self.pec.on_pulse(self.clock.utc().timestamp(), d, duration_ms)
-            # IsPulseGuiding is true from the moment this returns: until a status read taken
-            # after the command can show the board's own guide flag
-            self.guide_confirm_after = self.clock.monotonic()
+            self._pulse_sent(duration_ms)
+
+    def _pulse_sent(self, duration_ms: int) -> None:
+        """The board acknowledged a pulse: its guide engine runs it for exactly duration_ms from
+        its execution, which came before this acknowledgement - so it ends by now + duration."""
+        now = self.clock.monotonic()
+        self.guide_confirm_after = now
+        self.pulse_end_s = max(self.pulse_end_s, now + duration_ms / 1000 / self.speed)
 
     def is_pulse_guiding(self) -> bool:
-        """True while the board's guide engine still runs a pulse."""
-        s = self.fresh(0.05)
-        if self.status_time <= self.guide_confirm_after:
-            s = self.refresh()          # no read since the command yet: ask the board
+        """True while the board's guide engine still runs a pulse.
+
+        Until the acknowledged pulses' end the answer is True without asking the board (it runs
+        the pulse for exactly its duration); after it, one short read of the axis flags (33
+        registers, ~3 ms of wire at 115200 baud) gives the board's own word, so a guider sees
+        False within a few ms of the pulse's end.  Without a pulse of ours: the last status."""
+        now = self.clock.monotonic()
+        if now < self.pulse_end_s:
+            return True
+        if self.status_time <= self.pulse_end_s or self.status_time <= self.guide_confirm_after:
+            with self.lock:
+                try:
+                    ra, dec = self._need().read_guiding()
+                except LinkError as e:
+                    raise E.DriverError(f"board not answering: {e}") from None
+            if not (ra or dec):
+                self.guide_confirm_after = self.pulse_end_s = min(self.pulse_end_s, now)
+            return ra or dec
+        s = self.fresh(0.25)
         return s.ra.guiding or s.dec.guiding
 
     # ---- move, park, home ----

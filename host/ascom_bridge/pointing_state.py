@@ -68,7 +68,21 @@ class PointingState:
         return self.sync_mode == "zero" or not self.points or self.needs_rezero
 
     def add(self, point: Point) -> Fit:
+        """Add a point and refit; if the refit refuses the new set (ValueError), the point is not
+        kept and the model is the one before."""
         self.points.append(point)
+        try:
+            return self.refit()
+        except ValueError:
+            self.points.pop()
+            self.refit()
+            raise
+
+    def remove(self, index: int) -> Optional[Fit]:
+        """Remove point number index (0-based, in the order of skyaxis:pointing's list) and refit."""
+        if not 0 <= index < len(self.points):
+            raise ValueError(f"point {index}: the model has {len(self.points)} points (0..{len(self.points) - 1})")
+        self.points.pop(index)
         return self.refit()
 
     def refit(self) -> Optional[Fit]:
@@ -97,6 +111,9 @@ class PointingState:
     def report(self) -> dict:
         f = self.model.fit_result
         return {"points": len(self.points), "sync_mode": self.sync_mode, "needs_rezero": self.needs_rezero,
+                "point_list": [{"index": i, "ha_deg": round(p.ha * 57.29577951308232, 5),
+                                "dec_deg": round(p.dec * 57.29577951308232, 5), "when": p.when, "label": p.label}
+                               for i, p in enumerate(self.points)],
                 "requested_terms": self.model.requested, "fit": asdict(f) if f else None}
 
     # ---- persistence ----

@@ -13,6 +13,7 @@ from __future__ import annotations
 import datetime as dt
 import json
 import math
+import re
 import time
 
 from host.ascom_bridge import errors as E
@@ -26,11 +27,11 @@ STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion
           "name", "supportedactions", "connect", "disconnect", "alignmentmode", "equatorialsystem",
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
 ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
-           "skyaxis:pointing.clear", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
+           "skyaxis:pointing.clear", "skyaxis:pointing.remove", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
            "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
-           "skyaxis:link"]
+           "skyaxis:link", "skyaxis:sync.rezero"]
 
 
 def check_value(name, v, lo, hi, unit, lo_open=False, hi_open=False):
@@ -128,6 +129,16 @@ class TelescopeDevice:
             return {"offset_ms": self.m.time_offset_ms, "uncertainty_ms": self.m.time_uncertainty_ms}
         if a == "skyaxis:link":
             return self.m.link_health()
+        if a == "skyaxis:sync.rezero":
+            # a deliberate re-zero on a star however far it is from the model's idea: "RA_h Dec_deg"
+            args = p.opt("Parameters").split()
+            if len(args) != 2 or not all(_NUM.match(x) for x in args):
+                raise E.InvalidValue("skyaxis:sync.rezero takes 'RA_hours Dec_degrees' (apparent place of date)")
+            ra = check_value("RightAscension", float(args[0]), 0, 24, "hours", hi_open=True)
+            dec = check_value("Declination", float(args[1]), -90, 90, "degrees")
+            self.m.sync_to_apparent(ra, dec, rezero=True)
+            self.target_ra, self.target_dec = ra, dec
+            return _json(self.m.pstate.report())
         if a == "skyaxis:status":
             s = self.m.refresh()
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
@@ -169,6 +180,13 @@ class TelescopeDevice:
                     raise E.InvalidValue(str(e)) from None
             elif a == "skyaxis:pointing.clear":
                 ps.clear()
+            elif a == "skyaxis:pointing.remove":
+                if not re.fullmatch(r"[0-9]+", arg):
+                    raise E.InvalidValue(f"skyaxis:pointing.remove needs a point's index (0, 1, ...), got {arg!r}")
+                try:
+                    ps.remove(int(arg))
+                except ValueError as e:
+                    raise E.InvalidValue(str(e)) from None
             elif a == "skyaxis:pointing.syncmode":
                 if arg not in ("model", "zero"):
                     raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
@@ -577,6 +595,9 @@ def _axis(p: Params) -> int:
 
 def _iso(t: dt.datetime) -> str:
     return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
+
+
+_NUM = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 
 
 def _client(p) -> str:

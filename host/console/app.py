@@ -21,7 +21,7 @@ import mimetypes
 from pathlib import Path
 from urllib.parse import parse_qsl
 
-from host.ascom_bridge.alpaca import send_whole
+from host.ascom_bridge.http import Response
 from host.console import catalog
 from host.console.snapshot import ephemeris_path
 from host.console.stream import Publisher
@@ -46,96 +46,87 @@ class ConsoleApp:
     def handles(self, path: str) -> bool:
         return path in ("", "/", "/favicon.ico", "/console") or path.startswith("/console/")
 
-    def handle(self, h, method: str, path: str, query: str) -> None:
-        if method != "GET":
-            return self._send(h, 405, b"the console's own paths are GET only; controls go to the Alpaca API",
-                              "text/plain; charset=utf-8")
+    def handle(self, req):
+        """A request (host/ascom_bridge/http.py's Request) to its Response, or the event stream."""
+        path = req.path
+        if req.method != "GET":
+            return _text(405, "the console's own paths are GET only; controls go to the Alpaca API")
         if path == "/favicon.ico":
-            return self._file(h, STATIC, "favicon.svg")
+            return self._file(STATIC, "favicon.svg")
         if path in ("", "/", "/console"):
-            h.send_response(302)
-            h.send_header("Location", "/console/")
-            h.send_header("Content-Length", "0")
-            h.end_headers()
-            return
+            return Response(302, b"", "text/plain; charset=utf-8", {"Location": "/console/"})
         rest = path[len("/console/"):]
-        q = dict(parse_qsl(query, keep_blank_values=True))
+        try:
+            q = dict(parse_qsl(req.query, keep_blank_values=True, errors="strict"))
+        except UnicodeDecodeError:
+            return _text(400, "query is not valid UTF-8")
         if rest in ("", "index.html"):
-            return self._file(h, STATIC, "index.html")
+            return self._file(STATIC, "index.html")
         if rest.startswith("static/"):
-            return self._file(h, STATIC, rest[len("static/"):])
+            return self._file(STATIC, rest[len("static/"):])
         if rest.startswith("vendor/three/"):
             kind, _, sub = rest[len("vendor/three/"):].partition("/")
             if kind not in self.vendor:
-                return self._not_found(h, path)
+                return self._not_found(path)
             if not self.vendor[kind].is_dir():
-                return self._send(h, 503, b"three.js is not installed: run `make venv` (npm ci) in the "
-                                          b"skyaxis checkout", "text/plain; charset=utf-8")
-            return self._file(h, self.vendor[kind], sub)
+                return _text(503, "three.js is not installed: run `make venv` (npm ci) in the skyaxis checkout")
+            return self._file(self.vendor[kind], sub)
         if rest == "events":
-            return self._events(h)
+            return self.publisher.event_stream()
         if rest.startswith("api/"):
-            return self._api(h, rest[4:], q)
-        return self._not_found(h, path)
+            return self._api(rest[4:], q)
+        return self._not_found(path)
 
     # ---- the API ----
 
-    def _api(self, h, name: str, q: dict) -> None:
+    def _api(self, name: str, q: dict):
         m = self.mount
         if name == "config":
             site = m.astro.site
-            return self._json(h, {"mount_type": "altaz" if m.altaz else "german", "telescope": self.telescope,
-                                  "latitude_deg": site.latitude_deg, "longitude_deg": site.longitude_deg,
-                                  "elevation_m": site.elevation_m, "hz": self.hz})
+            return self._json({"mount_type": "altaz" if m.altaz else "german", "telescope": self.telescope,
+                               "latitude_deg": site.latitude_deg, "longitude_deg": site.longitude_deg,
+                               "elevation_m": site.elevation_m, "hz": self.hz})
         if name == "stars":
             try:
                 mag = float(q.get("mag", "5.0"))
             except ValueError:
-                return self._json(h, {"error": f"mag {q.get('mag')!r} is not a number"}, 400)
+                return self._json({"error": f"mag {q.get('mag')!r} is not a number"}, 400)
             if not -2.0 <= mag <= 8.0:
-                return self._json(h, {"error": f"mag {mag} out of range -2..8 (Hipparcos is complete to ~8)"}, 400)
+                return self._json({"error": f"mag {mag} out of range -2..8 (Hipparcos is complete to ~8)"}, 400)
             key = round(mag, 1)
             if key not in self._stars:      # of date: precession over a night is far below a pixel
-                self._stars[key] = catalog.bright_stars(m.clock.now(), key)
-            return self._json(h, {"mag_limit": key, "stars": self._stars[key]})
+                self._stars[key] = catalog.bright_stars(m.clock.utc(), key)
+            return self._json({"mag_limit": key, "stars": self._stars[key]})
         if name == "resolve":
             try:
-                return self._json(h, catalog.resolve(q.get("q", ""), m.clock.now(), q.get("equinox", catalog.J2000)))
+                return self._json(catalog.resolve(q.get("q", ""), m.clock.utc(), q.get("equinox", catalog.J2000)))
             except ValueError as e:
-                return self._json(h, {"error": str(e)}, 400)
+                return self._json({"error": str(e)}, 400)
         if name == "ephemeris":
-            return self._json(h, ephemeris_path(m))
-        return self._json(h, {"error": f"unknown console API {name!r}: config, stars, resolve, ephemeris"}, 404)
-
-    def _events(self, h) -> None:
-        h.close_connection = True
-        h.send_response(200)
-        h.send_header("Content-Type", "text/event-stream")
-        h.send_header("Cache-Control", "no-cache")
-        h.send_header("Connection", "close")
-        h.end_headers()
-        self.publisher.serve(h.wfile)
+            return self._json(ephemeris_path(m))
+        return self._json({"error": f"unknown console API {name!r}: config, stars, resolve, ephemeris"}, 404)
 
     # ---- plumbing ----
 
-    def _file(self, h, base: Path, sub: str) -> None:
+    def _file(self, base: Path, sub: str):
         p = (base / sub).resolve()
         if not p.is_relative_to(base.resolve()) or not p.is_file():
-            return self._not_found(h, sub)
+            return self._not_found(sub)
         ctype = mimetypes.guess_type(p.name)[0] or "application/octet-stream"
         if p.suffix in (".js", ".mjs"):
             ctype = "text/javascript"
-        self._send(h, 200, p.read_bytes(), ctype + ("; charset=utf-8" if ctype.startswith("text") else ""))
+        return Response(200, p.read_bytes(), ctype + ("; charset=utf-8" if ctype.startswith("text") else ""),
+                        {"Cache-Control": "no-store"})
 
-    def _not_found(self, h, what: str) -> None:
-        self._send(h, 404, f"not found: {what}".encode(), "text/plain; charset=utf-8")
+    def _not_found(self, what: str):
+        return _text(404, f"not found: {what}")
 
-    def _json(self, h, body: dict, code: int = 200) -> None:
-        self._send(h, code, json.dumps(body).encode(), "application/json")
+    def _json(self, body: dict, code: int = 200):
+        return Response(code, json.dumps(body).encode(), "application/json", {"Cache-Control": "no-store"})
 
-    @staticmethod
-    def _send(h, code: int, data: bytes, ctype: str) -> None:
-        send_whole(h, code, data, ctype, (("Cache-Control", "no-store"),))
+
+def _text(code: int, text: str):
+    return Response(code, text.encode(), "text/plain; charset=utf-8", {"Cache-Control": "no-store"})
 
 
 def console_url(server) -> str:

@@ -27,6 +27,7 @@ class Publisher:
         self.frame = b""
         self.seq = 0
         self.clients = 0
+        self._listeners: list = []      # the pages' wake-up calls
         self.build_s = 0.0            # the last frame's build time (bench/console_load.py reports it)
         self.stopped = threading.Event()
         self._thread = threading.Thread(target=self._run, name="console-publisher", daemon=True)
@@ -54,28 +55,31 @@ class Publisher:
             with self.cond:
                 self.seq, self.frame = frame["seq"], data
                 self.cond.notify_all()
+                listeners = list(self._listeners)
+            for wake in listeners:
+                wake()
             next_t = max(next_t + self.period_s, time.monotonic())   # no burst after a stall
             self.stopped.wait(max(0.0, next_t - time.monotonic()))
 
-    def serve(self, wfile) -> None:
-        """Write frames to one client until it goes away or the publisher stops."""
-        with self.cond:
-            self.clients += 1
-            self.cond.notify_all()
-        seen = self.seq
-        try:
-            wfile.write(b"retry: 1000\n\n")
-            wfile.flush()
-            while not self.stopped.is_set():
-                with self.cond:
-                    while self.seq == seen and not self.stopped.is_set():
-                        self.cond.wait(1.0)
-                    seen, data = self.seq, self.frame
-                if data:
-                    wfile.write(data)
-                    wfile.flush()
-        except (BrokenPipeError, ConnectionResetError, OSError):
-            pass                           # the page closed: nothing to report
-        finally:
+    def event_stream(self):
+        """This publisher as the HTTP stack's server-sent-event source (host/ascom_bridge/http.py):
+        each page is a subscriber woken when a new frame is in; it takes the newest frame."""
+        from host.ascom_bridge.http import EventStream
+
+        def subscribe(notify):
             with self.cond:
-                self.clients -= 1
+                self.clients += 1
+                self._listeners.append(notify)
+                self.cond.notify_all()
+
+            def unsubscribe():
+                with self.cond:
+                    self.clients -= 1
+                    if notify in self._listeners:
+                        self._listeners.remove(notify)
+            return unsubscribe
+
+        def latest():
+            with self.cond:
+                return self.seq, self.frame
+        return EventStream(subscribe, latest, stopped=self.stopped.is_set)

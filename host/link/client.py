@@ -325,6 +325,12 @@ class BoardClient:
                            wire_reply_s=self.t.wire_s(5 + 2 * R.STATUS_COUNT))
         raise LinkDown(f"board {self.unit_id} on {self.where()}: only stale status replies")
 
+    def read_guiding(self) -> tuple[bool, bool]:
+        """(RA, Dec) guide engines running now: the two axis flag words in one short read."""
+        a, b = R.IN_AXIS_RA + R.AX_FLAGS, R.IN_AXIS_DEC + R.AX_FLAGS
+        w = self.read_input(a, b - a + 1)
+        return bool(w[0] & R.AXF_GUIDING), bool(w[b - a] & R.AXF_GUIDING)
+
     # ---- commands ----
 
     def _seed_ids(self, board_last: int) -> None:

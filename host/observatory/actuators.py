@@ -51,6 +51,7 @@ class BusRun:
     nodes: list
     cycles_s: list = field(default_factory=list)     # time each period's transactions took
     transactions: int = 0
+    timeout_s: float = 0.5
 
 
 def _words(v: int) -> list[int]:
@@ -74,7 +75,8 @@ async def _open(run: BusRun, T_s: float, timeout_s: float):
     if not await client.connect():
         raise ConnectionError(f"cannot open {run.pty}")
     for n in run.nodes:
-        await _reset(client, n, T_s)
+        # bounded whatever the client library does with a board that never answers
+        await asyncio.wait_for(_reset(client, n, T_s), 4 * timeout_s)
     return client
 
 
@@ -94,8 +96,10 @@ async def _bus(run: BusRun, client, T_s: float, periods: int, t0: float, paced: 
                 t = i * T_s
                 values = _words(n.q(t + T_s)) + _words(n.q(t + 1.5 * T_s)) + [i & 0xFFFF]
                 try:
-                    rr = await client.readwrite_registers(read_address=STATE_AT, read_count=STATE_N,
-                                                          write_address=0, values=values, device_id=n.unit)
+                    rr = await asyncio.wait_for(
+                        client.readwrite_registers(read_address=STATE_AT, read_count=STATE_N,
+                                                   write_address=0, values=values, device_id=n.unit),
+                        4 * run.timeout_s)
                 except Exception:                     # a lost answer: counted, the bus goes on
                     n.errors += 1
                     continue
@@ -130,7 +134,7 @@ def drive(buses: list[tuple[str, list[int]]], periods: int, T_s: float = 1.0, pa
         for u in units:
             nodes.append(NodeState(u, angles[k], radius_mm(0.0, angles[k])))
             k += 1
-        runs.append(BusRun(pty, nodes))
+        runs.append(BusRun(pty, nodes, timeout_s=timeout_s))
 
     took = {}
 

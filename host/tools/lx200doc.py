@@ -49,7 +49,14 @@ move rate) on the one shared mount model, beside the Alpaca device.
 - **Refusals change nothing**: a setter with an invalid value answers `0`; `:MS#` answers
   `1<reason>#` for a target below the altitude limit and `2<reason>#` for anything else it
   refuses (mount limits on both pier sides, parked, no target); `:CM#` answers the reason
-  instead of `Coordinates matched`.
+  instead of `Coordinates matched` (a Sync is refused while the mount slews, guides or is
+  parked, and farther than the plausibility radius from the model's idea: docs/pointing.md).
+- **Fields are strict**: numbers are ASCII digits (a `+`/`-` sign and a `.` where the format
+  has them); other scripts' digits, digit separators (`4_5`) and exponents are invalid (`0`).
+- **Connections**: at most 32 TCP clients at once (`--lx200-max-clients`); a connection silent
+  for 120 s is closed (`--lx200-idle-timeout`; INDI, Stellarium and SkySafari poll every second
+  or two); at the limit the connection idle longest is closed to make room, so idle connections
+  never lock a working client out; only when every connection is active is a newcomer refused.
 - **Every query is answered**, also when the board is unreachable (`0#`, or the command's
   refusal reply): INDI's drivers block for seconds on a missing reply.  An unknown `:G…#`
   answers `0#`, an unknown `:S…` answers `0`, other unknown commands answer nothing (as a

@@ -5,11 +5,10 @@ Structural, not timed: a timing test would pass or fail with the machine's load;
 exactly one cause (headers and body in two sends with Nagle's algorithm on), and that is what
 is checked here, on a real kept-alive connection."""
 
+import asyncio.selector_events
 import http.client
 import json
 import socket
-import socketserver
-import threading
 
 from host.ascom_bridge.alpaca import AlpacaServer, DeviceCommon
 
@@ -32,14 +31,15 @@ class _Dev(DeviceCommon):
 def test_each_response_is_one_write_on_a_nodelay_socket(monkeypatch):
     writes = []
     nodelay = []
-    real_write = socketserver._SocketWriter.write
+    transport = asyncio.selector_events._SelectorSocketTransport
+    real_write = transport.write
 
     def spy(self, b):
         writes.append(bytes(b))
-        nodelay.append(self._sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
+        nodelay.append(self.get_extra_info("socket").getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
         return real_write(self, b)
 
-    monkeypatch.setattr(socketserver._SocketWriter, "write", spy)
+    monkeypatch.setattr(transport, "write", spy)
     srv = AlpacaServer({("telescope", 0): _Dev()}, port=0, discovery_port=None).start()
     try:
         c = http.client.HTTPConnection("127.0.0.1", srv.port, timeout=5)

@@ -94,6 +94,7 @@ def rms(samples, k, t_from):
     return math.sqrt(statistics.fmean(v * v for v in sel))
 
 
+@pytest.mark.serial
 def test_closed_loop_guiding_rms(tmp_path):
     """PHD2's default Hysteresis guiding, and with Predictive PEC (period entered, as in PHD2)."""
     results = {}

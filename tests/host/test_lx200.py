@@ -230,3 +230,39 @@ def test_session_survives_any_bytes(data):
     assert isinstance(out, bytes)
     if b":" not in data:                                 # no command opened: only ACKs are answered
         assert out == b"G" * data.count(0x06) and m.calls == []
+
+
+def test_strict_fields_other_scripts_digits_and_separators_are_refused():
+    assert parse_hms("\u0661\u0662:00:00") is None and parse_hms("１２:00:00") is None
+    assert parse_dms("+\u0664\u0665*00") is None and parse_dms("+4_5*00") is None
+    assert parse_hms(" 12:30:00") == pytest.approx(12.5)      # a handset's leading space is fine
+    from host.ascom_bridge.lx200 import ascii_number
+    assert ascii_number("60.1") == 60.1 and ascii_number("-3.5") == -3.5
+    for bad in ("6_0", "\u0666\u0660", "nan", "1e1", "60.1x", ""):
+        assert ascii_number(bad) is None
+
+
+def test_idle_connections_never_lock_a_working_client_out():
+    """40 idle connections against a limit of 8: each newcomer closes the one idle longest; an idle
+    connection is closed after the idle timeout; a full house of active clients refuses."""
+    from types import SimpleNamespace as NS
+    from host import wiring
+    from host.ascom_bridge.mount import MountModel  # noqa: F401  (the sessions' mount type)
+    mount = NS(connected=True, clock=wiring.WallClock(), altaz=False)
+    srv = Lx200Server(mount, port=0, max_clients=8, idle_timeout_s=1.5, evict_idle_s=0.2).start()
+    try:
+        idle = []
+        for _ in range(40):
+            idle.append(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
+            time.sleep(0.03)
+        time.sleep(0.3)
+        assert srv.clients <= 8 and srv.evicted >= 30
+        c = Client(srv.port)
+        assert c.ask(b"\x06", reply="1") in ("P", "A", "G", "L")     # the ACK query: a working client
+        t0 = time.monotonic()
+        assert wait(lambda: srv.clients <= 1, 4) and time.monotonic() - t0 < 3   # idle ones time out
+        assert srv.timed_out >= 1
+        for s in idle:
+            s.close()
+    finally:
+        srv.stop()
