@@ -19,6 +19,11 @@ PINS = {
     "ra_alarm": 11, "dec_alarm": 13,
     "ra_ssi_spi": 0, "ra_ssi_sck": 18, "ra_ssi_data": 16,
     "dec_ssi_spi": 1, "dec_ssi_sck": 14, "dec_ssi_data": 12,
+    # SSI needs no data out, but machine.SPI claims a TX pin whatever: left out, the rp2 port
+    # takes its default (SPI0 -> GPIO 19, SPI1 -> GPIO 11, the RA drive alarm!).  SPI1's goes to
+    # the free GPIO 15; SPI0's TX can only be GPIO 3, 7 or 19, all taken, so it is GPIO 19 and
+    # given straight back to the RA index input (SsiEncoder's reclaim_mosi).
+    "ra_ssi_mosi": 19, "dec_ssi_mosi": 15,
     "ra_torque_adc": 26, "dec_torque_adc": 27,
     "ra_index": 19, "dec_index": 20,            # optional PEC index sensors (None: not fitted)
     "led": 25,
@@ -35,14 +40,26 @@ TORQUE_FULL_MNM = 3820         # drive torque-monitor full scale, mN*m (HANPOSE 
 
 
 class Rs485Uart:
-    """UART for Modbus RTU on an RS-485 transceiver: DE high while sending, released
-    by ``poll`` (a main-loop service) as soon as the last stop bit has left."""
+    """UART for Modbus RTU on an RS-485 transceiver: DE high while sending, released as soon
+    as the last stop bit has left.
+
+    The release is timed by a one-shot hard timer armed for the reply's wire time (10 bits a
+    byte at 8N1) when it is written, so the bus is free within a character time of the last
+    stop bit even when the end falls inside a control tick (a master may send its next
+    request after the 3.5-character silence; a driver still on would collide with it, and on
+    a multi-drop bus with the next board's reply).  In the callback the UART's own
+    busy flag (txdone) is waited on for at most two character times; ``poll`` (a main-loop
+    service) releases it too if the timer could not."""
 
     def __init__(self, uart_id, baud, tx, rx, de):
         self.uart = machine.UART(uart_id, baudrate=baud, bits=8, parity=None, stop=1,
                                  tx=machine.Pin(tx), rx=machine.Pin(rx), txbuf=512, rxbuf=512)
         self.de = machine.Pin(de, machine.Pin.OUT, value=0)
         self.sending = False
+        self.char_us = 10_000_000 // baud + 1          # 8N1: start + 8 data + stop
+        self.timer = machine.Timer()
+        self._cb = self._release                      # bound once: no allocation per reply
+        self.late_releases = 0                        # released by poll: the timer did not
 
     def any(self):
         return self.uart.any()
@@ -54,12 +71,28 @@ class Rs485Uart:
         self.de.value(1)
         n = self.uart.write(buf)
         self.sending = True
+        self.timer.init(mode=machine.Timer.ONE_SHOT, tick_hz=1_000_000, period=len(buf) * self.char_us,
+                        callback=self._cb, hard=True)
         return n
+
+    def _release(self, t):
+        k = 0
+        while not self.uart.txdone() and k < 200:    # at most ~2 characters' polling
+            k += 1
+        if self.uart.txdone():
+            self.de.value(0)
+            self.sending = False
 
     def poll(self):
         if self.sending and self.uart.txdone():
             self.de.value(0)
             self.sending = False
+            self.late_releases += 1
+
+    def release(self):
+        """Let go of the RS-485 bus (maintenance stop)."""
+        self.de.value(0)
+        self.sending = False
 
 
 class WatchdogService:
@@ -70,6 +103,13 @@ class WatchdogService:
         self.led = machine.Pin(led_pin, machine.Pin.OUT, value=0)
         self.blink_ms = ticks_ms()
         self.led_on = 0
+
+    def keep_fed(self, period_ms=500):
+        """Feed the watchdog from a soft timer: the REPL after a maintenance stop (main.py).
+        The rp2 watchdog cannot be stopped once started; a timer keeps the board alive while a
+        person or mpremote works at the REPL, and machine.reset() ends it."""
+        wdt = self.wdt
+        self.timer = machine.Timer(period=period_ms, mode=machine.Timer.PERIODIC, callback=lambda t: wdt.feed())
 
     def poll(self):
         self.wdt.feed()
@@ -84,8 +124,10 @@ def _axis(prefix, profile, sm_step, sm_count, pins):
     lim_pos = Debounced(pins[prefix + "_lim_pos"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
     lim_neg = Debounced(pins[prefix + "_lim_neg"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
     alarm = Debounced(pins[prefix + "_alarm"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    mosi = pins[prefix + "_ssi_mosi"]
     enc = SsiEncoder(pins[prefix + "_ssi_spi"], pins[prefix + "_ssi_sck"], pins[prefix + "_ssi_data"],
-                     profile["abs_encoder_bits"])
+                     profile["abs_encoder_bits"], mosi=mosi,
+                     reclaim_mosi=mosi in [v for k, v in pins.items() if k != prefix + "_ssi_mosi"])
     adc = machine.ADC(pins[prefix + "_torque_adc"])
     idx_pin = pins.get(prefix + "_index")
     index = IndexSensor(idx_pin) if idx_pin is not None else None

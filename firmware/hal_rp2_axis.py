@@ -94,9 +94,17 @@ class SsiEncoder:
     data sampled on the rising edge): ``bits`` data bits after ``lead`` leading
     clocks, MSB first, optionally Gray coded."""
 
-    def __init__(self, spi_id, sck, miso, bits, lead=1, gray=True, baud=500_000):
-        self.spi = machine.SPI(spi_id, baudrate=baud, polarity=1, phase=1, bits=8,
-                               sck=machine.Pin(sck), miso=machine.Pin(miso))
+    def __init__(self, spi_id, sck, miso, bits, lead=1, gray=True, baud=500_000, mosi=None, reclaim_mosi=False):
+        # mosi: the TX pin machine.SPI claims whatever (the port's default if left out, another
+        # signal's pin on this board); reclaim_mosi: give it back to SIO as an input at once
+        if mosi is None:                  # the port's default TX pin is taken: know what it is
+            self.spi = machine.SPI(spi_id, baudrate=baud, polarity=1, phase=1, bits=8,
+                                   sck=machine.Pin(sck), miso=machine.Pin(miso))
+        else:
+            self.spi = machine.SPI(spi_id, baudrate=baud, polarity=1, phase=1, bits=8,
+                                   sck=machine.Pin(sck), mosi=machine.Pin(mosi), miso=machine.Pin(miso))
+        if mosi is not None and reclaim_mosi:
+            machine.Pin(mosi, machine.Pin.IN)
         self.buf = bytearray(4)
         self.bits = bits
         self.shift = 32 - lead - bits

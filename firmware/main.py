@@ -11,6 +11,7 @@ import time
 
 import micropython
 
+from axis import codes as C
 from config_store import ConfigStore, FileFs
 from link import Link
 from mount import Mount
@@ -52,12 +53,46 @@ def main(loops=-1):
                    (link,) + tuple(services))
     link.bank.runloop = loop            # its overrun count and lateness go into the status
     print("  running: Modbus RTU unit %d at %d baud" % (UNIT_ID, BAUD))
-    if loops < 0:
-        while True:
+    try:
+        if loops < 0:
+            while True:
+                loop.poll()
+        for _ in range(loops):
             loop.poll()
-    for _ in range(loops):
-        loop.poll()
+    except KeyboardInterrupt:            # Ctrl-C at the USB REPL: mpremote, `make flash`, `make repl`
+        maintenance_stop(mount, loop, services)
     return loop
+
+
+def _moving(ax):
+    m = ax.mode
+    return m == C.MODE_SLEWING or m == C.MODE_STOPPING or m == C.MODE_TRACKING or m == C.MODE_CALIBRATING
+
+
+def maintenance_stop(mount, loop, services, brake_ms=15000):
+    """Leave the control loop for the REPL without a runaway, a reset or a hard stop.
+
+    Both axes brake to rest with their normal deceleration (the loop keeps ticking, and
+    feeding the watchdog, until they stand or brake_ms has passed; a second Ctrl-C meanwhile
+    is ignored), tracking stops (the Step pins fall silent: the PIO emits only the bursts the
+    loop hands it), the RS-485 driver is released, and a soft timer keeps feeding the
+    watchdog so the REPL - and mpremote copying a new firmware - is not reset under it."""
+    mount.abort()                      # brake to rest, tracking off
+    t0 = time.ticks_ms()
+    while time.ticks_diff(time.ticks_ms(), t0) < brake_ms:
+        try:
+            loop.poll()
+            if not _moving(mount.ra) and not _moving(mount.dec):
+                break
+        except KeyboardInterrupt:
+            pass
+    for s in services:
+        if hasattr(s, "release"):
+            s.release()
+    for s in services:
+        if hasattr(s, "keep_fed"):
+            s.keep_fed()
+    print("skyaxis stopped for maintenance: axes at rest, watchdog fed by a timer; machine.reset() restarts")
 
 
 if __name__ == "__main__":

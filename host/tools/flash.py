@@ -4,9 +4,13 @@
 
 Every firmware module except ``main.py`` is compiled to ``.mpy`` (bytecode:
 faster import, less RAM on the board) into ``build/flash``; ``main.py`` is
-copied as source because MicroPython runs ``main.py`` at boot.  Stale copies
-of the same modules (``.py`` shadows ``.mpy`` on import) are removed from the
-board first; the board's configuration files (``cfg_*.bin``) are kept.  The
+copied as source because MicroPython runs ``main.py`` at boot.  The running
+firmware is stopped by mpremote's Ctrl-C (main.py brakes the axes to rest and
+keeps the watchdog fed from a timer, so the board is not reset mid-copy); the
+new files go into ``/.new`` first and are swapped into place in one step,
+``main.py`` last, then stale modules (``.py`` shadows ``.mpy`` on import) are
+removed - a copy cut short leaves the old firmware whole and bootable.  The
+board's configuration files (``cfg_*.bin``) are kept.  The
 ``.mpy`` format of mpy-cross 1.29 needs MicroPython >= 1.23 on the board;
 ``--source`` copies the ``.py`` files instead (any MicroPython version).
 ``--dry-run`` builds and prints the mpremote command without touching a board.
@@ -59,32 +63,83 @@ def build(out_dir: str, source: bool) -> list[tuple[str, str]]:
     return pairs
 
 
-CLEAN = """
+STAGE = ".new"          # the new firmware is copied here first; the old one runs until the swap
+
+CLEAR_STAGE = """
 import os
-keep = ('boot.py',)
-def walk(d):
+def rm(d):
     for name, kind, *_ in os.ilistdir(d):
+        p = d + '/' + name
+        if kind == 0x4000:
+            rm(p)
+        else:
+            os.remove(p)
+    os.rmdir(d)
+try:
+    rm('%s')
+except OSError:
+    pass
+""" % STAGE
+
+SWAP = """
+import os
+S = '%s'
+keep = ('boot.py',)
+new = []
+def collect(d):
+    for name, kind, *_ in os.ilistdir(S + ('/' + d if d else '')):
         p = d + '/' + name if d else name
         if kind == 0x4000:
-            walk(p)
+            try:
+                os.mkdir(p)
+            except OSError:
+                pass
+            collect(p)
+        else:
+            new.append(p)
+collect('')
+new.sort(key=lambda p: p == 'main.py')          # main.py last: until then the old one boots
+for p in new:
+    try:
+        os.remove(p)
+    except OSError:
+        pass
+    os.rename(S + '/' + p, p)
+def prune(d):
+    for name, kind, *_ in os.ilistdir(d):
+        p = d + '/' + name if d else name
+        if p == S:
+            continue
+        if kind == 0x4000:
+            prune(p)
             try:
                 os.rmdir(p)
             except OSError:
                 pass
-        elif (name.endswith('.py') or name.endswith('.mpy')) and p not in keep:
-            os.remove(p)
-walk('')
-"""
+        elif (name.endswith('.py') or name.endswith('.mpy')) and p not in new and p not in keep:
+            os.remove(p)                        # a stale module (.py shadows .mpy on import)
+prune('')
+def rm(d):
+    for name, kind, *_ in os.ilistdir(d):
+        q = d + '/' + name
+        rm(q) if kind == 0x4000 else os.remove(q)
+    os.rmdir(d)
+rm(S)
+print('skyaxis firmware swapped in:', len(new), 'files')
+""" % STAGE
 
 
 def mpremote_argv(port: str, pairs: list[tuple[str, str]]) -> list[str]:
-    argv = [_tool("mpremote"), "connect", port, "exec", CLEAN]
+    """mpremote: stop the firmware (its Ctrl-C maintenance stop keeps the watchdog fed), copy the
+    new files into a staging directory, swap them into place in one step (main.py last), reset.
+    A copy that fails part-way leaves the old firmware whole and bootable."""
+    argv = [_tool("mpremote"), "connect", port, "exec", CLEAR_STAGE, "+", "fs", "mkdir", ":" + STAGE]
     dirs = sorted({os.path.dirname(b) for _, b in pairs if os.path.dirname(b)})
     for d in dirs:
-        argv += ["+", "fs", "mkdir", ":" + d]
+        argv += ["+", "fs", "mkdir", f":{STAGE}/{d}"]
     for local, board in pairs:
-        argv += ["+", "fs", "cp", local, ":" + board]
-    argv += ["+", "reset"]
+        argv += ["+", "fs", "cp", local, f":{STAGE}/{board}"]
+    argv += ["+", "exec", SWAP, "+", "reset"]
     return argv
 
 

@@ -136,6 +136,7 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     assert abs(shift_arcsec - expected) <= 0.31, (shift_arcsec, expected)
 
 
+@pytest.mark.serial            # compares the paced simulator's clock with the wall clock: a loaded machine makes the simulator lag
 def test_board_clock_within_1ms_of_the_host(stack):
     b, srv, mount, server, T = stack
     T.Connected = True

@@ -2,9 +2,12 @@
 on the virtual board (its own process) at 8x real time for 4 simulated minutes: no error, the object
 counter exact, memory steady.  bench/soak.py runs the 12-hour version and prints figures."""
 
+import pytest
+
 from sim import soak
 
 
+@pytest.mark.serial
 def test_short_soak(tmp_path):
     r = soak.run(sim_hours=4 / 60, speed=8, clients=20, poll_hz=10, tmp_state=str(tmp_path / "b.json"))
     print(f"\nsoak: {r.sim_s:.0f} s simulated in {r.wall_s:.0f} s; {r.alpaca_requests} Alpaca reads, "

@@ -10,12 +10,23 @@ PIO_BASES = {0x50200000: 0, 0x50300000: 4}
 SYS_HZ = 125_000_000
 
 
+# Each GPIO's function select (the RP2040's FUNCSEL), as the rp2 port sets it: "SIO" when a Pin
+# is initialised with a mode, "UART"/"SPI" when a peripheral claims it - its *default* pins too
+# when a pin argument is left out (ports/rp2/machine_spi.c, machine_uart.c) -, "PIO0"/"PIO1" for
+# a state machine's out/set/side-set pins, "ADC" for an analog input.
+FUNCTIONS = {}
+SPI_DEFAULT_PINS = {0: {"sck": 18, "mosi": 19, "miso": 16}, 1: {"sck": 10, "mosi": 11, "miso": 8}}
+UART_DEFAULT_PINS = {0: {"tx": 0, "rx": 1}, 1: {"tx": 4, "rx": 5}}
+
+
 def reset():
+    FUNCTIONS.clear()
     Pin.registry = {}
     UART.instances = []
     SPI.instances = {}
     ADC.values = {}
     WDT.instances = []
+    Timer.instances = []
     mem32.writes = []
 
 
@@ -30,7 +41,11 @@ class Pin:
 
     def __init__(self, pin_id, mode=-1, pull=None, value=None):
         self.id, self.mode, self.pull = pin_id, mode, pull
-        Pin.registry[pin_id] = self
+        if mode != -1:                       # initialised: the pin is software's (SIO) again
+            FUNCTIONS[pin_id] = "SIO"
+            Pin.registry[pin_id] = self
+        elif pin_id not in Pin.registry:
+            Pin.registry[pin_id] = self
         if value is not None:
             self.value(value)
 
@@ -69,6 +84,8 @@ class UART:
                  txbuf=None, rxbuf=None):
         self.cfg = dict(id=uart_id, baudrate=baudrate, bits=bits, parity=parity, stop=stop,
                         tx=tx.id if tx else None, rx=rx.id if rx else None, txbuf=txbuf, rxbuf=rxbuf)
+        for role, p in (("tx", tx), ("rx", rx)):
+            FUNCTIONS[p.id if p else UART_DEFAULT_PINS[uart_id][role]] = "UART"
         self.inbox = bytearray()
         self.sent = []
         self.busy_until_t = 0
@@ -102,7 +119,10 @@ class SPI:
 
     def __init__(self, spi_id, baudrate=1_000_000, polarity=0, phase=0, bits=8, sck=None, miso=None, mosi=None):
         self.cfg = dict(id=spi_id, baudrate=baudrate, polarity=polarity, phase=phase, bits=bits,
-                        sck=sck.id if sck else None, miso=miso.id if miso else None)
+                        sck=sck.id if sck else None, miso=miso.id if miso else None,
+                        mosi=mosi.id if mosi else None)
+        for role, p in (("sck", sck), ("mosi", mosi), ("miso", miso)):
+            FUNCTIONS[p.id if p else SPI_DEFAULT_PINS[spi_id][role]] = "SPI"
         self.stream = lambda nbits: [0] * nbits     # the device: returns the bits it clocks out
         SPI.instances[spi_id] = self
 
@@ -120,9 +140,32 @@ class ADC:
 
     def __init__(self, pin):
         self.pin = pin if isinstance(pin, int) else pin.id
+        FUNCTIONS[self.pin] = "ADC"
 
     def read_u16(self):
         return ADC.values.get(self.pin, 32768)
+
+
+class Timer:
+    """machine.Timer: init() records the request; fire() runs the callback (a test calls it when
+    the emulated time has reached ``due_t``)."""
+    PERIODIC, ONE_SHOT = 1, 0
+    instances = []
+
+    def __init__(self, id=-1, **kw):
+        self.period = self.mode = self.callback = None
+        self.tick_hz, self.hard, self.due_t = 1000, False, None
+        Timer.instances.append(self)
+        if kw:
+            self.init(**kw)
+
+    def init(self, mode=1, period=-1, tick_hz=1000, callback=None, hard=False, freq=None):
+        self.mode, self.period, self.tick_hz, self.callback, self.hard = mode, period, tick_hz, callback, hard
+        emu = pio_emu.current()
+        self.due_t = emu.t + emu.us_to_t(period * 1_000_000 // tick_hz)
+
+    def fire(self):
+        self.callback(self)
 
 
 class WDT:

@@ -187,6 +187,12 @@ class StateMachine:
         self.config = dict(in_base=pin(in_base), out_base=pin(out_base), set_base=pin(set_base),
                            jmp_pin=pin(jmp_pin), sideset_base=pin(sideset_base))
         self.emu_sm = emu.add_sm(sm_id, prog, freq if freq > 0 else emu.sys_hz, **self.config)
+        import fake_machine
+        pio = "PIO0" if sm_id < 4 else "PIO1"      # out, set and side-set pins become the PIO's
+        for base, n in ((sideset_base, max(1, prog.sideset_count)), (out_base, 1), (set_base, 1)):
+            if base is not None:
+                for k in range(n):
+                    fake_machine.FUNCTIONS[base.id + k] = pio
 
     def active(self, v=None):
         if v is not None:

@@ -262,9 +262,13 @@ def test_rs485_driver_enable(emu):
     assert emu.level[2] == 1
     u.poll()
     assert emu.level[2] == 1                     # still sending: the bus stays ours
-    emu.run_us(1800)
-    u.poll()
-    assert emu.level[2] == 0                     # released after the last stop bit
+    # a one-shot hard timer for the wire time, in microseconds, not the next loop pass
+    t = fake_machine.Timer.instances[-1]
+    assert t.mode == fake_machine.Timer.ONE_SHOT and t.hard and t.tick_hz == 1_000_000
+    assert 20 * 86 <= t.period <= 20 * 88            # 10 bits a byte at 115200 baud
+    emu.run_us(t.period)                             # the timer fires at the last stop bit
+    t.fire()
+    assert emu.level[2] == 0 and u.late_releases == 0
 
 
 # ---- the whole board ----
@@ -285,11 +289,74 @@ def test_build_uses_the_documented_pins(emu):
     assert dec.gen.config["sideset_base"] == P["dec_step"] and dec.cnt.config["jmp_pin"] == P["dec_dir"]
     assert {ra.gen.sm_id, ra.cnt.sm_id, dec.gen.sm_id, dec.cnt.sm_id} == {0, 1, 2, 3}
     assert fake_machine.WDT.instances[0].timeout == hal_rp2.WATCHDOG_MS
-    used = [v for k, v in P.items() if not k.endswith(("_id", "_spi"))]
+    used = [v for k, v in P.items() if not k.endswith(("_id", "_spi", "_ssi_mosi"))]
     assert len(used) == len(set(used)), "a GPIO is assigned twice"
+    # every pin's function select, once built, is docs/wiring.md's (the rp2 port's default SPI
+    # TX pins included: left out, SPI1 would take GPIO 11, the RA drive alarm)
+    assert fake_machine.FUNCTIONS == wiring_functions()
     # each axis moves on its own pins
     run_ticks(emu, dec, [(200, 0, 1)] * 2)
     assert emu.edges(P["dec_step"]) and not emu.edges(P["ra_step"])
+
+
+def wiring_functions() -> dict:
+    """GPIO -> function, from the pin table of docs/wiring.md."""
+    import os
+    import re
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "docs", "wiring.md")
+    out = {}
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            m = re.match(r"\| (\d+) \| [^|]+\| [^|]+\| [^|]+\| (\w+) \|", line)
+            if m:
+                out[int(m.group(1))] = m.group(2)
+    assert len(out) >= 20, "the pin table of docs/wiring.md was not found"
+    return out
+
+
+def test_an_spi_without_its_tx_pin_takes_the_ports_default(emu):
+    """What the emulated RP2040 found: machine.SPI(1, sck=, miso=) claims GPIO 11."""
+    import hal_rp2_axis
+    hal_rp2_axis.SsiEncoder(1, 14, 12, 12)
+    assert fake_machine.FUNCTIONS[11] == "SPI"
+    fake_machine.reset()
+    hal_rp2_axis.SsiEncoder(1, 14, 12, 12, mosi=15)
+    assert 11 not in fake_machine.FUNCTIONS and fake_machine.FUNCTIONS[15] == "SPI"
+
+
+def test_ctrl_c_stops_for_maintenance_without_a_reset(emu, tmp_path, monkeypatch, capsys):
+    """mpremote's Ctrl-C (make flash, make repl): the axes brake to rest, the bus is released and
+    a soft timer feeds the watchdog, so the REPL - and a firmware copy - is not reset under it."""
+    import runloop
+    monkeypatch.chdir(tmp_path)
+    emu.cpu_us_per_call = 50
+    real = runloop.RunLoop.poll
+    calls = [0]
+
+    def poll(self):
+        calls[0] += 1
+        if calls[0] == 300:
+            raise KeyboardInterrupt
+        return real(self)
+    monkeypatch.setattr(runloop.RunLoop, "poll", poll)
+    import main
+    loop = main.main(loops=1000)
+    out = capsys.readouterr().out
+    assert "stopped for maintenance" in out and calls[0] < 1000
+    from axis import codes as C
+    assert loop.mount.ra.mode != C.MODE_TRACKING and not loop.mount.ra.track_on
+    wdt = fake_machine.WDT.instances[0]
+    timer = fake_machine.Timer.instances[-1]
+    assert timer.mode == fake_machine.Timer.PERIODIC and timer.period < wdt.timeout
+    n = wdt.feeds
+    timer.fire()
+    assert wdt.feeds == n + 1                          # the timer really feeds it
+    assert emu.level[hal_rp2().PINS["rs485_de"]] == 0  # the bus is not held
+
+
+def hal_rp2():
+    import hal_rp2 as h
+    return h
 
 
 def test_boot_path(emu, tmp_path, monkeypatch, capsys):

@@ -17,9 +17,10 @@ def test_dry_run_builds_every_module(tmp_path, capsys):
         assert local.exists(), board
         if board.endswith(".mpy"):
             assert local.read_bytes()[:1] == b"M"            # a MicroPython .mpy header
-        assert f":{board.replace(os.sep, '/')}" in text
+        assert f":{flash.STAGE}/{board.replace(os.sep, '/')}" in text     # staged, not over the running one
     assert "mpremote connect /dev/ttyACM9 exec" in text and text.rstrip().endswith("+ reset")
-    assert ":axis" in text and "fs mkdir" in text
+    assert f":{flash.STAGE}/axis" in text and "fs mkdir" in text
+    assert text.index("fs cp") < text.rindex("exec")     # the swap runs after every copy
 
 
 def test_source_mode_copies_py(tmp_path):
@@ -29,21 +30,55 @@ def test_source_mode_copies_py(tmp_path):
     assert len(pairs) == len(flash.firmware_files())
 
 
-def test_board_clean_script_keeps_configuration(tmp_path, monkeypatch):
-    """The script mpremote runs on the board first (MicroPython's os.ilistdir), on a copy of a board's files."""
+def _board_fs(tmp_path, monkeypatch):
+    """MicroPython's os on a directory standing for the board's flash (its root is "")."""
     import types
-    for name in ("main.py", "boot.py", "mount.mpy", "cfg_a.bin", "cfg_b.bin", "axis/axis.py", "axis/nco.mpy"):
-        p = tmp_path / name
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_bytes(b"x")
     monkeypatch.chdir(tmp_path)
+    renamed = []
 
     def ilistdir(d):
         for e in os.scandir(d or "."):
             yield (e.name, 0x4000 if e.is_dir() else 0x8000, 0)
 
-    fake_os = types.SimpleNamespace(ilistdir=ilistdir, remove=os.remove, rmdir=os.rmdir)
-    code = flash.CLEAN.replace("import os\n", "")
-    exec(code, {"os": fake_os})
-    left = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
-    assert left == ["boot.py", "cfg_a.bin", "cfg_b.bin"]
+    def rename(a, b):
+        renamed.append(b)
+        os.rename(a, b)
+    return types.SimpleNamespace(ilistdir=ilistdir, remove=os.remove, rmdir=os.rmdir, mkdir=os.mkdir,
+                                 rename=rename), renamed
+
+
+def _files(root):
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*") if p.is_file())
+
+
+def test_the_swap_puts_the_new_firmware_in_place_main_last_and_keeps_the_configuration(tmp_path, monkeypatch):
+    old = ("main.py", "boot.py", "mount.mpy", "stale.py", "cfg_a.bin", "cfg_b.bin", "axis/axis.py", "axis/nco.mpy")
+    new = ("main.py", "mount.mpy", "axis/axis.mpy", "axis/nco.mpy", "guide/pulse.mpy")
+    for name in old:
+        p = tmp_path / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(b"old")
+    for name in new:
+        p = tmp_path / flash.STAGE / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(b"new")
+    fake_os, renamed = _board_fs(tmp_path, monkeypatch)
+    exec(flash.SWAP.replace("import os\n", ""), {"os": fake_os, "print": lambda *a: None})
+    assert _files(tmp_path) == sorted(("boot.py", "cfg_a.bin", "cfg_b.bin") + new)
+    assert all((tmp_path / n).read_bytes() == b"new" for n in new)
+    assert renamed[-1] == "main.py"                          # until the very end the old one boots
+    assert not (tmp_path / flash.STAGE).exists()
+
+
+def test_a_copy_cut_short_leaves_the_old_firmware_whole(tmp_path, monkeypatch):
+    """mpremote fails half-way through the copies: nothing outside the staging directory was touched,
+    and the next flash clears the half-filled stage first."""
+    for name in ("main.py", "mount.mpy", "cfg_a.bin"):
+        (tmp_path / name).write_bytes(b"old")
+    (tmp_path / flash.STAGE).mkdir()
+    (tmp_path / flash.STAGE / "mount.mpy").write_bytes(b"half")
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["cfg_a.bin", "main.py", "mount.mpy"]
+    assert all((tmp_path / n).read_bytes() == b"old" for n in ("main.py", "mount.mpy"))
+    fake_os, _ = _board_fs(tmp_path, monkeypatch)
+    exec(flash.CLEAR_STAGE.replace("import os\n", ""), {"os": fake_os})
+    assert not (tmp_path / flash.STAGE).exists() and (tmp_path / "main.py").read_bytes() == b"old"
