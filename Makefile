@@ -41,13 +41,14 @@ soak: $(BIN)/.installed node_modules/.installed  ## 12 simulated hours of load o
 	$(PY) bench/soak.py
 	node bench/soak_mpy.mjs 60
 
-bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time, web console load, FAST-scale actuator plant)
+bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time, web console load, FAST-scale actuator plant, Alpaca beside a peer server)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
 	$(PY) bench/rates_search.py
 	$(PY) bench/solve_time.py
 	$(PY) bench/console_load.py
 	$(PY) bench/fast_scale.py
+	$(PY) bench/alpaca_peer.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy

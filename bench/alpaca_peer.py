@@ -1,8 +1,9 @@
 """Benchmark: the bridge's Alpaca server beside a peer, on the same keep-alive workload (issue 28).
 
 The peer is ``alpaca-simulators`` (PyPI, FastAPI on uvicorn, run as it ships); skyaxis is the
-bridge on the virtual board, the board polled over the real link (a pseudo-terminal at the
-wire's 115200-baud pace).  Each server runs in its own process, one after the other; the
+bridge on the virtual board, the board (``python -m sim --no-bridge``, its own process, as a
+board is its own hardware) polled over the real link (a pseudo-terminal at the wire's
+115200-baud pace).  Each server runs in its own process, one after the other; the
 clients (keep-alive ``http.client`` connections, one per client thread) run in this one.
 
 Printed, for both and as ratios: sequential GET rightascension latency p50/p95/p99 on one
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import http.client
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -32,24 +34,34 @@ sys.path.insert(0, ROOT)
 # ---- the servers (child processes) ----
 
 def serve_bridge(port: int) -> None:
-    """The bridge on a calibrated virtual board, connected and tracking; blocks."""
+    """The bridge on a calibrated virtual board that runs in its own process (as a board is its
+    own hardware), polled over the pseudo-terminal; blocks."""
+    import re
     from host import wiring
     from host.ascom_bridge.alpaca import AlpacaServer
     from host.ascom_bridge.mount import MountModel
     from host.ascom_bridge.telescope import TelescopeDevice
-    from sim.board import Board
-    from sim.serve import VirtualBoardServer
-    b = Board(link=True, seed=3)
-    b.calibrate()
-    srv = VirtualBoardServer(b, pty=True, speed=1.0).start()
+    board = subprocess.Popen([sys.executable, "-m", "sim", "--no-bridge", "--every", "0"], cwd=ROOT,
+                             stdout=subprocess.PIPE, text=True)
+    pty = None
+    for line in board.stdout:
+        m = re.search(r"pseudo-terminal (\S+)", line)
+        if m:
+            pty = m.group(1)
+            break
+    if pty is None:
+        raise SystemExit("the virtual board did not start")
     tmp = tempfile.mkdtemp()
     clock = wiring.WallClock()
-    mount = MountModel(wiring.board_client(srv.pty_path, clock=clock), clock,
+    mount = MountModel(wiring.board_client(pty, clock=clock), clock,
                        state_path=os.path.join(tmp, "bridge.json"), pointing_path=os.path.join(tmp, "p.json"),
                        pec_path=os.path.join(tmp, "pec.json"))
     AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=port, discovery_port=None).start()
     print("ready", flush=True)
-    threading.Event().wait()
+    try:
+        threading.Event().wait()
+    finally:
+        board.terminate()
 
 
 def start(kind: str, port: int) -> subprocess.Popen:
@@ -57,12 +69,13 @@ def start(kind: str, port: int) -> subprocess.Popen:
         cmd = [sys.executable, os.path.abspath(__file__), "--serve-bridge", str(port)]
     else:
         cmd = [sys.executable, "-m", "alpaca_simulators.run_simulator", "--host", "127.0.0.1", "--port", str(port)]
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tempfile.gettempdir())
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tempfile.gettempdir(),
+                         start_new_session=True)
     t_end = time.monotonic() + 60
     while time.monotonic() < t_end:
         try:
             c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
-            c.request("GET", "/management/apiversions")
+            c.request("GET", "/api/v1/telescope/0/name")        # the peer lacks /management/apiversions
             if c.getresponse().status == 200:
                 c.close()
                 return p
@@ -174,7 +187,7 @@ def measure(kind: str, port: int, seconds: float) -> dict:
         out["rtt"], out["tail"] = guiding(port)
         return out
     finally:
-        p.terminate()
+        os.killpg(p.pid, signal.SIGTERM)            # the server and, for skyaxis, its board
         p.wait(10)
 
 

@@ -227,6 +227,7 @@ class RegisterBank:
         self._fill_axis(R.IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
         self._put32(R.IN_GUIDE_RA, m.ra.guide_count())
         self._put32(R.IN_GUIDE_DEC, m.dec.guide_count())
+        s[R.IN_GUIDING] = (1 if m.ra.guiding() else 0) | (2 if m.dec.guiding() else 0)
         s[R.IN_XT_FRAC_RA] = m.ra.obj.phase16()
         s[R.IN_XT_FRAC_DEC] = m.dec.obj.phase16()
 

@@ -45,10 +45,11 @@ IN_WATCHDOG_TRIPS = const(90) # u16 slews the comms watchdog stopped since power
 IN_DUP_CMDS = const(91)       # u16 repeated commands answered without running them again, wraps
 IN_TICK_OVERRUNS = const(92)  # u16 control ticks that started a whole period late, wraps
 IN_TICK_LATE_MAX_US = const(93)  # u16 the latest a control tick has started, us (65535: or later)
+IN_GUIDING = const(94)        # u16 bit 0: the RA guide engine runs a pulse, bit 1: Dec (a 1-register read)
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
-STATUS_COUNT = const(94)      # registers 0..93: the whole status in one read
+STATUS_COUNT = const(95)      # registers 0..94: the whole status in one read
 
 # offsets inside an axis block
 AX_MODE = const(0)            # u16 codes.MODE_*
@@ -232,6 +233,7 @@ AFTER_AXES = (
     ("dup_cmds", IN_DUP_CMDS, "u16", "", "repeated command ids answered with the kept result, not run again, wraps"),
     ("tick_overruns", IN_TICK_OVERRUNS, "u16", "ticks", "control ticks that started a whole period late, wraps"),
     ("tick_late_max_us", IN_TICK_LATE_MAX_US, "u16", "us", "the latest a control tick started since power-up (65535: or later)"),
+    ("guiding", IN_GUIDING, "u16", "bits", "1 RA guide pulse running, 2 Dec: IsPulseGuiding in a 1-register read"),
 )
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),

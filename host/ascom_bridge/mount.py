@@ -609,6 +609,20 @@ class MountModel:
         """Where the mount points, at the instant of the status read (its counters' time)."""
         s = s or self.fresh()
         when = when or self.status_utc
+        # the same status asked again (RightAscension, Declination, Altitude, ... of one poll):
+        # the ERFA work once; the key changes with the status, the instant, the model and the site
+        key = (id(s), when, id(self.pstate.model.fit_result), len(self.pstate.points), self.site_version)
+        hit = self._pt_cache
+        if hit is not None and hit[0] == key and hit[1] is s:
+            return hit[2]
+        pt = self._pointing(s, when)
+        self._pt_cache = (key, s, pt)
+        return pt
+
+    _pt_cache = None
+    site_version = 0
+
+    def _pointing(self, s: Status, when: dt.datetime) -> Pointing:
         ha_axis = float(s.ra.angle_mas()) / MAS_PER_RAD
         dec_axis = float(s.dec.angle_mas()) / MAS_PER_RAD
         ha, dec, side = self._sky_of_axes(ha_axis, dec_axis)
@@ -1088,13 +1102,15 @@ class MountModel:
         """True while the board's guide engine still runs a pulse.
 
         Until the acknowledged pulses' end the answer is True without asking the board (it runs
-        the pulse for exactly its duration); after it, one short read of the axis flags (33
-        registers, ~3 ms of wire at 115200 baud) gives the board's own word, so a guider sees
+        the pulse for exactly its duration); after it, a one-register read of the guide flags
+        (~1.3 ms of wire at 115200 baud) gives the board's own word, so a guider sees
         False within a few ms of the pulse's end.  Without a pulse of ours: the last status."""
         now = self.clock.monotonic()
         if now < self.pulse_end_s:
             return True
-        if self.status_time <= self.pulse_end_s or self.status_time <= self.guide_confirm_after:
+        s = self.status
+        counters_s = -1e9 if s is None else s.rx_s - s.wire_reply_s - s.tick_age_us / 1e6
+        if counters_s <= self.pulse_end_s or self.status_time <= self.guide_confirm_after:
             with self.lock:
                 try:
                     ra, dec = self._need().read_guiding()
@@ -1210,5 +1226,6 @@ class MountModel:
                 raise E.InvalidValue(str(e)) from None
             self.state.site.update(kw)
             self.state.save(self.state_path)
+            self.site_version += 1
             if self.board is not None and "longitude_deg" in kw:
                 self.sync_time()

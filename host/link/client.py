@@ -326,10 +326,9 @@ class BoardClient:
         raise LinkDown(f"board {self.unit_id} on {self.where()}: only stale status replies")
 
     def read_guiding(self) -> tuple[bool, bool]:
-        """(RA, Dec) guide engines running now: the two axis flag words in one short read."""
-        a, b = R.IN_AXIS_RA + R.AX_FLAGS, R.IN_AXIS_DEC + R.AX_FLAGS
-        w = self.read_input(a, b - a + 1)
-        return bool(w[0] & R.AXF_GUIDING), bool(w[b - a] & R.AXF_GUIDING)
+        """(RA, Dec) guide engines running now: one register (15 bytes on the wire both ways)."""
+        v = self.read_input(R.IN_GUIDING, 1)[0]
+        return bool(v & 1), bool(v & 2)
 
     # ---- commands ----
 
