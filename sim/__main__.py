@@ -89,6 +89,19 @@ def main(argv=None) -> int:
     ap.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
     ap.add_argument("--lan", action="store_true",
                     help="let the Alpaca bridge listen on every interface (anyone on the LAN can move the mount)")
+    g = ap.add_argument_group("guide camera optics (docs/cameras.md)")
+    g.add_argument("--guide-seeing", type=float, default=2.5, metavar="ARCSEC",
+                   help="seeing FWHM, arcsec (default 2.5)")
+    g.add_argument("--guide-focus-offset", type=float, default=0.06, metavar="MM",
+                   help="sensor distance from focus, mm: the blur disc is this over the focal ratio "
+                        "(default 0.06: stars 2.5 px wide, as PHD2 wants them; 0: in focus, 1.0 px, which "
+                        "PHD2 rejects)")
+    g.add_argument("--guide-aperture", type=float, default=60.0, metavar="MM",
+                   help="guide scope aperture, mm (default 60; diffraction 0.42 lambda/D)")
+    g.add_argument("--guide-focal", type=float, default=240.0, metavar="MM",
+                   help="guide scope focal length, mm (default 240: 3.22\"/px with 3.75 um pixels)")
+    g.add_argument("--guide-aberration", type=float, default=0.0, metavar="ARCSEC",
+                   help="the guide scope's own blur, FWHM arcsec (default 0)")
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
     from host.ascom_bridge.lx200_server import add_lx200_arguments
@@ -160,10 +173,18 @@ def main(argv=None) -> int:
             state["next"] += args.every
 
     srv.on_second = each_second
+    # the board runs in its own thread, so that on Ctrl-C the bridge is stopped first, while the
+    # board still answers (no "board not answering" after "stopped"), and the board last
+    import threading
+    board_thread = threading.Thread(target=srv.run, kwargs={"seconds": args.seconds or None},
+                                    name="virtual-board", daemon=True)
+    board_thread.start()
+    interrupted = False
     try:
-        srv.run(seconds=args.seconds or None)
+        while board_thread.is_alive():
+            board_thread.join(0.2)
     except KeyboardInterrupt:
-        print("\nstopped", flush=True)
+        interrupted = True
     finally:
         if bridge is not None:
             mount_, alpaca_, lx_ = bridge
@@ -171,6 +192,8 @@ def main(argv=None) -> int:
                 srv_.stop()
             mount_.disconnect()
         srv.stop()
+        if interrupted:
+            print("\nstopped", flush=True)
     return 0
 
 
@@ -200,8 +223,11 @@ def start_bridge(srv, args):
         from sim.sky import Sky
         import datetime as dt
         sky = Sky(site, mount="altaz" if args.altaz else "equatorial")
+        optics = dict(seeing_fwhm_arcsec=args.guide_seeing, focus_offset_mm=args.guide_focus_offset,
+                      aperture_mm=args.guide_aperture, focal_mm=args.guide_focal,
+                      aberration_fwhm_arcsec=args.guide_aberration)
         cams = sim_camera_devices(srv, sky, SimUtcClock(srv, dt.datetime.now(dt.timezone.utc)).now,
-                                  st4=not args.altaz)
+                                  st4=not args.altaz, guide_optics=optics)
         devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount))}
         devices.update({("camera", i): c for i, c in enumerate(cams)})
         from host.console.app import ConsoleApp
@@ -218,7 +244,8 @@ def start_bridge(srv, args):
           flush=True)
     print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
           f"UDP discovery on {server.discovery_port})", flush=True)
-    print("  PHD2: Mount -> 'ASCOM Alpaca (Telescope)' (or discovery); N.I.N.A.: Equipment -> Telescope ->"
+    print("  PHD2 (Linux/macOS): Mount -> 'Alpaca Mount (Experimental)', Camera -> 'Alpaca Camera (Experimental)'"
+          " (or Discover); PHD2 on Windows: the ASCOM Platform's Alpaca dynamic clients; N.I.N.A.: Equipment -> Telescope ->"
           " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
           " clock setting; the board is already calibrated unless --cold.", flush=True)
     print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/", flush=True)

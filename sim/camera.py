@@ -41,7 +41,7 @@ def guide_camera() -> CameraModel:
 def finder_camera() -> CameraModel:
     """The finder for plate solving: 1280 x 960, 3.75 um, 55 mm lens (14.1"/px, 5.0 x 3.75 deg),
     the real catalogue only (about a hundred stars a field)."""
-    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=35.0,
+    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=35.0, focus_offset_mm=0.0,
                        limit_mag=10.5, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
 
 
@@ -185,10 +185,14 @@ class SimCamera:
             return self.board.mount.ra.guiding() or self.board.mount.dec.guiding()
 
 
-def sim_camera_devices(server, sky, utc_now, st4: bool = True):
-    """The Alpaca camera devices of the virtual observatory: 0 the guide camera, 1 the finder."""
+def sim_camera_devices(server, sky, utc_now, st4: bool = True, guide_optics: Optional[dict] = None):
+    """The Alpaca camera devices of the virtual observatory: 0 the guide camera, 1 the finder.
+    guide_optics: CameraModel fields for the guide camera (seeing_fwhm_arcsec, focus_offset_mm,
+    aperture_mm, focal_mm, aberration_fwhm_arcsec), from the command line."""
+    from dataclasses import replace
     from host.ascom_bridge.camera import CameraDevice
-    return [CameraDevice(SimCamera(server, sky, guide_camera(), utc_now, st4=st4, seed=5),
+    guide = replace(guide_camera(), **(guide_optics or {}))
+    return [CameraDevice(SimCamera(server, sky, guide, utc_now, st4=st4, seed=5),
                          "skyaxis guide camera (simulated)"),
             CameraDevice(SimCamera(server, sky, finder_camera(), utc_now, st4=False, seed=6),
                          "skyaxis finder camera (simulated)")]

@@ -17,8 +17,18 @@ into a frame of electrons and then ADU:
              error and guide pulses move and smear the star as the mount moves; one
              seeing tip-tilt offset per frame (0.3" rms for a 2 s exposure, shrinking
              as 1/sqrt(exposure)).
-  PSF        Gaussian, FWHM = sqrt(seeing^2 + defocus^2), integrated over each pixel
-             (error functions along x and y), so centroids carry no pixel-phase bias.
+  PSF        built from the optics and the air (``psf_sigma_arcsec``): seeing (a Gaussian of
+             its FWHM), the aperture's diffraction (the Airy core's Gaussian equivalent,
+             sigma = 0.42 lambda / D), a focus offset (the geometric blur disc, diameter
+             offset / focal ratio, whose per-axis sigma is a quarter of its diameter), and a
+             guide scope's aberration (a Gaussian of its FWHM).  Under convolution variances
+             add, so the star is drawn as the Gaussian of their summed variance (its second
+             moments exact; the Airy rings and the disc's flat top are below the noise of a
+             guide frame), integrated over each pixel (error functions along x and y), so
+             centroids carry no pixel-phase bias.  The default guide camera's 60 mm f/4 with
+             2.5" seeing and a 0.06 mm focus offset gives a 2.5 px FWHM, in PHD2's preferred
+             range (it rejects stars below an HFD of 1.5 px; an in-focus 60 mm star at 3.2"/px
+             is 1.0 px and locks PHD2 onto hot pixels).
   signal     Hipparcos Hp magnitude -> photo-electrons: 8.8e9 photons/s/m^2 at mag 0
              (V band) x aperture area x throughput x QE; sky background in mag/arcsec^2;
              dark current and a fixed set of hot pixels (seeded per camera); Poisson
@@ -63,7 +73,10 @@ class CameraModel:
     hot_dark_e_s: float = 300.0
     sky_mag_arcsec2: float = 20.5
     seeing_fwhm_arcsec: float = 2.5
-    defocus_fwhm_arcsec: float = 0.0
+    defocus_fwhm_arcsec: float = 0.0     # an extra Gaussian blur (a legacy knob; focus_offset_mm is the physical one)
+    focus_offset_mm: float = 0.06        # sensor distance from focus: the blur disc is offset / focal ratio
+    aberration_fwhm_arcsec: float = 0.0  # a guide scope's own blur (coma, spherical), as a Gaussian FWHM
+    wavelength_nm: float = 550.0
     jitter_arcsec_2s: float = 0.3
     limit_mag: float = 13.5
     transparency: float = 1.0        # fraction of the starlight through the clouds (1: clear)
@@ -79,6 +92,21 @@ class CameraModel:
     def fov_radius(self) -> float:
         """Half the sensor diagonal, rad."""
         return 0.5 * math.hypot(self.width, self.height) * self.scale_arcsec * ARCSEC
+
+    @property
+    def psf_sigma_arcsec(self) -> float:
+        """The star image's per-axis sigma, arcsec: seeing, diffraction, focus blur and aberration."""
+        seeing = self.seeing_fwhm_arcsec / 2.3548
+        diffraction = 0.42 * self.wavelength_nm * 1e-9 / (self.aperture_mm * 1e-3) * 206264.806
+        focal_ratio = self.focal_mm / self.aperture_mm
+        disc_arcsec = abs(self.focus_offset_mm) / focal_ratio / self.focal_mm * 206264.806
+        extra = math.hypot(self.defocus_fwhm_arcsec, self.aberration_fwhm_arcsec) / 2.3548
+        return math.sqrt(seeing ** 2 + diffraction ** 2 + (disc_arcsec / 4) ** 2 + extra ** 2)
+
+    @property
+    def psf_fwhm_px(self) -> float:
+        """The star image's FWHM in (unbinned) pixels; for a Gaussian PHD2's HFD equals it."""
+        return 2.3548 * self.psf_sigma_arcsec / self.scale_arcsec
 
     def electrons_s(self, mag):
         area = math.pi * (self.aperture_mm * 5e-4) ** 2
@@ -150,7 +178,7 @@ def render(cam: CameraModel, samples: Sequence[tuple[float, float, float]], expo
             ys.append((h - 1) / 2 - y / (scale * ARCSEC) + jy - uy0)
             fs.append(np.where(front, flux, 0.0))
         _add_stars(e, np.concatenate(xs), np.concatenate(ys), np.concatenate(fs),
-                   math.hypot(cam.seeing_fwhm_arcsec, cam.defocus_fwhm_arcsec) / 2.3548 / scale)
+                   cam.psf_sigma_arcsec / scale)
         sky_e_s = cam.electrons_s(cam.sky_mag_arcsec2) * scale * scale
         e += sky_e_s * exposure_s
     e += cam.dark_e_s * max(exposure_s, 0.0)

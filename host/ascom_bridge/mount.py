@@ -330,6 +330,8 @@ class MountModel:
     _last_time_check: Optional[float] = None
 
     def _poll_failed(self, e: Exception) -> None:
+        if self._stop.is_set():
+            return                          # disconnecting: a read cut short is not a fault
         h = self.health
         h.poll_errors += 1
         h.consecutive_errors += 1

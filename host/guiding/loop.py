@@ -130,13 +130,23 @@ class AlpacaGuider:
         return np.asarray(self.cam.ImageArray, dtype=np.int64)
 
     def select(self, img: np.ndarray) -> Star:
+        """Auto-select as PHD2 does: the brightest isolated, unsaturated star that PHD2's own star
+        rules accept (host/guiding/phd2_rules.py: HFD >= 1.5 px, SNR, no hot pixel)."""
+        from host.guiding import phd2_rules
         stars = detect(img, edge=3 * self.s.search_px, saturation=self.saturation)
+        rejected = 0
         for st in stars:
             if st.saturated or st.snr < 20:
                 continue
-            if all(math.hypot(o.x - st.x, o.y - st.y) > 2 * self.s.search_px for o in stars if o is not st):
-                return st
-        raise GuideError(f"no usable guide star among {len(stars)} detected (saturated, faint or crowded)")
+            if not all(math.hypot(o.x - st.x, o.y - st.y) > 2 * self.s.search_px for o in stars if o is not st):
+                continue
+            f = phd2_rules.find(img, int(round(st.x)), int(round(st.y)), search_px=5)
+            if f is None or f.result != "ok":
+                rejected += 1
+                continue
+            return st
+        raise GuideError(f"no usable guide star among {len(stars)} detected (saturated, faint or crowded; "
+                         f"{rejected} refused by PHD2's star rules, e.g. HFD below {phd2_rules.MIN_HFD_PX} px)")
 
     def _find(self, near: tuple[float, float]) -> Star:
         """Expose the subframe around near and centroid the star there (full-frame pixels)."""

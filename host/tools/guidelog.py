@@ -1,7 +1,7 @@
 """PHD2 guide-log analysis: RMS, unguided drift, drift rate Q (eq 18), periodic error and its part.
 
 Reads a PHD2 guide log (any number of logs appended in one file) and reports
-for every guiding section: duration (s), RA and Dec RMS of the raw star
+for every guiding section: duration (s), RA and Dec RMS (standard deviation, as PHD2 reports it) of the raw star
 offsets in px and arcsec, the *unguided* drift reconstructed from the
 offsets plus every guide pulse applied (pulse ms x guide rate; when the log
 says the guide speed is "Unknown", the calibration rates xRate/yRate in px/s
@@ -25,6 +25,9 @@ from host.tools.phd2log import parse
 SIDEREAL_DAY_S = 86164.0905
 
 
+PART_TOLERANCE = 0.10
+
+
 def add_arguments(p) -> None:
     p.add_argument("log", help="PHD2 guide log (PHD2_GuideLog_*.txt)")
     p.add_argument("--section", type=int, help="analyse only this guiding section (1 = first)")
@@ -34,6 +37,9 @@ def add_arguments(p) -> None:
                    help="rotating parts as name:turns_per_axis_rev, comma separated "
                         "(default the MTM-500 chain: worm 338, motor 3380 turns per axis turn)")
     p.add_argument("--plot-dir", help="write guide graph, drift and periodogram PNGs here")
+    p.add_argument("--part-tolerance", type=float, default=PART_TOLERANCE,
+                   help="name a part only if the periodic error's period is within this fraction of its "
+                        "period or a harmonic's (default 0.10: 10 %%)")
 
 
 def parse_parts(spec: str) -> list[tuple[str, float]]:
@@ -91,7 +97,7 @@ def unguided(sec, rows):
     return rates, sources, ra + corr_ra, dec + corr_dec
 
 
-def analyse_section(sec, parts, index: int) -> dict:
+def analyse_section(sec, parts, index: int, tolerance: float = PART_TOLERANCE) -> dict:
     rows = guided_rows(sec)
     scale = sec.pixel_scale or float("nan")
     out = {"section": index, "started": sec.started, "ended": sec.ended, "frames": len(sec.rows),
@@ -105,7 +111,10 @@ def analyse_section(sec, parts, index: int) -> dict:
     ra = np.array([r.ra_raw_px for r in rows])
     dec = np.array([r.dec_raw_px for r in rows])
     out["duration_s"] = float(t[-1] - t[0])
-    out["ra_rms_px"], out["dec_rms_px"] = float(np.sqrt(np.mean(ra ** 2))), float(np.sqrt(np.mean(dec ** 2)))
+    # RMS as PHD2 reports it (its guiding statistics): the standard deviation about the mean;
+    # the RMS about zero is kept beside it (the two differ by any mean offset of the star)
+    out["ra_rms_px"], out["dec_rms_px"] = float(np.std(ra)), float(np.std(dec))
+    out["ra_rms0_px"], out["dec_rms0_px"] = float(np.sqrt(np.mean(ra ** 2))), float(np.sqrt(np.mean(dec ** 2)))
     out["ra_rms_arcsec"], out["dec_rms_arcsec"] = out["ra_rms_px"] * scale, out["dec_rms_px"] * scale
     rates, sources, u_ra, u_dec = unguided(sec, rows)
     for axis in ("ra", "dec"):
@@ -135,7 +144,10 @@ def analyse_section(sec, parts, index: int) -> dict:
             for h in (1, 2, 3):
                 cand.append((abs(math.log(p_best / (period / h))), name, h, period / h))
         err, name, h, per = min(cand)
-        out["pe_part"] = {"part": name, "harmonic": h, "part_period_s": per, "mismatch": math.exp(err) - 1}
+        mismatch = math.exp(err) - 1
+        # a part is named only within the tolerance: a 55 s error is no worm 49 % away
+        out["pe_part"] = {"part": name if mismatch <= tolerance else None, "harmonic": h, "part_period_s": per,
+                          "mismatch": mismatch, "nearest": name, "tolerance": tolerance}
         out["_series"] = (t, ra, dec, u_ra, u_dec, periods, amps)
         # the drift fitted together with the periodic term: a straight line alone over a
         # non-whole number of periods is pulled by the periodic error
@@ -161,7 +173,7 @@ def run(a) -> dict:
     for i, s in enumerate(sections, start=1):
         if a.section is not None and i != a.section:
             continue
-        r = analyse_section(s, parts, i)
+        r = analyse_section(s, parts, i, a.part_tolerance)
         if a.section is None and r["duration_s"] < a.min_duration:
             continue
         if a.plot_dir:
@@ -199,7 +211,7 @@ def plot(r: dict, directory: str) -> list[str]:
         fig, ax = plt.subplots(figsize=(10, 3.8))
         ax.semilogx(periods, amps * sc)
         ax.axvline(r["pe_period_s"], color="r", ls="--", label=f"{r['pe_period_s']:.1f} s, "
-                   f"{r['pe_amplitude_arcsec']:.2f}\" ({r['pe_part']['part']} x{r['pe_part']['harmonic']})")
+                   f"{r['pe_amplitude_arcsec']:.2f}\" ({r['pe_part']['part'] or 'no known part'} x{r['pe_part']['harmonic']})")
         ax.set(xlabel="period, s", ylabel="amplitude, arcsec", title="periodogram of the detrended RA drift")
         ax.legend(); ax.grid(alpha=0.3, which="both")
         files.append(_save(fig, directory, f"section{r['section']:02d}_periodogram.png"))
@@ -233,8 +245,13 @@ def report(r: dict) -> str:
                      f"(guide rates from the {s['ra_rate_source']})")
         if "pe_period_s" in s:
             p = s["pe_part"]
-            lines.append(f"   periodic error {s['pe_amplitude_arcsec']:.2f}\" at {s['pe_period_s']:.1f} s: nearest part "
-                         f"{p['part']} (x{p['harmonic']}, {p['part_period_s']:.1f} s, off by {100 * p['mismatch']:.1f} %)")
+            if p["part"] is not None:
+                lines.append(f"   periodic error {s['pe_amplitude_arcsec']:.2f}\" at {s['pe_period_s']:.1f} s: part "
+                             f"{p['part']} (x{p['harmonic']}, {p['part_period_s']:.1f} s, off by {100 * p['mismatch']:.1f} %)")
+            else:
+                lines.append(f"   periodic error {s['pe_amplitude_arcsec']:.2f}\" at {s['pe_period_s']:.1f} s: no known part "
+                             f"within {100 * p['tolerance']:.0f} % (the nearest, {p['nearest']} x{p['harmonic']} at "
+                             f"{p['part_period_s']:.1f} s, is {100 * p['mismatch']:.0f} % off: add the part with --parts)")
         for f in s.get("plots", []):
             lines.append(f"   plot {f}")
     return "\n".join(lines)

@@ -50,10 +50,11 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
         drift_s = (b.clock.t_us - s0) / 1e6
         log_text = g.phd2_log()
         print("guided:", res, f"over {drift_s:.0f} s")
-    # unguided, the star would have run off by 0.05"/s per axis x the run (6"); guided, it is held to
+    # unguided, the star would have run off by 0.05"/s per axis x the run (>= 3.4"); guided, it is held to
     # the seeing (0.3" a 2 s frame), the periodic error the loop leaves and the proportional
     # guider's lag behind a drift (0.25" a 5 s cycle / 0.7)
-    assert res["frames"] == 24 and drift_s > 70
+    # 24 exposures of 2 s at least (the HTTP side is now fast, so little more): 3.4" of drift unguided
+    assert res["frames"] == 24 and drift_s >= 48
     assert res["ra_rms_arcsec"] < 1.5 and res["dec_rms_arcsec"] < 1.5, res      # unguided: about 3.5"
     late = g.rows[-10:]
     for k in ("ra_px", "dec_px"):

@@ -38,3 +38,44 @@ def test_pointing_model_tool_simulates_fits_and_refuses_bad_input(tmp_path):
     assert r.returncode == 2 and "row 2" in r.stderr
     r = run("host.tools", "pointing-model", str(pts), "--terms", "IH,XX")
     assert r.returncode == 2 and "unknown pointing term 'XX'" in r.stderr
+
+
+def test_ctrl_c_stops_the_bridge_before_the_board_and_says_nothing_after_stopped(tmp_path):
+    """make sim with a client connected, then Ctrl-C: the bridge stops while the board still answers,
+    so no "board not answering" and no traceback follow "stopped"."""
+    import signal
+    import socket
+    import time
+    import urllib.request
+
+    def free_port():
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            return s.getsockname()[1]
+    port, lx = free_port(), free_port()
+    env = dict(os.environ, PYTHONPATH=ROOT, HOME=str(tmp_path))        # the sim's state files go there
+    p = subprocess.Popen([sys.executable, "-m", "sim", "--alpaca-port", str(port), "--lx200-port", str(lx),
+                          "--every", "0"], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True)
+    try:
+        t_end = time.monotonic() + 60
+        up = False
+        while time.monotonic() < t_end and not up:
+            try:
+                req = urllib.request.Request(f"http://127.0.0.1:{port}/api/v1/telescope/0/connected",
+                                             data=b"Connected=true", method="PUT")
+                up = b'"ErrorNumber": 0' in urllib.request.urlopen(req, timeout=30).read()
+            except OSError:
+                time.sleep(0.5)
+        assert up, "the bridge did not come up"
+        time.sleep(2.0)                                  # the poller runs
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, out[-2000:]
+    tail = out.split("\nstopped", 1)
+    assert len(tail) == 2, out[-2000:]
+    assert tail[1].strip() == "", tail[1]
+    assert "Traceback" not in out and "not answering" not in out

@@ -41,12 +41,14 @@ def test_real_log_rms_matches_an_independent_reading():
     a = text.index("Guiding Begins at 2022-03-18 21:17:07")
     b = text.index("Guiding Ends at 2022-03-18 22:03:31")
     ra = [float(line.split(",")[5]) for line in text[a:b] if re.match(r"^\d+,[\d.]+,\"Mount\"", line)]
-    want = math.sqrt(sum(v * v for v in ra) / len(ra))
+    mean = sum(ra) / len(ra)
+    want = math.sqrt(sum((v - mean) ** 2 for v in ra) / len(ra))        # PHD2's RMS: the standard deviation
+    want0 = math.sqrt(sum(v * v for v in ra) / len(ra))
     r = subprocess.run([sys.executable, "-m", "host.tools", "guidelog", REAL, "--section", "4", "--json",
                         "--parts", "worm:144"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)["sections"][0]
-    assert s["ra_rms_px"] == pytest.approx(want, rel=1e-12)
+    assert s["ra_rms_px"] == pytest.approx(want, rel=1e-12) and s["ra_rms0_px"] == pytest.approx(want0, rel=1e-12)
     assert s["ra_rms_arcsec"] == pytest.approx(want * 6.04, rel=1e-12)
     # the Celestron AVX's 144-tooth worm: 598.4 s at the sidereal rate
     assert s["pe_part"]["part"] == "worm" and s["pe_part"]["harmonic"] == 1
@@ -112,6 +114,20 @@ def test_synthetic_pe_recovered_through_the_guide_pulses(tmp_path):
     assert s["drop_reasons"] == ["Star lost - low mass"]
     assert s["pe_part"]["part"] == "worm" and s["pe_part"]["mismatch"] < 0.01
     assert len(s["plots"]) == 3 and all(os.path.getsize(f) > 5000 for f in s["plots"])
+
+
+def test_a_period_far_from_every_part_names_no_part(tmp_path):
+    """The simulator's 55 s error against the MTM-500's worm (255 s) and motor (25.5 s): no part is
+    within 10 %, so none is named (it once said "worm (x3, 85.0 s, off by 49.4 %)")."""
+    p = tmp_path / "g.txt"
+    p.write_text(synthetic_log(period=55.0, amp=1.0, n=400))
+    out = subprocess.run([sys.executable, "-m", "host.tools", "guidelog", str(p)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "no known part within 10 %" in out.stdout and "part worm" not in out.stdout
+    r = json.loads(subprocess.run([sys.executable, "-m", "host.tools", "guidelog", str(p), "--json"],
+                                  capture_output=True, text=True).stdout)
+    part = r["sections"][0]["pe_part"]
+    assert part["part"] is None and part["mismatch"] > 0.10 and part["nearest"] in ("worm", "motor")
 
 
 def test_appended_logs_and_a_file_cut_mid_row():
