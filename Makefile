@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-py test-mpy sim bench soak mpy flash repl clean
+.PHONY: help venv test test-py test-mpy sim bench soak mpy flash repl wheel clean
 
 PORT ?= auto
 
@@ -62,6 +62,16 @@ flash: $(BIN)/.installed  ## compile the firmware (mpy-cross) and copy it to the
 
 repl: $(BIN)/.installed  ## the board's MicroPython REPL (Ctrl-] leaves): make repl PORT=/dev/ttyACM0
 	$(BIN)/mpremote connect $(PORT) repl
+
+wheel: $(BIN)/.installed node_modules/.installed  ## build the installable package (dist/skyaxis-*.whl: skyaxis-sim, -bridge, -tools, -flash; docs/install.md)
+	rm -rf host/console/vendor && mkdir -p host/console/vendor/three/build host/console/vendor/three/addons/controls
+	cp node_modules/three/build/three.module.js node_modules/three/build/three.core.js host/console/vendor/three/build/
+	cp node_modules/three/examples/jsm/controls/OrbitControls.js host/console/vendor/three/addons/controls/
+	cp node_modules/three/LICENSE host/console/vendor/three/
+	rm -rf build/lib dist
+	$(BIN)/pip wheel --no-deps -w dist . -q
+	rm -rf host/console/vendor
+	@ls dist/*.whl
 
 clean:  ## remove .venv, node_modules and build output
 	rm -rf $(VENV) node_modules build .pytest_cache

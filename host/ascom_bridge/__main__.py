@@ -134,7 +134,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m host.ascom_bridge", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(ap)
-    args = ap.parse_args(argv)
+    from host import config
+    args = config.parse(ap, argv)
     if (args.port is None) == (args.tcp is None):
         ap.error("give the board's link: --port DEVICE or --tcp HOST:PORT")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")

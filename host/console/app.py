@@ -28,7 +28,11 @@ from host.console.stream import Publisher
 
 ROOT = Path(__file__).resolve().parents[2]
 STATIC = Path(__file__).resolve().parent / "static"
+# three.js: the checkout's node_modules (npm ci), or the copy an installed wheel carries
+# (host/console/vendor/three, put there by `make wheel`)
 THREE = ROOT / "node_modules" / "three"
+if not THREE.is_dir():
+    THREE = Path(__file__).resolve().parent / "vendor" / "three"
 
 
 class ConsoleApp:
@@ -37,7 +41,8 @@ class ConsoleApp:
         self.telescope = f"/api/v1/telescope/{telescope_number}"
         self.hz = hz
         self.publisher = Publisher(mount, hz)
-        self.vendor = {"build": three_dir / "build", "addons": three_dir / "examples" / "jsm"}
+        addons = three_dir / "examples" / "jsm"
+        self.vendor = {"build": three_dir / "build", "addons": addons if addons.is_dir() else three_dir / "addons"}
         self._stars = {}
 
     def stop(self) -> None:

@@ -29,6 +29,15 @@ FIRMWARE = os.path.join(ROOT, "firmware")
 ENTRY = "main.py"
 
 
+def default_build_dir() -> str:
+    """build/flash in a source checkout; a temporary directory for an installed package (never
+    inside site-packages)."""
+    if os.path.exists(os.path.join(ROOT, "Makefile")):
+        return os.path.join(ROOT, "build", "flash")
+    import tempfile
+    return os.path.join(tempfile.gettempdir(), "skyaxis-flash")
+
+
 def firmware_files() -> list[str]:
     out = []
     for d, _, files in os.walk(FIRMWARE):
@@ -149,14 +158,15 @@ def main(argv=None) -> int:
     ap.add_argument("--port", default="auto",
                     help="the board's USB serial port, e.g. /dev/ttyACM0 (default: mpremote's auto-detection)")
     ap.add_argument("--source", action="store_true", help="copy .py sources instead of compiled .mpy")
-    ap.add_argument("--build-dir", default=os.path.join(ROOT, "build", "flash"), help="where to build (default build/flash)")
+    ap.add_argument("--build-dir", default=default_build_dir(),
+                    help="where to build (default build/flash in a checkout, else a temporary directory)")
     ap.add_argument("--dry-run", action="store_true", help="build and print the mpremote command, touch no board")
     args = ap.parse_args(argv)
     if os.path.isdir(args.build_dir):
         shutil.rmtree(args.build_dir)
     pairs = build(args.build_dir, args.source)
     kind = "source" if args.source else ".mpy (needs MicroPython >= 1.23 on the board)"
-    print(f"built {len(pairs)} files into {os.path.relpath(args.build_dir, ROOT)}: {kind}")
+    print(f"built {len(pairs)} files into {args.build_dir}: {kind}")
     cmd = mpremote_argv(args.port, pairs)
     if args.dry_run:
         print(" ".join(c if " " not in c and "\n" not in c else repr(c) for c in cmd))
