@@ -271,10 +271,14 @@ class AlpacaGuider:
     def summary(self) -> dict:
         ra = np.array([r["ra_px"] for r in self.rows]) * self.scale
         dec = np.array([r["dec_px"] for r in self.rows]) * self.scale
-        rms = lambda a: float(np.sqrt(np.mean(a * a))) if len(a) else float("nan")
+        # RMS as PHD2 reports it: the standard deviation about the mean; about zero (the lock) beside it
+        rms = lambda a: float(np.std(a)) if len(a) else float("nan")             # noqa: E731
+        rms0 = lambda a: float(np.sqrt(np.mean(a * a))) if len(a) else float("nan")  # noqa: E731
         c = self.cal
         return {"frames": len(self.rows), "pixel_scale_arcsec": self.scale,
-                "ra_rms_arcsec": rms(ra), "dec_rms_arcsec": rms(dec), "total_rms_arcsec": rms(np.hypot(ra, dec)),
+                "ra_rms_arcsec": rms(ra), "dec_rms_arcsec": rms(dec),
+                "total_rms_arcsec": float(np.hypot(rms(ra), rms(dec))) if len(ra) else float("nan"),
+                "ra_rms0_arcsec": rms0(ra), "dec_rms0_arcsec": rms0(dec),
                 "calibration": {"ra_angle_deg": c.angle_deg("ra"), "dec_angle_deg": c.angle_deg("dec"),
                                 "ra_px_per_s": 1000 * math.hypot(*c.ra_px_per_ms),
                                 "dec_px_per_s": 1000 * math.hypot(*c.dec_px_per_ms)},
