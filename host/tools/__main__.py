@@ -11,7 +11,7 @@ import json
 import sys
 
 from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guide, guidelog,
-                        kx, pec, pointing_errors, pointing_model, rates, sizing, solve)
+                        kx, pad_plane, pec, pointing_errors, pointing_model, rates, sizing, solve)
 
 COMMANDS = {
     "sizing": sizing,
@@ -20,6 +20,7 @@ COMMANDS = {
     "pointing-errors": pointing_errors,
     "pointing-model": pointing_model,
     "axis-errors": axis_errors,
+    "pad-plane": pad_plane,
     "ephemeris": ephemeris,
     "drift-scan": drift_scan,
     "guidelog": guidelog,

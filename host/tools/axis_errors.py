@@ -39,6 +39,8 @@ PAPER_TABLE2 = [(0, 10, 3.23), (75, 10, 2.65), (150, 10, 1.34), (225, 10, 1.60),
 PAPER_TABLE3 = {10: (1.16, 0, 0.23), 20: (0.73, 0, 0.39), 30: (0.98, 0, 0.58), 40: (3.08, 0, 0.83),
                 50: (3.23, 0, 1.00), 60: (2.51, 0, 0.84), 70: (1.72, 0, 0.60), 80: (0.87, 0, 0.31)}
 PAPER_WINDOWS = {60: 0.0014, 600: 0.015, 7200: 0.149}      # delta = 50 deg, RMS, arcsec
+PAPER_TABLE4 = {60: 0.003, 600: 0.029, 7200: 0.298}        # the same with the axis errors doubled
+PAPER_DOUBLED_MAX = 6.27                                   # "the maximum pointing error is 6.27 arcsec"
 
 
 def add_arguments(p) -> None:
@@ -48,6 +50,10 @@ def add_arguments(p) -> None:
     p.add_argument("--lat", type=float, default=40.0, help="site latitude for the tracking runs, degrees")
     p.add_argument("--step-s", type=float, default=1.0, help="tracking sample interval, s (paper: 1)")
     p.add_argument("--plot", metavar="PNG", help="write Table 2 and the 24-hour tracking errors as a plot")
+    p.add_argument("--table", choices=("1", "2", "3", "4", "all"), default="all",
+                   help="which of the paper's tables to report (default all): 1 the base plane from the oil-pad "
+                        "heights (also: python -m host.tools pad-plane), 2 pointing, 3 tracking, 4 tracking with "
+                        "the errors doubled")
 
 
 def paper_delta(a_deg, z_deg, alpha, beta, gamma_deg):
@@ -114,19 +120,36 @@ def run(a) -> dict:
         t3.append({"dec_deg": dec, "max": round(float(x.max()), 3), "min": round(float(x.min()), 3),
                    "rms": round(float(np.std(m)), 3), "rms_folded_azimuth": round(float(np.std(mf)), 3),
                    "paper_max": pmax, "paper_min": pmin, "paper_rms": prms})
-    windows = {}
-    for dur, paper in PAPER_WINDOWS.items():
-        best = max(float(np.std(track(50, a.lat, a.alpha, a.beta, a.gamma, t0, dur, min(a.step_s, dur / 60))))
-                   for t0 in range(-43200, 43200, 600))
-        windows[str(dur)] = {"rms_max_over_starts": round(best, 4), "paper": paper}
+    windows = _windows(a.lat, a.alpha, a.beta, a.gamma, a.step_s, PAPER_WINDOWS)
+    doubled = _windows(a.lat, 2 * a.alpha, 2 * a.beta, a.gamma, a.step_s, PAPER_TABLE4)
+    d_max = max(float(paper_delta(az, z, 2 * a.alpha, 2 * a.beta, a.gamma)) for az, z, _ in PAPER_TABLE2)
+    from host.tools import pad_plane
+    t1 = pad_plane.table1()
     res = {"alpha_arcsec": a.alpha, "beta_arcsec": a.beta, "gamma_deg": a.gamma, "table2": t2,
            "table2_rms_diff_model": math.sqrt(sum(x * x for x in d_m) / len(d_m)),
            "table2_rms_diff_rigorous": math.sqrt(sum(x * x for x in d_r) / len(d_r)),
-           "table2_max": max(r["model"] for r in t2), "table3": t3, "windows_dec50": windows}
+           "table2_max": max(r["model"] for r in t2), "table3": t3, "windows_dec50": windows,
+           "table1": {"tilt_arcsec": round(t1["tilt_arcsec"], 3), "rise_over_base_um": round(t1["rise_over_base_um"], 2),
+                      "geometry": t1["geometry"], "paper_tilt_arcsec": 1.09, "paper_rise_mm": 2.1e-2},
+           "table4": {"windows_dec50": doubled, "pointing_max": round(d_max, 3), "paper_pointing_max": PAPER_DOUBLED_MAX},
+           "table": getattr(a, "table", "all")}
     if a.plot:
         plot(res, a, a.plot)
         res["plot"] = a.plot
     return res
+
+
+def _windows(lat, alpha, beta, gamma, step_s, paper: dict) -> dict:
+    """Open-loop tracking windows at Dec 50 deg: the RMS over every start time (10-min steps over
+    the day) - largest, median, smallest - beside the paper's (which does not say where they start)."""
+    out = {}
+    for dur, p in paper.items():
+        v = np.array([float(np.std(track(50, lat, alpha, beta, gamma, t0, dur, min(step_s, dur / 60))))
+                      for t0 in range(-43200, 43200, 600)])
+        out[str(dur)] = {"rms_max_over_starts": round(float(v.max()), 4),
+                         "rms_median_over_starts": round(float(np.median(v)), 4),
+                         "rms_min_over_starts": round(float(v.min()), 4), "paper": p}
+    return out
 
 
 def plot(res: dict, a, path: str) -> None:
@@ -157,16 +180,37 @@ def plot(res: dict, a, path: str) -> None:
 
 
 def report(r: dict) -> str:
-    lines = [f"Seed 003 axis errors: alpha {r['alpha_arcsec']}\", beta {r['beta_arcsec']}\", gamma {r['gamma_deg']} deg",
-             f"  Table 2 (35 positions): max {r['table2_max']:.2f}\" (paper 3.23, text 3.3); RMS difference from "
-             f"the paper {r['table2_rms_diff_model']:.4f}\" (model), {r['table2_rms_diff_rigorous']:.4f}\" (rigorous)",
-             "  Table 3 (24 h track):  dec    max   (paper)   RMS   folded-A RMS  (paper)"]
-    for t in r["table3"]:
-        lines.append(f"                        {t['dec_deg']:3d}  {t['max']:5.2f}  ({t['paper_max']:4.2f})  "
-                     f"{t['rms']:5.3f}  {t['rms_folded_azimuth']:5.3f}         ({t['paper_rms']:4.2f})")
-    lines.append("  dec 50, open-loop windows (largest RMS over start times):")
-    for dur, w in r["windows_dec50"].items():
-        lines.append(f"    {int(dur):5d} s: {w['rms_max_over_starts']:.4f}\"  (paper {w['paper']})")
+    which = r.get("table", "all")
+    lines = [f"Seed 003 axis errors: alpha {r['alpha_arcsec']}\", beta {r['beta_arcsec']}\", gamma {r['gamma_deg']} deg"]
+    if which in ("1", "all"):
+        t1 = r["table1"]
+        lines += [f"  Table 1 (oil-pad heights, least-squares plane, {t1['geometry']}: the pads' middles 800 mm apart):",
+                  f"    tilt {t1['tilt_arcsec']:.2f}\" (paper 1.09\"), rise across the 4 m base {t1['rise_over_base_um'] / 1000:.4f} mm "
+                  f"(paper 2.1e-2 mm; its own tan = 2.1e-2 / 4.0e3 is 1.08\")"]
+    if which in ("2", "all"):
+        lines.append(f"  Table 2 (35 positions): max {r['table2_max']:.2f}\" (paper 3.23, text 3.3); RMS difference from "
+                     f"the paper {r['table2_rms_diff_model']:.4f}\" (model), {r['table2_rms_diff_rigorous']:.4f}\" (rigorous)")
+    if which in ("3", "all"):
+        lines.append("  Table 3 (24 h track):  dec    max   (paper)   RMS   folded-A RMS  (paper)")
+        for t in r["table3"]:
+            lines.append(f"                        {t['dec_deg']:3d}  {t['max']:5.2f}  ({t['paper_max']:4.2f})  "
+                         f"{t['rms']:5.3f}  {t['rms_folded_azimuth']:5.3f}         ({t['paper_rms']:4.2f})")
+        lines.append("  dec 50, open-loop windows, RMS over the start times: largest / median / smallest (paper):")
+        for dur, w in r["windows_dec50"].items():
+            lines.append(f"    {int(dur):5d} s: {w['rms_max_over_starts']:.4f} / {w['rms_median_over_starts']:.4f} / "
+                         f"{w['rms_min_over_starts']:.4f}\"  ({w['paper']})")
+    if which in ("4", "all"):
+        t4 = r["table4"]
+        lines.append(f"  Table 4 (errors doubled): pointing max {t4['pointing_max']:.2f}\" = exactly 2 x {r['table2_max']:.2f}\" "
+                     f"(the model is linear in alpha, beta at arcsec scale; the paper's {t4['paper_pointing_max']}\" = "
+                     f"{t4['paper_pointing_max'] / r['table2_max']:.3f} x is not reproducible from its own Table 2)")
+        for dur, w in t4["windows_dec50"].items():
+            lines.append(f"    {int(dur):5d} s: {w['rms_max_over_starts']:.4f} / {w['rms_median_over_starts']:.4f} / "
+                         f"{w['rms_min_over_starts']:.4f}\"  (paper {w['paper']}: twice its own 1-x figure)")
+        lines.append("    the 2 h figure is open-loop here: the paper calls it closed-loop but gives no guider model; any "
+                     "guider correcting at practical rates leaves far less, so its 0.149/0.298\" are the error a guider "
+                     "must take out (our median over start times: "
+                     f"{r['windows_dec50']['7200']['rms_median_over_starts']:.3f}/{t4['windows_dec50']['7200']['rms_median_over_starts']:.3f}\")")
     if "plot" in r:
         lines.append(f"  plot: {r['plot']}")
     return "\n".join(lines)

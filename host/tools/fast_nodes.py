@@ -62,10 +62,71 @@ def max_speed_mm_s(step_s: float = 0.01) -> float:
     return max(abs(radius_mm((i + 1) * step_s) - radius_mm(i * step_s)) / step_s for i in range(n))
 
 
-def speed_histogram(edges=(0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)) -> list:
-    """Table 2: 1 s samples of the node speed per bin (mm/s)."""
-    v = [abs(radius_mm(t + 1) - radius_mm(t)) for t in range(int(DURATION_S))]
+def speed_mm_s(t_s: float, w0_deg: float = 0.0) -> float:
+    """The paper's v = dr/dt (mm/s) at time t: eq (7)'s derivative by w times eq (10)'s dw/dt, exact."""
+    w = math.radians(w0_deg + 15.0 * t_s / 3600.0)
+    c, s = math.cos(w), math.sin(w)
+    q = math.sqrt(F_MM * F_MM * c * c + F_MM * R_MM * s * s)
+    d = F_MM * c + q
+    dd_dw = -F_MM * s + (F_MM * R_MM - F_MM * F_MM) * s * c / q
+    return abs(-2 * F_MM * R_MM * dd_dw / (d * d) * math.radians(15.0 / 3600.0))
+
+
+TABLE2_EDGES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
+# the paper's Table 2 prints six columns, 0-0.1 ... 0.3-0.4, 0.5-0.6, 0.6-0.7: 1987 3170 962 303 278 241
+TABLE2_PAPER = {(0.0, 0.1): 1987, (0.1, 0.2): 3170, (0.2, 0.3): 962, (0.3, 0.4): 303, (0.5, 0.6): 278, (0.6, 0.7): 241}
+
+
+def speed_histogram(edges=TABLE2_EDGES, method: str = "derivative") -> list:
+    """Table 2: the node speed at each second t = 1 .. 7200 s, counted per bin (mm/s).
+
+    method "derivative": the paper's v = dr/dt at t (speed_mm_s), which gives the printed counts
+    exactly; "difference": |r(t) - r(t-1)| over the second before t, which puts 6 of the 7200
+    samples near a bin edge into the neighbouring bin (two bins then miss by 1-2)."""
+    if method == "derivative":
+        v = [speed_mm_s(t) for t in range(1, int(DURATION_S) + 1)]
+    elif method == "difference":
+        v = [abs(radius_mm(t) - radius_mm(t - 1)) for t in range(1, int(DURATION_S) + 1)]
+    else:
+        raise ValueError(f"method {method!r}: 'derivative' or 'difference'")
     return [sum(1 for x in v if lo <= x < hi) for lo, hi in zip(edges, edges[1:])]
+
+
+def edge_samples(edges=TABLE2_EDGES) -> list:
+    """The seconds whose speed falls in a different bin by dr/dt than by the backward difference:
+    (t, difference, derivative, the edge between them)."""
+    out = []
+    for t in range(1, int(DURATION_S) + 1):
+        d, v = abs(radius_mm(t) - radius_mm(t - 1)), speed_mm_s(t)
+        for e in edges[1:-1]:
+            if (d < e) != (v < e):
+                out.append((t, d, v, e))
+    return out
+
+
+# ---- eqs (1)-(4): where the paraboloid's vertex is for a source ----
+
+MU = 1 / 365.2422
+
+
+def hour_angle_h(s0_h: float, t_beijing_h: float, lon_h: float, ra_h: float) -> float:
+    """Eq (2): H = S_0 + (t - 8)(1 + mu) + lambda - alpha, hours.  Read as: S_0 the Greenwich
+    sidereal time at 0 h UT of the date (the paper: "at local time 0 h"), t - 8 the UT of
+    Beijing time t, (1 + mu) solar to sidereal time, lambda the longitude east in hours."""
+    return (s0_h + (t_beijing_h - 8.0) * (1 + MU) + lon_h - ra_h) % 24.0
+
+
+def vertex_direction(dec_rad: float, ha_rad: float, lat_rad: float) -> tuple[float, float]:
+    """Eqs (1), (3), (4): the source's direction in the site's horizontal frame, i.e. the direction
+    of the paraboloid's vertex O_m from the sphere's centre: (theta_om, beta_om) = (zenith
+    distance, azimuth from north through east), rad.  Eq (4)'s arctan(y/x) is taken with both
+    signs (atan2): the principal value alone would fold the azimuth into one half of the sky."""
+    x = -math.sin(lat_rad) * math.cos(dec_rad) * math.cos(ha_rad) + math.cos(lat_rad) * math.sin(dec_rad)
+    y = -math.cos(dec_rad) * math.sin(ha_rad)
+    z = math.cos(lat_rad) * math.cos(dec_rad) * math.cos(ha_rad) + math.sin(lat_rad) * math.sin(dec_rad)
+    theta = math.acos(max(-1.0, min(1.0, z)))
+    beta = math.atan2(y, x) % (2 * math.pi)        # x north, y east (a west hour angle gives y < 0)
+    return theta, beta
 
 
 Q_PER_MM = 10000                    # the planner's quantum: 0.1 um
@@ -117,7 +178,10 @@ def run(a) -> dict:
     out = {"model": {"R_m": R_MM / 1000, "F_over_R": F_MM / R_MM, "duration_s": DURATION_S,
                      "max_speed_mm_s": max_speed_mm_s(),
                      "table2_speed_bins_mm_s": [[lo, lo + 0.1] for lo in (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)],
-                     "table2_counts": speed_histogram()}}
+                     "table2_counts": speed_histogram(),
+                     "table2_counts_by_difference": speed_histogram(method="difference"),
+                     "table2_paper": [[lo, hi, n] for (lo, hi), n in TABLE2_PAPER.items()],
+                     "table2_edge_samples": [list(e) for e in edge_samples()]}}
     for name, rows in PAPER.items():
         if a.table != "all" and name != "table" + a.table:
             continue
@@ -143,7 +207,13 @@ def report(r: dict) -> str:
     m = r["model"]
     lines = [f"FAST node (seed 001 eqs 5-10): R = {m['R_m']:.0f} m, F = {m['F_over_R']:.3f} R, "
              f"0..{m['duration_s']:.0f} s; peak speed {m['max_speed_mm_s']:.4f} mm/s (paper 0.6992)",
-             "  Table 2, 1 s samples per 0.1 mm/s bin: " + " ".join(str(c) for c in m["table2_counts"])]
+             "  Table 2, v = dr/dt at t = 1..7200 s per 0.1 mm/s bin (0-0.1 .. 0.6-0.7): "
+             + " ".join(str(c) for c in m["table2_counts"]),
+             "    paper (six columns): 0-0.1 1987, 0.1-0.2 3170, 0.2-0.3 962, 0.3-0.4 303, '0.5-0.6' 278, 0.6-0.7 241:"
+             " equal, with the paper's 278 being the 0.4-0.5 bin and its 0.5-0.6 column (259) left out",
+             "    by the backward difference r(t) - r(t-1) instead: " + " ".join(str(c) for c in m["table2_counts_by_difference"])
+             + "; the seconds on a bin edge: " + ", ".join(f"t = {t} s ({d:.5f} vs {v:.5f} across {e:g})"
+                                                            for t, d, v, e in m["table2_edge_samples"])]
     for name in ("table1", "table3", "table4"):
         if name not in r:
             continue

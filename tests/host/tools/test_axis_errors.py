@@ -70,3 +70,39 @@ def test_bad_input_is_refused():
 def test_plot(tmp_path):
     r = AE.run(args(step_s=60, plot=str(tmp_path / "ae.png")))
     assert (tmp_path / "ae.png").stat().st_size > 10000 and r["plot"].endswith("ae.png")
+
+
+def test_table1_the_base_plane_from_the_pad_heights():
+    import argparse
+    import math
+    from host.tools import pad_plane as pp
+    t1 = pp.table1()                    # the pads' middles 800 mm apart: a circle of radius 1545.5 mm
+    assert abs(t1["tilt_arcsec"] - 1.13) < 0.005 and abs(t1["rise_over_base_um"] - 21.9) < 0.1
+    assert abs(t1["rise_over_base_um"] - 21.0) / 21.0 < 0.05          # the paper's 2.1e-2 mm over 4 m
+    # points on the 4 m rim itself would give 0.87": the paper's geometry is the 800 mm blocks
+    rim = pp.run(argparse.Namespace(heights=",".join(map(str, pp.TABLE1_UM)), radius=2000.0, chord=None, xy=None,
+                                    base_diameter=4000.0))
+    assert abs(rim["tilt_arcsec"] - 0.873) < 0.005
+    # a known plane is recovered exactly, direction and all: 1" tilted toward 130 deg
+    xy = pp.ring(12, 1500.0)
+    slope = math.tan(1.0 / pp.AS_PER_RAD)
+    down = math.radians(130.0)
+    h = [-(slope * 1e3) * (x * math.cos(down) + y * math.sin(down)) + 7.0 for x, y in xy]
+    f = pp.fit(h, xy)
+    assert abs(f["tilt_arcsec"] - 1.0) < 1e-9 and abs(f["downhill_deg"] - 130.0) < 1e-6 and f["rms_residual_um"] < 1e-9
+
+
+def test_table4_doubling_is_exactly_linear_and_the_paper_doubled_its_own_figures():
+    import argparse
+    from host.tools import axis_errors as ae
+    r = ae.run(argparse.Namespace(alpha=1.1, beta=1.09, gamma=0.0, lat=40.0, step_s=1.0, plot=None, table="4"))
+    assert abs(r["table4"]["pointing_max"] - 2 * r["table2_max"]) < 1e-3        # 6.46, not the paper's 6.27
+    for dur, w in r["table4"]["windows_dec50"].items():
+        base = r["windows_dec50"][dur]
+        for k in ("rms_max_over_starts", "rms_median_over_starts"):
+            assert abs(w[k] - 2 * base[k]) <= 2e-4 + 1e-3 * w[k], (dur, k)
+        # the paper's Table 4 is twice its 1x figures, to its rounding
+        assert abs(w["paper"] - 2 * ae.PAPER_WINDOWS[int(dur)]) <= 0.0015
+    # the paper's 1x windows lie within the spread over start times, near the median
+    for dur, w in r["windows_dec50"].items():
+        assert w["rms_min_over_starts"] <= w["paper"] <= w["rms_max_over_starts"]
