@@ -70,7 +70,7 @@ wheel: $(BIN)/.installed node_modules/.installed  ## build the installable packa
 	cp node_modules/three/LICENSE host/console/vendor/three/
 	rm -rf build/lib dist
 	$(BIN)/pip wheel --no-deps -w dist . -q
-	rm -rf host/console/vendor
+	rm -rf host/console/vendor build/lib build/bdist.*
 	@ls dist/*.whl
 
 clean:  ## remove .venv, node_modules and build output

@@ -218,6 +218,7 @@ def start_bridge(srv, args):
     host = "0.0.0.0" if args.lan else "127.0.0.1"
     try:
         from host.ascom_bridge.dome import DomeDevice, DomeModel
+        from sim.dome import SimDome
         from sim.camera import sim_camera_devices
         from sim.serve import SimUtcClock
         from sim.sky import Sky
@@ -228,7 +229,7 @@ def start_bridge(srv, args):
                       aberration_fwhm_arcsec=args.guide_aberration)
         cams = sim_camera_devices(srv, sky, SimUtcClock(srv, dt.datetime.now(dt.timezone.utc)).now,
                                   st4=not args.altaz, guide_optics=optics)
-        devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount))}
+        devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount, SimDome()))}
         devices.update({("camera", i): c for i, c in enumerate(cams)})
         from host.console.app import ConsoleApp
         server = AlpacaServer(devices, host=host, port=args.alpaca_port, web=ConsoleApp(mount)).start()

@@ -16,7 +16,7 @@ import math
 import random
 from dataclasses import dataclass, field
 
-SIDEREAL_ARCSEC_S = 15.041067178669
+from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
 
 
 @dataclass

@@ -56,7 +56,16 @@ class VirtualBoardServer:
         self.lock = threading.Lock()     # held while the board steps: tests may inspect it
         board.uart.on_tx = self._send
         board.link_poll_us = 200          # the board's loop polls its UART this often
+        self._scale_watchdog(board)
         self.on_second = None            # optional callback(board), once per simulated second
+
+    def _scale_watchdog(self, board: Board) -> None:
+        """The comms watchdog counts board time: faster than real time, a host that pauses for a
+        fraction of a wall-clock second would look silent for seconds; keep its wall-clock span."""
+        if self.speed > 1:
+            import regmap as R
+            hold = board.link.bank.hold
+            hold[R.HR_WATCHDOG_MS] = min(65535, int(hold[R.HR_WATCHDOG_MS] * self.speed))
 
     # ---- transports ----
 
@@ -122,6 +131,7 @@ class VirtualBoardServer:
         with self.lock:
             old = self.board
             self.board = old.power_cycled()
+            self._scale_watchdog(self.board)
             self.board.uart.on_tx = self._send
             self.board.link_poll_us = old.link_poll_us
         return self.board

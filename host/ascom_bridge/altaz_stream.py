@@ -33,7 +33,7 @@ from host.ascom_bridge import errors as E
 from host.ascom_bridge import tracking
 from host.pointing.geometry import wrap_pi
 
-MAS_PER_RAD = 1_296_000_000 / (2 * math.pi)
+from host.units import MAS_PER_RAD  # noqa: E402
 CHANNEL_EW = 0          # guide channel of east/west (RA) pulses
 CHANNEL_NS = 1          # guide channel of north/south (Dec) pulses
 ZENITH_GUARD_DEG = 88.0

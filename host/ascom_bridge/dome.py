@@ -33,14 +33,13 @@ STATIC = {"connected", "connect", "disconnect", "connecting", "description", "dr
 
 
 class DomeModel:
-    def __init__(self, mount, geometry: Optional[DomeGeometry] = None, driver=None,
+    def __init__(self, mount, driver, geometry: Optional[DomeGeometry] = None,
                  home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2):
+        """driver: the dome's motor and shutter (the simulated one, sim/dome.py, handed in by the
+        wiring; a real dome's driver has the same methods)."""
         self.m = mount
         self.geometry = geometry or DomeGeometry(latitude_deg=mount.astro.site.latitude_deg,
                                                  dec_offset_m=0.0 if mount.altaz else 0.6)
-        if driver is None:                    # no dome hardware driver yet: the simulated dome
-            from sim.dome import SimDome
-            driver = SimDome()
         self.d = driver
         self.slaver = DomeSlaver(self.geometry, speed_deg_s=self.d.speed_deg_s, strategy="levels")
         self.lock = threading.RLock()

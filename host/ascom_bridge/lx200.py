@@ -37,11 +37,11 @@ from host.ascom_bridge.mount import PIER_WEST, MountModel
 
 log = logging.getLogger("skyaxis.lx200")
 
-SIDEREAL_ARCSEC_S = 15.041067
+from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S  # noqa: E402
 # Meade's tracking "frequency" is a 60 Hz synchronous-motor rate: sidereal = 60.1 on its
 # display (INDI's default).  The other drive rates scale it by their speed ratio.
 SIDEREAL_FREQ_HZ = 60.1
-RATE_ARCSEC_S = {0: SIDEREAL_ARCSEC_S, 1: 14.685, 2: 15.0, 3: 15.0369}   # ASCOM DriveRates
+RATE_ARCSEC_S = DRIVE_RATES                     # ASCOM DriveRates (host/units.py)
 MAX_CMD = 40                      # longest command text accepted (Meade's longest is ~25)
 
 

@@ -45,12 +45,7 @@ from host.link.rtu import BITS_PER_CHAR
 from host.link.timesync import BoardClockFilter
 
 log = logging.getLogger("skyaxis.mount")
-MAS_PER_RAD = 1_296_000_000 / (2 * math.pi)
-REV_MAS = 1_296_000_000
-SIDEREAL_ARCSEC_S = 15.041067178669   # 360 deg per sidereal day, in arcsec per SI second
-# ASCOM DriveRates: sidereal, lunar, solar, King (arcsec per SI second)
-DRIVE_RATES = {0: SIDEREAL_ARCSEC_S, 1: 14.685, 2: 15.0, 3: 15.0369}
-DRIVE_NAMES = {0: "sidereal", 1: "lunar", 2: "solar", 3: "King"}
+from host.units import DRIVE_NAMES, DRIVE_RATES, MAS_PER_RAD, REV_MAS, SIDEREAL_ARCSEC_S  # noqa: E402,F401
 PIER_EAST, PIER_WEST, PIER_UNKNOWN = G.PIER_EAST, G.PIER_WEST, G.PIER_UNKNOWN
 wrap_pi = G.wrap_pi
 

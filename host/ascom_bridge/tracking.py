@@ -32,7 +32,7 @@ from host.pointing import geometry as G
 
 MODES = ("off", "refraction", "full")
 KING_ARCSEC_S = 15.0369
-SIDEREAL_ARCSEC_S = 15.041067178669
+from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
 
 
 def axis_path(astro, model, ra: float, dec: float, ra_dot: float, dec_dot: float,

@@ -13,7 +13,7 @@ from typing import Optional
 
 from axis import codes as C
 
-MAS_PER_RAD = 180 * 3600 * 1000 / math.pi
+from host.units import MAS_PER_RAD  # noqa: E402
 _BUSY = (C.MODE_SLEWING, C.MODE_STOPPING)
 
 

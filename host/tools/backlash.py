@@ -127,7 +127,8 @@ def _simulate(a) -> dict:
     b.run(3)
     cam = GuideCamera(b, 30.0, seeing_rms_arcsec=0.2, seed=5)
     rng = np.random.default_rng(4)
-    rate = 0.5 * 15.041067 * 2                      # Dec guide rate x 2 s pulses, arcsec
+    from host.units import SIDEREAL_ARCSEC_S
+    rate = 0.5 * SIDEREAL_ARCSEC_S * 2              # Dec guide rate x 2 s pulses, arcsec
     cmd, obs = [], []
     b.run(1.0)
     t = 1.0

@@ -21,7 +21,7 @@ import numpy as np
 
 from host.tools import rates
 
-SIDEREAL_ARCSEC_S = 15.041067178669
+from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
 
 
 def add_arguments(p) -> None:

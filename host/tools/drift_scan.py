@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-SIDEREAL_ARCSEC_S = 15.041067178669
+from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
 
 
 def add_arguments(p) -> None:

@@ -20,7 +20,8 @@ SPEED = 20
 
 def test_dome_members_and_slaving(tmp_path):
     with alpaca_stack(tmp_path, speed=SPEED, board=fast_board(seed=8), utc0=UTC0) as (b, srv, mount, server, T):
-        dm = DomeModel(mount)
+        from sim.dome import SimDome
+        dm = DomeModel(mount, SimDome())
         dsrv = AlpacaServer({("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(dm)},
                             port=0, discovery_port=0).start()
         try:
