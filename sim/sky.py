@@ -57,22 +57,7 @@ class MountErrors:
         return cls(ch=0, np=0, ma=0, me=0, tf=0, pressure_error_hpa=0, temperature_error_c=0)
 
 
-def _rot(axis, ang: float) -> np.ndarray:
-    """Rodrigues rotation matrix about a unit axis."""
-    x, y, z = axis / np.linalg.norm(axis)
-    c, s = math.cos(ang), math.sin(ang)
-    k = 1 - c
-    return np.array([[c + x * x * k, x * y * k - z * s, x * z * k + y * s],
-                     [y * x * k + z * s, c + y * y * k, y * z * k - x * s],
-                     [z * x * k - y * s, z * y * k + x * s, c + z * z * k]])
-
-
-def _tube(a1: float, a2: float, npae: float, coll: float) -> np.ndarray:
-    """Tube direction in the frame turning with axis 1, before axis 1 turns: axis 2 = (0, cos n, sin n)."""
-    e1 = np.array([1.0, 0.0, 0.0])
-    e2 = np.array([0.0, math.cos(npae), math.sin(npae)])
-    e3 = np.cross(e1, e2)
-    return math.cos(coll) * (math.cos(a2) * e1 + math.sin(a2) * e3) + math.sin(coll) * e2
+from host.pointing.axis_chain import rotation as _rot, tube as _tube  # noqa: E402  (shared with host/tools)
 
 
 def _droop(v: np.ndarray, zenith: np.ndarray, tf: float) -> np.ndarray:

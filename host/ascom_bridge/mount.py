@@ -218,7 +218,6 @@ class MountModel:
         self.time_uncertainty_ms: Optional[float] = None
         self.at_home = False
         self.homing = False
-        self.one_way_s = 0.002
         self.cfg = None                    # the board's AxisConfig pair, read at connect
         self.status_utc = self.clock.utc()
         self.goto_pending = None           # (ra_h, dec_deg, side, touch-ups so far) until landed
@@ -375,7 +374,6 @@ class MountModel:
             if prev is not None and gap > self.health.longest_gap_s:
                 self.health.longest_gap_s = gap
             self.status, self.status_time = s, s.rx_s
-            self.one_way_s = 0.8 * self.one_way_s + 0.2 * (s.rx_s - s.tx_s) / 2
             self._poll_ok()
             self.pstate.to_frame((s.ra.zero_mas, s.dec.zero_mas))
             self._date(s)
@@ -395,6 +393,16 @@ class MountModel:
                             s.ra.reason_name, s.dec.mode_name, s.dec.reason_name)
                 self.goto_pending = None
             return s
+
+    @property
+    def command_delay_s(self) -> float:
+        """When a command written now runs on the board, in the clock's seconds: its request's wire
+        time (FC23, id, code and up to 8 argument words) and the 3.5-character silence, from the
+        line's own figures - never the round trip, which a host slow to read its replies inflates."""
+        b = self.board
+        if b is None or not b.baudrate:
+            return 0.002 * self.speed
+        return (b.t.wire_s(13 + 2 * 10) + b.t.t35_s + 0.0005) * self.speed
 
     def _date(self, s: Status) -> None:
         """Date the status by the board's clock: the UTC of the tick whose counters it holds.
@@ -667,7 +675,7 @@ class MountModel:
             at_limit = s.ra.mode == C.MODE_LIMIT or s.dec.mode == C.MODE_LIMIT
             if not s.ra.tracking and not at_limit:      # at a limit tracking cannot run: a goto is the way out
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
-            when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
+            when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
             if self.altaz:
                 # the object counters move with the target during the slew: its rates first
@@ -791,7 +799,7 @@ class MountModel:
         repeated from a fresh ERFA computation until within ``landing_arcsec``.
         """
         ra_h, dec_deg, side, n = self.goto_pending
-        when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
+        when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
         _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
         ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
@@ -852,7 +860,7 @@ class MountModel:
             self.target = (ra_h, dec_deg)
             self.syncs_since_connect += 1
             if ps.wants_rezero() or rezero:
-                when = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
+                when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
                 _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
                                                                 when)
                 side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
@@ -1001,7 +1009,7 @@ class MountModel:
         from host.ephemeris.formats import read
         eph = Ephemeris(read(path))
         with self.lock:
-            now = self.clock.utc() + dt.timedelta(seconds=self.one_way_s * self.speed)
+            now = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
             ra, dec = eph.apparent(now, self.astro.site)      # refuses a time outside the table
             self.ephemeris = eph
             self._ephemeris_rates()

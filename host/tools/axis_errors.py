@@ -68,7 +68,7 @@ def paper_delta(a_deg, z_deg, alpha, beta, gamma_deg):
 
 def rigorous_delta(a_deg: float, z_deg: float, alpha: float, beta: float, gamma_deg: float) -> float:
     """The same with rotation matrices: the angle between the ideal and the real optical axis."""
-    from sim.sky import _rot, _tube
+    from host.pointing.axis_chain import rotation as _rot, tube as _tube
     e = math.radians(90 - z_deg)
     a = math.radians(a_deg)
     rz = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
