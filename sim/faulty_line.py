@@ -80,11 +80,8 @@ class FaultyLine:
         kind, forced_s = self._next("req")
         if kind == "drop":
             return
-        if kind == "corrupt":
-            data = self._corrupt(data)
-        elif kind == "truncate":
-            data = data[:self.rng.randrange(1, len(data))]
-        elif kind == "delay":
+        data = self._mangle(kind, data)
+        if kind == "delay":
             self.world.after(forced_s or self._delay_us(), lambda: self._to_board(data))
             return
         elif kind == "duplicate":
@@ -128,13 +125,8 @@ class FaultyLine:
         kind, forced_s = self._next("rep")
         if kind == "drop":
             return
-        if kind == "corrupt":
-            data = self._corrupt(data)
-        elif kind == "truncate":
-            data = data[:self.rng.randrange(1, len(data))]
-        elif kind == "noise":
-            data = bytes(self.rng.randrange(256) for _ in range(self.rng.randint(1, 6))) + data
-        elif kind == "delay":
+        data = self._mangle(kind, data)
+        if kind == "delay":
             self.world.after(forced_s or self._delay_us(), lambda: self._rx.extend(data))
             return
         elif kind == "duplicate":
@@ -165,6 +157,16 @@ class FaultyLine:
                 self.log.append((self.world.t_us, direction, kind))
                 return kind
         return "pass"
+
+    def _mangle(self, kind: str, data: bytes) -> bytes:
+        """The frame's bytes after a corrupting, cutting or noise-adding fault (others: unchanged)."""
+        if kind == "corrupt":
+            return self._corrupt(data)
+        if kind == "truncate":
+            return data[:self.rng.randrange(1, len(data))]
+        if kind == "noise":
+            return bytes(self.rng.randrange(256) for _ in range(self.rng.randint(1, 6))) + data
+        return data
 
     def _corrupt(self, data: bytes) -> bytes:
         b = bytearray(data)

@@ -189,9 +189,13 @@ def close_fds(*fds) -> None:
                 pass
 
 
-class SimUtcClock:
+from host.wiring import WallClock  # noqa: E402  (intervals stay the wall's)
+
+
+class SimUtcClock(WallClock):
     """UTC on a virtual board's time line, for a bridge running beside a faster-than-real-time
-    simulation: now() is the board's simulated instant mapped to UTC; at_wall() maps a
+    simulation (intervals - monotonic(), sleep() - stay the wall clock's, as the link's timeouts
+    and waits must): now() is the board's simulated instant mapped to UTC; at_wall() maps a
     time.time() stamp (taken a moment ago) onto it; speed converts wall-clock delays."""
 
     def __init__(self, server: VirtualBoardServer, utc0):
@@ -205,16 +209,6 @@ class SimUtcClock:
         return self.utc0 + dt.timedelta(microseconds=self.server.board.clock.t_us - self.t0_us)
 
     utc = now
-
-    @staticmethod
-    def monotonic() -> float:
-        """Intervals in wall-clock seconds: the link's timeouts and waits are the wall's."""
-        return time.monotonic()
-
-    @staticmethod
-    def sleep(seconds: float) -> None:
-        if seconds > 0:
-            time.sleep(seconds)
 
     def at_wall(self, t_s: float):
         """The simulated UTC the server's pacing assigns to a wall-clock instant (what the
