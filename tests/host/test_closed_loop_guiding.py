@@ -20,7 +20,7 @@ from hostutil import alpaca_stack, fast_board, wait_camera
 from sim.guide_camera import GuideCamera
 from sim.guider import Guider, PredictiveGuider
 
-SPEED = 20
+SPEED = 10                  # simulated seconds per wall second (at 20 a loaded CI machine put Dec at 0.41")
 EXPOSURE_S = 2.0
 GUIDED_S = 360.0
 ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
