@@ -193,6 +193,7 @@ class MountModel:
         self.status: Optional[Status] = None
         self.status_time = -1e9            # clock.monotonic() of the last good status read
         self.health = LinkHealth()
+        self._req_delays = deque(maxlen=512)  # (host monotonic, request -> board read, UTC s)
         self.down_after_s = 2.0            # no good read for this long: the link is down, say so at once
         self.timefilter = BoardClockFilter()
         self.interrupted: Optional[str] = None   # a slew the board did not finish (restart, watchdog) ...
@@ -396,13 +397,25 @@ class MountModel:
 
     @property
     def command_delay_s(self) -> float:
-        """When a command written now runs on the board, in the clock's seconds: its request's wire
-        time (FC23, id, code and up to 8 argument words) and the 3.5-character silence, from the
-        line's own figures - never the round trip, which a host slow to read its replies inflates."""
+        """How long after the host writes it a command runs on the board, in UTC seconds.
+
+        Measured on the way there only: for every status read, the board's own UT1 at its read
+        (less the filtered offset) against the host's clock when the request left - the request's
+        wire time, the silence, the adapter's and the board loop's latency, in the board's time,
+        however fast a simulation runs.  The least of the last 30 s (a host delayed in sending
+        makes a sample late, never early), plus the command request's extra bytes over the
+        status request's.  Never the round trip: a host slow to read its replies inflates that."""
         b = self.board
+        extra = 0.0 if b is None else b.t.char_s * (13 + 2 * 10 - 8)
+        now = self.clock.monotonic()
+        recent = [d for t, d in self._req_delays if now - t <= 30.0]
+        if recent:
+            return max(0.0, min(recent)) + extra
         if b is None or not b.baudrate:
             return 0.002 * self.speed
-        return (b.t.wire_s(13 + 2 * 10) + b.t.t35_s + 0.0005) * self.speed
+        return b.t.wire_s(13 + 2 * 10) + b.t.t35_s + 0.0005
+
+    _req_delays: deque
 
     def _date(self, s: Status) -> None:
         """Date the status by the board's clock: the UTC of the tick whose counters it holds.
@@ -421,6 +434,9 @@ class MountModel:
             est = self.timefilter.estimate(s.rx_s)
             off_ms = est[0] if est else 0.0
             self.status_utc = s.counters_ut1 - dut1 - dt.timedelta(milliseconds=off_ms)
+            host_tx = self.clock.utc() - dt.timedelta(seconds=(self.clock.monotonic() - s.tx_s) * self.speed)
+            self._req_delays.append((s.rx_s, (s.read_ut1 - dut1 - dt.timedelta(milliseconds=off_ms)
+                                              - host_tx).total_seconds()))
         else:
             self.status_utc = host_rx - dt.timedelta(seconds=s.wire_reply_s * self.speed,
                                                      microseconds=s.tick_age_us)
@@ -438,6 +454,7 @@ class MountModel:
         self.homing = False
         self._window_zero = None            # the meridian window must be armed again
         self.timefilter.clear()
+        self._req_delays.clear()
         if was_slewing:
             self.interrupted = ("the slew was interrupted: the board restarted (power cut or watchdog reset) "
                                 "during it; it is not resumed - slew again")
@@ -576,6 +593,7 @@ class MountModel:
             when = self.clock.utc() + dt.timedelta(seconds=delay)
             self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
             self.timefilter.clear()                # the old samples describe the old clock
+            self._req_delays.clear()
             off, unc = self._measure_time_offset(9)
             delay -= off / 1000
             tries += 1

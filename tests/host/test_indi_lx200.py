@@ -188,6 +188,9 @@ def _guide_pulses(axis, ms):
 def test_timed_guide_pulses_use_mg(indi_tcp, direction, prop, axis_name, sign):
     b, srv, mount, indi = indi_tcp
     assert wait(lambda: _settled(b, srv), 30)
+    if not mount.fresh().ra.tracking:          # on its own (a worker's fresh stack): guiding needs tracking
+        mount.set_tracking(True)
+        assert wait(lambda: _settled(b, srv) and mount.fresh(0).ra.mode == C.MODE_TRACKING, 30)
     indi.set(f"{DEV}.Use Pulse Cmd.Off=On")
     indi.set(f"{DEV}.Use Pulse Cmd.On=On")
     assert indi.get(f"{DEV}.Use Pulse Cmd.On") == "On"
