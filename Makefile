@@ -5,12 +5,12 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-py test-mpy sim bench soak mpy flash repl wheel clean
+.PHONY: help venv test test-py test-par test-serial test-mpy test-rp2 sim bench soak mpy flash repl wheel clean
 
 PORT ?= auto
 
 help:  ## list the targets
-	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z0-9_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
 
 $(BIN)/.installed: requirements-dev.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,15 +24,25 @@ node_modules/.installed: package.json package-lock.json
 
 venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
 
-test: $(BIN)/.installed node_modules/.installed  ## run both test lanes at once: CPython (pytest) and MicroPython (WebAssembly port)
-	@$(MAKE) --no-print-directory -j2 test-py test-mpy
+test: $(BIN)/.installed node_modules/.installed  ## run every test lane: CPython (pytest), MicroPython (WebAssembly port) and the emulated RP2040 at once, then the wall-clock-paced tests alone
+	@$(MAKE) --no-print-directory -j3 test-par test-mpy test-rp2
+	@$(MAKE) --no-print-directory test-serial
 
 test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest (one worker per CPU, then the wall-clock-paced ones alone)
-	$(PY) -m pytest tests -n auto --dist worksteal -m "not serial" --durations=25
+	@$(MAKE) --no-print-directory test-par
+	@$(MAKE) --no-print-directory test-serial
+
+test-par: $(BIN)/.installed
+	$(PY) -m pytest tests -n auto --dist worksteal -m "not serial and not rp2" --durations=25
+
+test-serial: $(BIN)/.installed
 	$(PY) -m pytest tests -m serial --durations=5
 
 test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
 	node tests/mpy/run.mjs
+
+test-rp2: $(BIN)/.installed node_modules/.installed  ## emulated-RP2040 lane: the firmware flashed onto MicroPython's real rp2 port in rp2040js, driven through its pins (~5 min)
+	$(PY) -m pytest tests/rp2 -m rp2 -p no:xdist --durations=5
 
 sim: $(BIN)/.installed node_modules/.installed  ## run the simulated board in real time with the bridge and its web console (Ctrl-C stops)
 	$(PY) -m sim
@@ -54,7 +64,7 @@ mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build
 	@mkdir -p build/mpy
 	@cd firmware && find . -name '*.py' | while read f; do \
 	  mkdir -p ../build/mpy/$$(dirname $$f); \
-	  ../$(BIN)/mpy-cross -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
+	  ../$(BIN)/mpy-cross -march=armv6m -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
 	@echo "compiled firmware into build/mpy"
 
 flash: $(BIN)/.installed  ## compile the firmware (mpy-cross) and copy it to the board: make flash PORT=/dev/ttyACM0

@@ -60,7 +60,9 @@ class Debounced:
         return 1 if self.pin.value() == self.active_high else 0
 
     def active(self):
-        raw = self._read()
+        raw = 1 if self.pin.value() == self.active_high else 0
+        if raw == self.state and raw == self.raw:
+            return raw                  # steady (nearly every tick): no clock read
         now_ms = ticks_ms()
         if raw != self.raw:
             self.raw = raw

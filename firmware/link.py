@@ -29,8 +29,11 @@ class Link:
     def poll(self):
         slave = self.slave
         seen = slave.frames_ok
-        slave.poll()
         bank = self.bank
+        loop = bank.runloop
+        # a whole frame is answered right after a control tick (at most one tick later):
+        # filling and sending a reply then never pushes the next tick late
+        slave.poll(loop is None or loop.after_tick)
         if slave.frames_ok != seen:
             bank.frames_ok = slave.frames_ok
         timeout_ms = bank.hold[R.HR_WATCHDOG_MS]

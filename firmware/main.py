@@ -72,27 +72,32 @@ def _moving(ax):
 def maintenance_stop(mount, loop, services, brake_ms=15000):
     """Leave the control loop for the REPL without a runaway, a reset or a hard stop.
 
-    Both axes brake to rest with their normal deceleration (the loop keeps ticking, and
-    feeding the watchdog, until they stand or brake_ms has passed; a second Ctrl-C meanwhile
-    is ignored), tracking stops (the Step pins fall silent: the PIO emits only the bursts the
-    loop hands it), the RS-485 driver is released, and a soft timer keeps feeding the
-    watchdog so the REPL - and mpremote copying a new firmware - is not reset under it."""
-    mount.abort()                      # brake to rest, tracking off
-    t0 = time.ticks_ms()
-    while time.ticks_diff(time.ticks_ms(), t0) < brake_ms:
-        try:
-            loop.poll()
-            if not _moving(mount.ra) and not _moving(mount.dec):
-                break
-        except KeyboardInterrupt:
-            pass
-    for s in services:
-        if hasattr(s, "release"):
-            s.release()
+    mpremote sends Ctrl-C more than once: the first ends the loop, a later one must not end
+    this stop half-way (on the emulated RP2040 a second Ctrl-C after the braking left the
+    watchdog unfed and reset the board in the middle of `make flash`).  So Ctrl-C is a plain
+    byte until the stop is complete, and the soft timer that feeds the watchdog for the REPL
+    - and for mpremote copying a new firmware - starts first.  Then both axes brake to rest
+    with their normal deceleration (the loop keeps ticking until they stand or brake_ms has
+    passed), tracking stops (the Step pins fall silent: the PIO emits only the bursts the
+    loop hands it) and the RS-485 driver is released."""
+    try:
+        micropython.kbd_intr(-1)
+    except KeyboardInterrupt:          # the next Ctrl-C came before the line above ran
+        micropython.kbd_intr(-1)
     for s in services:
         if hasattr(s, "keep_fed"):
             s.keep_fed()
+    mount.abort()                      # brake to rest, tracking off
+    t0 = time.ticks_ms()
+    while time.ticks_diff(time.ticks_ms(), t0) < brake_ms:
+        loop.poll()
+        if not _moving(mount.ra) and not _moving(mount.dec):
+            break
+    for s in services:
+        if hasattr(s, "release"):
+            s.release()
     print("skyaxis stopped for maintenance: axes at rest, watchdog fed by a timer; machine.reset() restarts")
+    micropython.kbd_intr(3)            # Ctrl-C works again at the REPL
 
 
 if __name__ == "__main__":

@@ -115,7 +115,6 @@ class RegisterBank:
 
     def _fill_axis(self, base, ax, zero_mas, ppr_off):
         s = self.status
-        hal = ax.hal
         s[base + R.AX_MODE] = ax.mode
         s[base + R.AX_REASON] = ax.reason
         f = 0
@@ -123,11 +122,12 @@ class RegisterBank:
             f |= R.AXF_CALIBRATED
         if ax.track_on:
             f |= R.AXF_TRACKING
-        if hal.limit_pos():
+        inputs = ax.inputs                   # the levels the last tick acted on
+        if inputs & 1:
             f |= R.AXF_LIMIT_POS
-        if hal.limit_neg():
+        if inputs & 2:
             f |= R.AXF_LIMIT_NEG
-        if hal.drive_alarm():
+        if inputs & 4:
             f |= R.AXF_DRIVE_ALARM
         if ax.guiding():
             f |= R.AXF_GUIDING

@@ -7,6 +7,11 @@ tick once, counts an overrun and re-schedules from now rather than running
 a burst of catch-up ticks: the control law uses the measured interval, so
 one long tick is correct, a burst would only waste time.
 
+Services learn whether a tick has just run (``after_tick``): the Modbus link answers a
+frame only then, when the most time is left before the next tick (docs/link.md: a
+status reply that started just before a tick was due made it late by a whole period
+and left a gap in the STEP pulse train on the emulated RP2040).
+
 Time functions are injected (``time.ticks_us`` etc. on the board, the
 virtual clock in tests), so the same file runs everywhere.
 """
@@ -23,6 +28,7 @@ class RunLoop:
         self.ticks = 0
         self.overruns = 0
         self.max_late_us = 0
+        self.after_tick = False          # this pass ran the tick: the services have the most time
         now = ticks_us()
         mount.tick(now)
         self.due_us = ticks_add(now, tick_us)
@@ -43,6 +49,7 @@ class RunLoop:
                 self.due_us = self.ticks_add(now, self.tick_us)
             else:
                 self.due_us = self.ticks_add(self.due_us, self.tick_us)
+        self.after_tick = ticked
         for s in self.services:
             s.poll()
         return ticked

@@ -63,6 +63,7 @@ class Axis:
         self.obj = Nco()                 # object counter X_t (raw pulses + offset)
         self.mode = C.MODE_UNCALIBRATED
         self.reason = C.REASON_NONE
+        self.inputs = 0                  # limit +, limit -, drive alarm (bits 0..2) at the last tick
         self.calibrated = False
         self.x_offset = 0                # motor coordinate M = hal.count() + x_offset
         self.x_bias = 0                  # X = M + x_bias - L - P
@@ -386,21 +387,27 @@ class Axis:
         x = count + self.x_offset + self.x_bias - self.lash.nco.count - pec.nco.count
         self.x = x
         self.torque_mnm = hal.torque_mnm()
+        # each input read once a tick (a debounced read is the tick's dearest call on the
+        # RP2040); the status reports these same levels (registers.py)
+        lim_pos = hal.limit_pos()
+        lim_neg = hal.limit_neg()
+        alarm = hal.drive_alarm()
+        self.inputs = (1 if lim_pos else 0) | (2 if lim_neg else 0) | (4 if alarm else 0)
         mode = self.mode
-        if hal.drive_alarm() and mode != C.MODE_FAULT:
+        if alarm and mode != C.MODE_FAULT:
             self._latch_fault(C.REASON_DRIVE_ALARM)
             return
         if mode == C.MODE_FAULT:
             return
         reason = self.reason
-        if reason == C.REASON_SWITCH_POS and not hal.limit_pos() and self.v_hz <= 0:
+        if reason == C.REASON_SWITCH_POS and not lim_pos and self.v_hz <= 0:
             self.reason = C.REASON_NONE      # moved off the switch: recovered
-        elif reason == C.REASON_SWITCH_NEG and not hal.limit_neg() and self.v_hz >= 0:
+        elif reason == C.REASON_SWITCH_NEG and not lim_neg and self.v_hz >= 0:
             self.reason = C.REASON_NONE
-        if hal.limit_pos() and self.v_hz > 0 and self.reason != C.REASON_SWITCH_POS:
+        if lim_pos and self.v_hz > 0 and self.reason != C.REASON_SWITCH_POS:
             self.reason = C.REASON_SWITCH_POS
             self._stop(0, C.MODE_LIMIT)
-        elif hal.limit_neg() and self.v_hz < 0 and self.reason != C.REASON_SWITCH_NEG:
+        elif lim_neg and self.v_hz < 0 and self.reason != C.REASON_SWITCH_NEG:
             self.reason = C.REASON_SWITCH_NEG
             self._stop(0, C.MODE_LIMIT)
         mode = self.mode

@@ -51,6 +51,8 @@ class Nco:
 
     def advance(self, dt_us):
         """Advance by dt_us microseconds (dt_us >= 0)."""
+        if self.hz == 0 and self.frac == 0:
+            return                      # nothing accrues at rate 0 (most NCOs, most ticks)
         while dt_us > _STEP_MAX_US:
             self._step(_STEP_MAX_US)
             dt_us -= _STEP_MAX_US

@@ -1,8 +1,10 @@
 """CRC-16/MODBUS (poly 0xA001 reflected, init 0xFFFF), table-driven, no allocation per call.
 
 Known answer: crc16(b"123456789") == 0x4B37 (tests/firmware/modbus/test_crc.py).
+On the board crc16 is the same loop compiled to machine code (modbus/crc_viper.py).
 """
 
+import sys
 from array import array
 
 _TABLE = array("H", [0] * 256)
@@ -26,3 +28,10 @@ def crc16(buf, n):
     for i in range(n):
         c = (c >> 8) ^ t[(c ^ buf[i]) & 0xFF]
     return c
+
+
+if sys.implementation.name == "micropython":
+    try:                                        # the board: the same loop as viper machine code
+        from modbus.crc_viper import crc16      # noqa: F811
+    except SyntaxError:                         # no native emitter here (the WebAssembly port)
+        pass

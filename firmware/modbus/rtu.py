@@ -58,10 +58,12 @@ class RtuSlave:
         self.exceptions = 0
         self.other_units = 0
 
-    def poll(self):
-        """Read what the UART holds; process a frame once 3.5 characters of silence followed it."""
+    def poll(self, may_answer=True):
+        """Read what the UART holds; process a frame once 3.5 characters of silence followed it
+        and ``may_answer`` (the main loop's word that there is time for it now; a frame that
+        must wait keeps its bytes and is answered on a later pass)."""
         now = self.ticks_us()
-        if self.n and self.ticks_diff(now, self.last_rx_us) >= self.t35_us:
+        if self.n and may_answer and self.ticks_diff(now, self.last_rx_us) >= self.t35_us:
             if self.overflow:
                 self.dropped += 1
             else:

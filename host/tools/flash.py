@@ -4,7 +4,9 @@
 
 Every firmware module except ``main.py`` is compiled to ``.mpy`` (bytecode:
 faster import, less RAM on the board) into ``build/flash``; ``main.py`` is
-copied as source because MicroPython runs ``main.py`` at boot.  The running
+copied as source because MicroPython runs ``main.py`` at boot.  mpy-cross targets the
+RP2040's Cortex-M0+ (``-march=armv6m``): the viper CRC (modbus/crc_viper.py) becomes machine
+code.  The running
 firmware is stopped by mpremote's Ctrl-C (main.py brakes the axes to rest and
 keeps the watchdog fed from a timer, so the board is not reset mid-copy); the
 new files go into ``/.new`` first and are swapped into place in one step,
@@ -27,6 +29,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FIRMWARE = os.path.join(ROOT, "firmware")
 ENTRY = "main.py"
+MPY_ARCH = "armv6m"     # the RP2040's Cortex-M0+: the native emitter's target (modbus/crc_viper.py)
 
 
 def default_build_dir() -> str:
@@ -65,7 +68,7 @@ def build(out_dir: str, source: bool) -> list[tuple[str, str]]:
             dst_rel = rel[:-3] + ".mpy"
             dst = os.path.join(out_dir, dst_rel)
             os.makedirs(os.path.dirname(dst), exist_ok=True)
-            r = subprocess.run([_tool("mpy-cross"), "-o", dst, rel], cwd=FIRMWARE, capture_output=True, text=True)
+            r = subprocess.run([_tool("mpy-cross"), "-march=" + MPY_ARCH, "-o", dst, rel], cwd=FIRMWARE, capture_output=True, text=True)
             if r.returncode != 0:
                 raise SystemExit(f"mpy-cross failed on firmware/{rel}:\n{r.stderr}")
         pairs.append((os.path.join(out_dir, dst_rel), dst_rel.replace(os.sep, "/")))
@@ -139,10 +142,14 @@ print('skyaxis firmware swapped in:', len(new), 'files')
 
 
 def mpremote_argv(port: str, pairs: list[tuple[str, str]]) -> list[str]:
-    """mpremote: stop the firmware (its Ctrl-C maintenance stop keeps the watchdog fed), copy the
+    """mpremote: stop the firmware (its Ctrl-C maintenance stop keeps the watchdog fed; no soft
+    reset, which would end that), copy the
     new files into a staging directory, swap them into place in one step (main.py last), reset.
     A copy that fails part-way leaves the old firmware whole and bootable."""
-    argv = [_tool("mpremote"), "connect", port, "exec", CLEAR_STAGE, "+", "fs", "mkdir", ":" + STAGE]
+    # "resume": no soft reset before the commands (mpremote <= 1.29 does one by default).  A soft
+    # reset deletes every soft timer - the one feeding the watchdog too - and 2 s later the
+    # watchdog reset the board in the middle of the copy (found on the emulated RP2040).
+    argv = [_tool("mpremote"), "connect", port, "resume", "exec", CLEAR_STAGE, "+", "fs", "mkdir", ":" + STAGE]
     dirs = sorted({os.path.dirname(b) for _, b in pairs if os.path.dirname(b)})
     for d in dirs:
         argv += ["+", "fs", "mkdir", f":{STAGE}/{d}"]
@@ -161,6 +168,8 @@ def main(argv=None) -> int:
     ap.add_argument("--build-dir", default=default_build_dir(),
                     help="where to build (default build/flash in a checkout, else a temporary directory)")
     ap.add_argument("--dry-run", action="store_true", help="build and print the mpremote command, touch no board")
+    ap.add_argument("--timeout-s", type=float, default=600.0,
+                    help="give up on mpremote after this many seconds (default 600; a Pico takes ~20 s)")
     args = ap.parse_args(argv)
     if os.path.isdir(args.build_dir):
         shutil.rmtree(args.build_dir)
@@ -172,7 +181,13 @@ def main(argv=None) -> int:
         print(" ".join(c if " " not in c and "\n" not in c else repr(c) for c in cmd))
         return 0
     print(f"copying to the board on {args.port} with mpremote ...", flush=True)
-    r = subprocess.run(cmd)
+    try:
+        r = subprocess.run(cmd, timeout=args.timeout_s)
+    except subprocess.TimeoutExpired:
+        print(f"mpremote did not finish within {args.timeout_s:.0f} s (the board reset or stopped answering "
+              "mid-copy?). The old firmware stays whole until the swap step; run make flash again.",
+              file=sys.stderr)
+        return 3
     if r.returncode != 0:
         print("mpremote failed: is the board connected, and the port right? (make repl PORT=... to check)",
               file=sys.stderr)

@@ -20,7 +20,7 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FW = os.path.join(ROOT, "firmware")
-ALLOWED = {"time", "gc", "struct", "array", "micropython"}
+ALLOWED = {"time", "gc", "struct", "array", "micropython", "sys"}
 BOARD_ONLY = {"machine", "rp2", "os"}   # os: the board HAL's urandom (boot id) only
 BOARD_FILES = re.compile(r"(^main\.py$|^hal_rp2.*\.py$)")
 BOARD_HAL = {"hal_rp2"}           # the RP2040 HAL module (issue 9), imported by main.py only
@@ -118,7 +118,8 @@ def _mpy_cross():
 @pytest.mark.parametrize("rel", firmware_files())
 def test_compiles_with_mpy_cross(rel, tmp_path):
     out = tmp_path / "out.mpy"
-    r = subprocess.run([_mpy_cross(), "-o", str(out), os.path.join(FW, rel)],
+    from host.tools.flash import MPY_ARCH      # as `make flash` compiles it: for the RP2040's native emitter
+    r = subprocess.run([_mpy_cross(), "-march=" + MPY_ARCH, "-o", str(out), os.path.join(FW, rel)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 0

@@ -56,3 +56,19 @@ def test_late_loop_ticks_once_and_counts_an_overrun():
     assert not loop.poll()
     clock.advance(1)
     assert loop.poll()
+
+
+def test_services_are_told_when_a_tick_has_just_run():
+    from runloop import RunLoop
+    clock = FakeClock()
+    seen = []
+
+    class Watcher:
+        def poll(self):
+            seen.append(loop.after_tick)
+    loop = RunLoop(CountingMount(), 10000, lambda: clock.now, ticks_diff, ticks_add, (Watcher(),))
+    loop.poll()                               # not due yet
+    clock.advance(10000)
+    loop.poll()                               # the tick, then the services
+    loop.poll()
+    assert seen == [False, True, False]

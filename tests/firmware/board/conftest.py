@@ -28,6 +28,8 @@ def emu(monkeypatch):
     mp = types.ModuleType("micropython")
     mp.const = lambda x: x
     mp.alloc_emergency_exception_buf = lambda n: None
+    mp.kbd_intr_calls = []
+    mp.kbd_intr = mp.kbd_intr_calls.append
     monkeypatch.setitem(sys.modules, "micropython", mp)
     # MicroPython's time functions, on the emulator's clock.  With e.cpu_us_per_call > 0
     # every ticks_us() call also lets that much time pass (the CPU's own run time), so a

@@ -340,9 +340,13 @@ def test_ctrl_c_stops_for_maintenance_without_a_reset(emu, tmp_path, monkeypatch
         return real(self)
     monkeypatch.setattr(runloop.RunLoop, "poll", poll)
     import main
+    import micropython
+    main.micropython = micropython               # this test's fake (main may be cached from another)
     loop = main.main(loops=1000)
     out = capsys.readouterr().out
     assert "stopped for maintenance" in out and calls[0] < 1000
+    # a later Ctrl-C cannot cut the stop short: Ctrl-C off for the stop, on again at its end
+    assert micropython.kbd_intr_calls == [-1, 3]
     from axis import codes as C
     assert loop.mount.ra.mode != C.MODE_TRACKING and not loop.mount.ra.track_on
     wdt = fake_machine.WDT.instances[0]
@@ -419,3 +423,40 @@ def test_pec_index_sensor_reports_each_rising_edge_once(emu):
             emu.run_us(10_000)
             seen += idx.edge()
     assert seen == 3
+
+
+class _Files:
+    def __init__(self):
+        self.files = {}
+
+    def read(self, name):
+        return self.files.get(name)
+
+    def write(self, name, data):
+        self.files[name] = bytes(data)
+
+
+def test_boot_id_changes_at_every_power_up_even_when_the_noise_repeats(emu, monkeypatch):
+    """The emulated RP2040's os.urandom gives the same bytes at every boot; the persisted
+    power-up counter still makes each boot's id new."""
+    import os
+    import hal_rp2
+    fs = _Files()
+    monkeypatch.setattr(os, "urandom", lambda n: b"\x2a\x2a\x2a\x2a"[:n])
+    ids = [hal_rp2.boot_id(fs) for _ in range(5)]
+    assert len(set(ids)) == 5 and all(0 <= i < (1 << 30) for i in ids)
+    assert fs.files[hal_rp2.BOOT_COUNT_FILE] == bytes((5, 0, 0, 0))
+    fs.files[hal_rp2.BOOT_COUNT_FILE] = b"\xff"          # a torn or foreign file: start again
+    first = hal_rp2.boot_id(fs)
+    assert fs.files[hal_rp2.BOOT_COUNT_FILE] == bytes((1, 0, 0, 0)) and first == ids[0]
+
+
+def test_boot_id_survives_a_filesystem_that_refuses_writes(emu, monkeypatch):
+    import os
+    import hal_rp2
+
+    class ReadOnly(_Files):
+        def write(self, name, data):
+            raise OSError(30, "read-only filesystem")
+    monkeypatch.setattr(os, "urandom", lambda n: bytes(range(1, n + 1)))
+    assert hal_rp2.boot_id(ReadOnly()) == (((1 << 24) | (2 << 16) | (3 << 8) | 4) ^ (1 << 14))

@@ -169,3 +169,30 @@ def test_status_reads_allocate_nothing():
     finally:
         micropython.heap_unlock()
     assert sink.writes == 50 and sink.nbytes == 50 * (5 + 2 * R.STATUS_COUNT)
+
+
+class _Loop:
+    """The run loop as the link sees it (runloop.py): overruns, lateness, after_tick."""
+    overruns = 0
+    max_late_us = 0
+    after_tick = False
+
+
+def test_a_frame_is_answered_only_on_the_pass_right_after_a_tick():
+    """Filling and sending a reply between ticks could push the next tick late (on the RP2040
+    a status reply cost more than half the 10 ms period): the link holds a whole frame until
+    the loop says a tick has just run."""
+    m, link, uart, clock, hals = make_link()
+    loop = _Loop()
+    link.bank.runloop = loop
+    uart.sent = []
+    uart.feed(frame(1, 4, w16(0), w16(4)))
+    link.poll()
+    clock.advance(3000)                       # the 3.5-character silence has passed
+    link.poll()
+    link.poll()
+    assert uart.sent == []                    # held: no tick has just run
+    loop.after_tick = True
+    link.poll()
+    r = check(uart.sent)
+    assert r[1] == 4 and r[2] == 8

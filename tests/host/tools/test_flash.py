@@ -18,7 +18,8 @@ def test_dry_run_builds_every_module(tmp_path, capsys):
         if board.endswith(".mpy"):
             assert local.read_bytes()[:1] == b"M"            # a MicroPython .mpy header
         assert f":{flash.STAGE}/{board.replace(os.sep, '/')}" in text     # staged, not over the running one
-    assert "mpremote connect /dev/ttyACM9 exec" in text and text.rstrip().endswith("+ reset")
+    # resume: no soft reset first (it would delete the timer that feeds the watchdog)
+    assert "mpremote connect /dev/ttyACM9 resume exec" in text and text.rstrip().endswith("+ reset")
     assert f":{flash.STAGE}/axis" in text and "fs mkdir" in text
     assert text.index("fs cp") < text.rindex("exec")     # the swap runs after every copy
 
