@@ -92,10 +92,11 @@ class Session:
         t = centred_axes(self.sky, ra, dec, self.when, self.true_of_host(a), side_fn, G.axes_for)
         return t[0] + self.zero[0], t[1] + self.zero[1]
 
-    def sync(self, ra: float, dec: float) -> None:
-        """Seed 000 P0-3 on a centred star: the zero constants that make the host see it there."""
-        a = self.host_axes(ra, dec)
-        t = self.true_of_host(self.centre(ra, dec))
+    def sync(self, ra: float, dec: float, side: Optional[int] = None) -> None:
+        """Seed 000 P0-3 on a centred star: the zero constants that make the host see it there
+        (side: the pier side to take it on; default the side the hour angle picks)."""
+        a = self.host_axes(ra, dec, side)
+        t = self.true_of_host(self.centre(ra, dec, side))
         self.zero = (a[0] - t[0], a[1] - t[1])
 
     def point(self, ra: float, dec: float, side: Optional[int] = None) -> Point:

@@ -612,13 +612,17 @@ class Axis:
         self.mode = C.MODE_SLEWING
 
     def _cap_at_limits(self, x):
+        # only the limit the axis moves toward can need braking for (stop_speed >= 0)
+        v = self.v_hz
         cfg = self.cfg
-        cap_pos = cfg.stop_speed(cfg.x_max - x)
-        cap_neg = cfg.stop_speed(x - cfg.x_min)
-        if self.v_hz >= cap_pos and self.v_hz > 0:
-            self._clip(cap_pos)
-        elif self.v_hz < -cap_neg:
-            self._clip(-cap_neg)
+        if v > 0:
+            cap = cfg.stop_speed(cfg.x_max - x)
+            if v >= cap:
+                self._clip(cap)
+        elif v < 0:
+            cap = cfg.stop_speed(x - cfg.x_min)
+            if v < -cap:
+                self._clip(-cap)
 
     def _clip(self, v_hz):
         if self.mode == C.MODE_SLEWING or self.mode == C.MODE_TRACKING:

@@ -35,6 +35,8 @@ class Nco:
 
     def set_rate(self, hz, frac, den):
         """Set the rate to hz + frac/den pulses/s; the phase is kept (NCO)."""
+        if hz == self.hz and frac == self.frac and den == self.den:
+            return True                 # unchanged (most calls, most ticks): already valid
         if den < 1 or den > DEN_MAX or frac < 0 or frac >= den or hz > HZ_MAX or hz < -HZ_MAX - 1:
             return False
         if den != self.den:
