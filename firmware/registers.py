@@ -19,6 +19,12 @@ be taken for another command's.
 
 from array import array
 
+try:
+    from micropython import const
+except ImportError:  # CPython (simulator, tests)
+    def const(x):
+        return x
+
 import regmap as R
 import profiles
 from axis import codes as C
@@ -27,6 +33,73 @@ from axis.config import AxisConfig
 _NFIELDS = len(profiles.FIELDS)
 _HIST = 8                      # command ids whose results the bank keeps for the host's retries
 
+
+
+# the register offsets and flag bits the status fill writes, as compile-time constants
+# (regmap.py's values: a module attribute lookup each cost the RP2040 ~8 us, some 150 a fill;
+# tests/firmware/test_registers_consts.py checks they are regmap's numbers)
+_AXF_BACKLASH = const(256)
+_AXF_CALIBRATED = const(1)
+_AXF_DRIVE_ALARM = const(16)
+_AXF_GUIDING = const(32)
+_AXF_LIMIT_NEG = const(8)
+_AXF_LIMIT_POS = const(4)
+_AXF_PEC_APPLIED = const(128)
+_AXF_PEC_PLAYING = const(64)
+_AXF_TAKING_UP = const(512)
+_AXF_TRACKING = const(2)
+_AX_CALIB_SIGMA_MAS = const(20)
+_AX_FLAGS = const(2)
+_AX_GUIDE_DIR = const(23)
+_AX_GUIDE_MS = const(22)
+_AX_MODE = const(0)
+_AX_M_MINUS_X = const(30)
+_AX_OBJ_DEN_M1 = const(17)
+_AX_OBJ_FRAC = const(16)
+_AX_OBJ_HZ = const(14)
+_AX_PPR_NUM = const(24)
+_AX_RATE_DEN_M1 = const(13)
+_AX_RATE_FRAC = const(12)
+_AX_RATE_HZ = const(10)
+_AX_REASON = const(1)
+_AX_TORQUE_MNM = const(3)
+_AX_X = const(4)
+_AX_XD = const(8)
+_AX_XT = const(6)
+_AX_ZERO_MAS = const(18)
+_FLAG_COMM_TIMEOUT = const(16)
+_FLAG_CONFIG_DEFAULTS = const(8)
+_FLAG_CONFIG_PENDING = const(2)
+_FLAG_CONFIG_UNLOCKED = const(4)
+_FLAG_TIME_SET = const(1)
+_IN_AXIS_DEC = const(48)
+_IN_AXIS_RA = const(16)
+_IN_BOOT_ID = const(88)
+_IN_CMD_SEQ = const(15)
+_IN_DUP_CMDS = const(91)
+_IN_FIRMWARE = const(1)
+_IN_FLAGS = const(3)
+_IN_FRAMES_OK = const(79)
+_IN_GUIDE_DEC = const(82)
+_IN_GUIDE_RA = const(80)
+_IN_GUIDING = const(94)
+_IN_LAST_CMD = const(4)
+_IN_LAST_CMD_ID = const(87)
+_IN_LAST_RESULT = const(5)
+_IN_LST_MS = const(11)
+_IN_PROTOCOL = const(0)
+_IN_RT_MS = const(13)
+_IN_TICK_AGE_US = const(86)
+_IN_TICK_LATE_MAX_US = const(93)
+_IN_TICK_OVERRUNS = const(92)
+_IN_TICK_SEQ = const(2)
+_IN_UT1_DAY = const(6)
+_IN_UT1_MS = const(8)
+_IN_UT1_US = const(10)
+_IN_WATCHDOG_TRIPS = const(90)
+_IN_XT_FRAC_DEC = const(85)
+_IN_XT_FRAC_RA = const(84)
+_PROTOCOL_VERSION = const(1)
 
 def _s16(v):
     return v - 0x10000 if v & 0x8000 else v
@@ -115,80 +188,80 @@ class RegisterBank:
 
     def _fill_axis(self, base, ax, zero_mas, ppr_off):
         s = self.status
-        s[base + R.AX_MODE] = ax.mode
-        s[base + R.AX_REASON] = ax.reason
+        s[base + _AX_MODE] = ax.mode
+        s[base + _AX_REASON] = ax.reason
         f = 0
         if ax.calibrated:
-            f |= R.AXF_CALIBRATED
+            f |= _AXF_CALIBRATED
         if ax.track_on:
-            f |= R.AXF_TRACKING
+            f |= _AXF_TRACKING
         inputs = ax.inputs                   # the levels the last tick acted on
         if inputs & 1:
-            f |= R.AXF_LIMIT_POS
+            f |= _AXF_LIMIT_POS
         if inputs & 2:
-            f |= R.AXF_LIMIT_NEG
+            f |= _AXF_LIMIT_NEG
         if inputs & 4:
-            f |= R.AXF_DRIVE_ALARM
+            f |= _AXF_DRIVE_ALARM
         if ax.guiding():
-            f |= R.AXF_GUIDING
+            f |= _AXF_GUIDING
         pec = ax.pec
         if pec.playing:
-            f |= R.AXF_PEC_PLAYING
+            f |= _AXF_PEC_PLAYING
         if pec.applied:
-            f |= R.AXF_PEC_APPLIED
+            f |= _AXF_PEC_APPLIED
         if ax.lash.pulses:
-            f |= R.AXF_BACKLASH
+            f |= _AXF_BACKLASH
         if ax.lash.taking_up:
-            f |= R.AXF_TAKING_UP
-        s[base + R.AX_FLAGS] = f
-        s[base + R.AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
-        self._put32(base + R.AX_X, ax.x)
-        self._put32(base + R.AX_XT, ax.obj.count)
-        self._put32(base + R.AX_XD, ax.obj.count - ax.x)
-        self._put32(base + R.AX_RATE_HZ, ax.out_hz)
-        s[base + R.AX_RATE_FRAC] = ax.out_frac
-        s[base + R.AX_RATE_DEN_M1] = ax.out_den - 1
-        self._put32(base + R.AX_OBJ_HZ, ax.obj.hz)
-        s[base + R.AX_OBJ_FRAC] = ax.obj.frac
-        s[base + R.AX_OBJ_DEN_M1] = ax.obj.den - 1
-        self._put32(base + R.AX_ZERO_MAS, zero_mas)
-        self._put32(base + R.AX_CALIB_SIGMA_MAS, ax.calib_sigma_mas)
+            f |= _AXF_TAKING_UP
+        s[base + _AX_FLAGS] = f
+        s[base + _AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
+        self._put32(base + _AX_X, ax.x)
+        self._put32(base + _AX_XT, ax.obj.count)
+        self._put32(base + _AX_XD, ax.obj.count - ax.x)
+        self._put32(base + _AX_RATE_HZ, ax.out_hz)
+        s[base + _AX_RATE_FRAC] = ax.out_frac
+        s[base + _AX_RATE_DEN_M1] = ax.out_den - 1
+        self._put32(base + _AX_OBJ_HZ, ax.obj.hz)
+        s[base + _AX_OBJ_FRAC] = ax.obj.frac
+        s[base + _AX_OBJ_DEN_M1] = ax.obj.den - 1
+        self._put32(base + _AX_ZERO_MAS, zero_mas)
+        self._put32(base + _AX_CALIB_SIGMA_MAS, ax.calib_sigma_mas)
         g = ax.guide
         g2 = ax.guide2
         r = g.remaining_us if g.remaining_us > g2.remaining_us else g2.remaining_us
-        s[base + R.AX_GUIDE_MS] = (r + 999) // 1000 if r > 0 else 0
-        s[base + R.AX_GUIDE_DIR] = (g.direction if g.direction else g2.direction) & 0xFFFF
+        s[base + _AX_GUIDE_MS] = (r + 999) // 1000 if r > 0 else 0
+        s[base + _AX_GUIDE_DIR] = (g.direction if g.direction else g2.direction) & 0xFFFF
         w = self.ppr_words
         for j in range(6):
-            s[base + R.AX_PPR_NUM + j] = w[ppr_off + j]
+            s[base + _AX_PPR_NUM + j] = w[ppr_off + j]
         p = ax.motor_minus_x()
         if p > 32767:
             p = 32767
         elif p < -32768:
             p = -32768
-        s[base + R.AX_M_MINUS_X] = p & 0xFFFF
+        s[base + _AX_M_MINUS_X] = p & 0xFFFF
 
     def _fill_status(self):
         s = self.status
         m = self.m
         clock = m.clock
-        s[R.IN_PROTOCOL] = R.PROTOCOL_VERSION
-        s[R.IN_FIRMWARE] = self.firmware_code
-        s[R.IN_TICK_SEQ] = m.ticks
+        s[_IN_PROTOCOL] = _PROTOCOL_VERSION
+        s[_IN_FIRMWARE] = self.firmware_code
+        s[_IN_TICK_SEQ] = m.ticks
         f = 0
         if clock.time_set:
-            f |= R.FLAG_TIME_SET
+            f |= _FLAG_TIME_SET
         if self.config_pending:
-            f |= R.FLAG_CONFIG_PENDING
+            f |= _FLAG_CONFIG_PENDING
         if self.unlock_state == 2:
-            f |= R.FLAG_CONFIG_UNLOCKED
+            f |= _FLAG_CONFIG_UNLOCKED
         if self.store is not None and self.store.defaults:
-            f |= R.FLAG_CONFIG_DEFAULTS
+            f |= _FLAG_CONFIG_DEFAULTS
         if self.comm_timeout:
-            f |= R.FLAG_COMM_TIMEOUT
-        s[R.IN_FLAGS] = f
-        s[R.IN_LAST_CMD] = self.last_cmd
-        s[R.IN_LAST_RESULT] = self.last_result
+            f |= _FLAG_COMM_TIMEOUT
+        s[_IN_FLAGS] = f
+        s[_IN_LAST_CMD] = self.last_cmd
+        s[_IN_LAST_RESULT] = self.last_result
         # board time at this read, not at the last tick: the clock's ms count plus
         # its sub-ms carry plus the time since the tick, to the microsecond
         ms = clock.ms
@@ -198,7 +271,7 @@ class RegisterBank:
         if m.last_us is not None:
             age = self.ticks_diff(self.ticks_us(), m.last_us)
             us += age
-        s[R.IN_TICK_AGE_US] = age if 0 <= age <= 65535 else 65535
+        s[_IN_TICK_AGE_US] = age if 0 <= age <= 65535 else 65535
         ms += us // 1000
         us = us % 1000
         if ms >= 86400000:
@@ -207,29 +280,29 @@ class RegisterBank:
         elif ms < 0:
             ms += 86400000
             day -= 1
-        self._put32(R.IN_UT1_DAY, day)
-        self._put32(R.IN_UT1_MS, ms)
-        s[R.IN_UT1_US] = us
-        self._put32(R.IN_LST_MS, clock.lst_ms)
-        self._put32(R.IN_RT_MS, clock.rt_ms)
-        s[R.IN_CMD_SEQ] = self.cmd_seq
-        s[R.IN_FRAMES_OK] = self.frames_ok & 0xFFFF
-        s[R.IN_LAST_CMD_ID] = self.last_cmd_id
-        self._put32(R.IN_BOOT_ID, self.boot_id)
-        s[R.IN_WATCHDOG_TRIPS] = self.watchdog_trips & 0xFFFF
-        s[R.IN_DUP_CMDS] = self.dup_cmds & 0xFFFF
+        self._put32(_IN_UT1_DAY, day)
+        self._put32(_IN_UT1_MS, ms)
+        s[_IN_UT1_US] = us
+        self._put32(_IN_LST_MS, clock.lst_ms)
+        self._put32(_IN_RT_MS, clock.rt_ms)
+        s[_IN_CMD_SEQ] = self.cmd_seq
+        s[_IN_FRAMES_OK] = self.frames_ok & 0xFFFF
+        s[_IN_LAST_CMD_ID] = self.last_cmd_id
+        self._put32(_IN_BOOT_ID, self.boot_id)
+        s[_IN_WATCHDOG_TRIPS] = self.watchdog_trips & 0xFFFF
+        s[_IN_DUP_CMDS] = self.dup_cmds & 0xFFFF
         loop = self.runloop
         if loop is not None:
-            s[R.IN_TICK_OVERRUNS] = loop.overruns & 0xFFFF
+            s[_IN_TICK_OVERRUNS] = loop.overruns & 0xFFFF
             late = loop.max_late_us
-            s[R.IN_TICK_LATE_MAX_US] = late if late < 65535 else 65535
-        self._fill_axis(R.IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
-        self._fill_axis(R.IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
-        self._put32(R.IN_GUIDE_RA, m.ra.guide_count())
-        self._put32(R.IN_GUIDE_DEC, m.dec.guide_count())
-        s[R.IN_GUIDING] = (1 if m.ra.guiding() else 0) | (2 if m.dec.guiding() else 0)
-        s[R.IN_XT_FRAC_RA] = m.ra.obj.phase16()
-        s[R.IN_XT_FRAC_DEC] = m.dec.obj.phase16()
+            s[_IN_TICK_LATE_MAX_US] = late if late < 65535 else 65535
+        self._fill_axis(_IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
+        self._fill_axis(_IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
+        self._put32(_IN_GUIDE_RA, m.ra.guide_count())
+        self._put32(_IN_GUIDE_DEC, m.dec.guide_count())
+        s[_IN_GUIDING] = (1 if m.ra.guiding() else 0) | (2 if m.dec.guiding() else 0)
+        s[_IN_XT_FRAC_RA] = m.ra.obj.phase16()
+        s[_IN_XT_FRAC_DEC] = m.dec.obj.phase16()
 
     firmware_code = 0
 

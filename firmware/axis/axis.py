@@ -51,6 +51,28 @@ except ImportError:  # CPython (simulator, tests)
     def const(x):
         return x
 
+# the codes the tick compares against, as compile-time constants (axis/codes.py's values:
+# a module attribute lookup per comparison cost ~8 us each on the RP2040; tests/firmware/axis/
+# test_axis_codes.py checks they are the same numbers)
+_MODE_CALIBRATING = const(1)
+_MODE_FAULT = const(7)
+_MODE_IDLE = const(2)
+_MODE_LIMIT = const(8)
+_MODE_PARKED = const(5)
+_MODE_SLEWING = const(3)
+_MODE_STOPPING = const(6)
+_MODE_TRACKING = const(4)
+_MODE_UNCALIBRATED = const(0)
+_REASON_CALIB_FAILED = const(6)
+_REASON_COMM_TIMEOUT = const(8)
+_REASON_DRIVE_ALARM = const(5)
+_REASON_ENCODER = const(7)
+_REASON_NONE = const(0)
+_REASON_SOFT_MAX = const(3)
+_REASON_SOFT_MIN = const(4)
+_REASON_SWITCH_NEG = const(2)
+_REASON_SWITCH_POS = const(1)
+
 ENC_CHECK_TICKS = const(100)     # 1 s at 10 ms ticks
 ENC_BAD_CHECKS = const(3)
 
@@ -61,8 +83,8 @@ class Axis:
         self.hal = hal
         self.name = name
         self.obj = Nco()                 # object counter X_t (raw pulses + offset)
-        self.mode = C.MODE_UNCALIBRATED
-        self.reason = C.REASON_NONE
+        self.mode = _MODE_UNCALIBRATED
+        self.reason = _REASON_NONE
         self.inputs = 0                  # limit +, limit -, drive alarm (bits 0..2) at the last tick
         self.calibrated = False
         self.x_offset = 0                # motor coordinate M = hal.count() + x_offset
@@ -80,7 +102,7 @@ class Axis:
         self.v_hz = 0                    # commanded rate = v_hz + v_frac/v_den
         self.v_frac = 0
         self.v_den = 1
-        self.after = C.MODE_IDLE         # mode entered when the current move settles
+        self.after = _MODE_IDLE         # mode entered when the current move settles
         self.stop_goal_hz = 0
         self.settled = 0
         self.capture = True              # after a disturbance, close to X_d = 0 once before the deadband
@@ -116,13 +138,13 @@ class Axis:
     # ---- commands (outside the tick; may allocate; return C.OK or C.ERR_*) ----
 
     def _can_move(self):
-        if self.mode == C.MODE_FAULT:
+        if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
         if not self.calibrated:
             return C.ERR_NOT_CALIBRATED
-        if self.mode == C.MODE_CALIBRATING:
+        if self.mode == _MODE_CALIBRATING:
             return C.ERR_BUSY
-        if self.mode == C.MODE_PARKED:
+        if self.mode == _MODE_PARKED:
             return C.ERR_PARKED
         return C.OK
 
@@ -137,8 +159,8 @@ class Axis:
             return C.ERR_LIMIT
         # after a limit switch, recovery only away from it
         toward_pos = x_target > self.x
-        if (self.reason == C.REASON_SWITCH_POS and toward_pos) or \
-           (self.reason == C.REASON_SWITCH_NEG and not toward_pos):
+        if (self.reason == _REASON_SWITCH_POS and toward_pos) or \
+           (self.reason == _REASON_SWITCH_NEG and not toward_pos):
             return C.ERR_TOWARD_LIMIT
         base_old = self.v_hz
         self.follow.reset()
@@ -149,18 +171,18 @@ class Axis:
         self.capture = True
         self.after = after
         self.settled = 0
-        self.mode = C.MODE_SLEWING
-        if self.reason == C.REASON_SOFT_MAX or self.reason == C.REASON_SOFT_MIN \
-                or self.reason == C.REASON_COMM_TIMEOUT:
-            self.reason = C.REASON_NONE
+        self.mode = _MODE_SLEWING
+        if self.reason == _REASON_SOFT_MAX or self.reason == _REASON_SOFT_MIN \
+                or self.reason == _REASON_COMM_TIMEOUT:
+            self.reason = _REASON_NONE
         return C.OK
 
     def goto_tracking(self, x_target):
         self.track_on = True
-        return self.goto(x_target, self.track_hz, self.track_frac, self.track_den, C.MODE_TRACKING)
+        return self.goto(x_target, self.track_hz, self.track_frac, self.track_den, _MODE_TRACKING)
 
     def goto_fixed(self, x_target):
-        return self.goto(x_target, 0, 0, 1, C.MODE_IDLE)
+        return self.goto(x_target, 0, 0, 1, _MODE_IDLE)
 
     def set_tracking(self, on):
         """Tracking on: lock onto the sky at the current position; off: stop."""
@@ -169,36 +191,36 @@ class Axis:
             return err
         if on:
             self.track_on = True
-            if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_TRACKING):
+            if self.mode in (_MODE_SLEWING, _MODE_STOPPING, _MODE_TRACKING):
                 return C.OK   # a slew in progress locks on when it ends
-            return self.goto(self.x, self.track_hz, self.track_frac, self.track_den, C.MODE_TRACKING)
+            return self.goto(self.x, self.track_hz, self.track_frac, self.track_den, _MODE_TRACKING)
         self.track_on = False
-        if self.mode == C.MODE_TRACKING:
-            self._stop(0, C.MODE_IDLE)
+        if self.mode == _MODE_TRACKING:
+            self._stop(0, _MODE_IDLE)
         return C.OK
 
     def set_track_rate(self, hz, frac, den):
         if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
             return C.ERR_RANGE
         self.track_hz, self.track_frac, self.track_den = hz, frac, den
-        if self.mode == C.MODE_TRACKING:
+        if self.mode == _MODE_TRACKING:
             self.u_hz += self.obj.hz - hz
             self.obj.set_rate(hz, frac, den)
         return C.OK
 
     def move(self, hz, frac, den):
         """Lock onto the current position and move at hz + frac/den (ASCOM MoveAxis)."""
-        if self.mode == C.MODE_SLEWING and self.after != C.MODE_TRACKING:
+        if self.mode == _MODE_SLEWING and self.after != _MODE_TRACKING:
             return C.ERR_BUSY
-        return self.goto(self.x, hz, frac, den, C.MODE_TRACKING)
+        return self.goto(self.x, hz, frac, den, _MODE_TRACKING)
 
     def pulse_guide(self, direction, duration_ms, channel=0):
         """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1) on guide
         channel 0 or 1 (pulses on different channels run at the same time and add)."""
-        if self.mode == C.MODE_FAULT:
+        if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
-        if self.mode != C.MODE_TRACKING:
-            return C.ERR_BUSY if self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) else C.ERR_NOT_TRACKING
+        if self.mode != _MODE_TRACKING:
+            return C.ERR_BUSY if self.mode in (_MODE_SLEWING, _MODE_STOPPING) else C.ERR_NOT_TRACKING
         g = self.guide if channel == 0 else (self.guide2 if channel == 1 else None)
         if g is None or not g.start(direction, duration_ms):
             return C.ERR_RANGE
@@ -219,10 +241,10 @@ class Axis:
         """Schedule the next segment: X_t = x + xf/65536 at board time t_ms (UT1 ms of day), then the rate
         hz + frac/den; guide pulses after the host read g_ref (guide_count) are kept on top.
         Replaces a segment not yet started.  Only while tracking (or slewing onto a tracked target)."""
-        if self.mode == C.MODE_FAULT:
+        if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
-        if not (self.mode == C.MODE_TRACKING or
-                (self.mode == C.MODE_SLEWING and self.after == C.MODE_TRACKING)):
+        if not (self.mode == _MODE_TRACKING or
+                (self.mode == _MODE_SLEWING and self.after == _MODE_TRACKING)):
             return C.ERR_NOT_TRACKING
         if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536 or \
                 xf < 0 or xf > 65535:
@@ -238,8 +260,8 @@ class Axis:
         """The pending segment's time came late_us ago (0 <= late_us, within a tick): X_t and the
         object rate from it, as if set exactly then.  Dropped if the axis stopped tracking."""
         self.seg_pending = False
-        if not (self.mode == C.MODE_TRACKING or
-                (self.mode == C.MODE_SLEWING and self.after == C.MODE_TRACKING)):
+        if not (self.mode == _MODE_TRACKING or
+                (self.mode == _MODE_SLEWING and self.after == _MODE_TRACKING)):
             return
         obj = self.obj
         base_old = obj.hz
@@ -252,22 +274,22 @@ class Axis:
     def abort(self):
         """Stop any motion with normal braking; tracking off."""
         self.track_on = False
-        if self.mode in (C.MODE_SLEWING, C.MODE_TRACKING, C.MODE_STOPPING, C.MODE_CALIBRATING):
-            if self.mode == C.MODE_CALIBRATING:
+        if self.mode in (_MODE_SLEWING, _MODE_TRACKING, _MODE_STOPPING, _MODE_CALIBRATING):
+            if self.mode == _MODE_CALIBRATING:
                 self.calib.phase = 0
-                self._stop(0, C.MODE_UNCALIBRATED)
+                self._stop(0, _MODE_UNCALIBRATED)
             else:
-                self._stop(0, C.MODE_IDLE)
+                self._stop(0, _MODE_IDLE)
         return C.OK
 
     def stop_slew(self, reason):
         """Stop a slew but keep tracking (comm watchdog)."""
-        if self.mode == C.MODE_SLEWING:
+        if self.mode == _MODE_SLEWING:
             self.reason = reason
             if self.track_on:
-                self._stop(self.track_hz, C.MODE_TRACKING)
+                self._stop(self.track_hz, _MODE_TRACKING)
             else:
-                self._stop(0, C.MODE_IDLE)
+                self._stop(0, _MODE_IDLE)
         return C.OK
 
     def park(self):
@@ -275,22 +297,22 @@ class Axis:
         if err:
             return err
         self.track_on = False
-        return self.goto(self.park_x, 0, 0, 1, C.MODE_PARKED)
+        return self.goto(self.park_x, 0, 0, 1, _MODE_PARKED)
 
     def unpark(self):
-        if self.mode == C.MODE_PARKED:
-            self.mode = C.MODE_IDLE
+        if self.mode == _MODE_PARKED:
+            self.mode = _MODE_IDLE
         return C.OK
 
     def clear_fault(self):
-        if self.mode == C.MODE_FAULT and not self.hal.drive_alarm():
-            if self.reason == C.REASON_ENCODER:
+        if self.mode == _MODE_FAULT and not self.hal.drive_alarm():
+            if self.reason == _REASON_ENCODER:
                 self.calibrated = False          # X is not trusted: calibrate again
                 self.enc_watch = False
-            self.mode = C.MODE_IDLE if self.calibrated else C.MODE_UNCALIBRATED
-            self.reason = C.REASON_NONE
+            self.mode = _MODE_IDLE if self.calibrated else _MODE_UNCALIBRATED
+            self.reason = _REASON_NONE
             return C.OK
-        return C.ERR_FAULT if self.mode == C.MODE_FAULT else C.OK
+        return C.ERR_FAULT if self.mode == _MODE_FAULT else C.OK
 
     def pec_term(self, slot, pn, pd, a, b, flags):
         """Load one PEC term (period pn/pd pulses of the motor coordinate, amplitudes
@@ -332,7 +354,7 @@ class Axis:
         if lo < cfg.x_min_profile or hi > cfg.x_max_profile or lo >= hi:
             return C.ERR_RANGE
         if self.calibrated and (self.x < lo or self.x > hi or
-                                (self.mode in (C.MODE_SLEWING, C.MODE_STOPPING) and
+                                (self.mode in (_MODE_SLEWING, _MODE_STOPPING) and
                                  (self.obj.count < lo or self.obj.count > hi))):
             return C.ERR_LIMIT
         cfg.x_min, cfg.x_max = lo, hi
@@ -343,9 +365,9 @@ class Axis:
         return self.lash.nco.count + self.pec.nco.count - self.x_bias
 
     def calibrate(self):
-        if self.mode == C.MODE_FAULT:
+        if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
-        if self.mode not in (C.MODE_UNCALIBRATED, C.MODE_IDLE, C.MODE_LIMIT):
+        if self.mode not in (_MODE_UNCALIBRATED, _MODE_IDLE, _MODE_LIMIT):
             return C.ERR_BUSY
         count = self.hal.count()
         code = self.hal.abs_code()
@@ -356,7 +378,7 @@ class Axis:
             direction = -1
         self.calib.start(count, direction)
         self.calibrated = False
-        self.mode = C.MODE_CALIBRATING
+        self.mode = _MODE_CALIBRATING
         return C.OK
 
     # ---- the control tick: no allocation, small ints only ----
@@ -365,12 +387,12 @@ class Axis:
         hal = self.hal
         self.obj.advance(dt_us)
         if self.guide.remaining_us > 0:
-            if self.mode == C.MODE_TRACKING:
+            if self.mode == _MODE_TRACKING:
                 self.obj.count += self.guide.advance(dt_us)
             else:
                 self.guide.stop()
         if self.guide2.remaining_us > 0:
-            if self.mode == C.MODE_TRACKING:
+            if self.mode == _MODE_TRACKING:
                 self.obj.count += self.guide2.advance(dt_us)
             else:
                 self.guide2.stop()
@@ -394,24 +416,24 @@ class Axis:
         alarm = hal.drive_alarm()
         self.inputs = (1 if lim_pos else 0) | (2 if lim_neg else 0) | (4 if alarm else 0)
         mode = self.mode
-        if alarm and mode != C.MODE_FAULT:
-            self._latch_fault(C.REASON_DRIVE_ALARM)
+        if alarm and mode != _MODE_FAULT:
+            self._latch_fault(_REASON_DRIVE_ALARM)
             return
-        if mode == C.MODE_FAULT:
+        if mode == _MODE_FAULT:
             return
         reason = self.reason
-        if reason == C.REASON_SWITCH_POS and not lim_pos and self.v_hz <= 0:
-            self.reason = C.REASON_NONE      # moved off the switch: recovered
-        elif reason == C.REASON_SWITCH_NEG and not lim_neg and self.v_hz >= 0:
-            self.reason = C.REASON_NONE
-        if lim_pos and self.v_hz > 0 and self.reason != C.REASON_SWITCH_POS:
-            self.reason = C.REASON_SWITCH_POS
-            self._stop(0, C.MODE_LIMIT)
-        elif lim_neg and self.v_hz < 0 and self.reason != C.REASON_SWITCH_NEG:
-            self.reason = C.REASON_SWITCH_NEG
-            self._stop(0, C.MODE_LIMIT)
+        if reason == _REASON_SWITCH_POS and not lim_pos and self.v_hz <= 0:
+            self.reason = _REASON_NONE      # moved off the switch: recovered
+        elif reason == _REASON_SWITCH_NEG and not lim_neg and self.v_hz >= 0:
+            self.reason = _REASON_NONE
+        if lim_pos and self.v_hz > 0 and self.reason != _REASON_SWITCH_POS:
+            self.reason = _REASON_SWITCH_POS
+            self._stop(0, _MODE_LIMIT)
+        elif lim_neg and self.v_hz < 0 and self.reason != _REASON_SWITCH_NEG:
+            self.reason = _REASON_SWITCH_NEG
+            self._stop(0, _MODE_LIMIT)
         mode = self.mode
-        if self.enc_watch and (mode == C.MODE_TRACKING or mode == C.MODE_IDLE or mode == C.MODE_PARKED):
+        if self.enc_watch and (mode == _MODE_TRACKING or mode == _MODE_IDLE or mode == _MODE_PARKED):
             self.enc_ticks += 1
             if self.enc_ticks >= ENC_CHECK_TICKS:
                 self.enc_ticks = 0
@@ -420,13 +442,13 @@ class Axis:
                 else:
                     self.enc_bad += 1
                     if self.enc_bad >= ENC_BAD_CHECKS:
-                        self._latch_fault(C.REASON_ENCODER)
+                        self._latch_fault(_REASON_ENCODER)
                         return
-        if mode == C.MODE_SLEWING or mode == C.MODE_TRACKING:
+        if mode == _MODE_SLEWING or mode == _MODE_TRACKING:
             self._position(x)
-        elif mode == C.MODE_STOPPING:
+        elif mode == _MODE_STOPPING:
             self._ramp(x)
-        elif mode == C.MODE_CALIBRATING:
+        elif mode == _MODE_CALIBRATING:
             self._calibrate_tick(count)
         else:
             self._set_int(self._toward(0))
@@ -439,13 +461,13 @@ class Axis:
         pec = self.pec
         mode = self.mode
         den = self.v_den
-        pec.update(pec.playing and mode == C.MODE_TRACKING, self.v_hz * self.cfg.tick_ms // 1000, den)
+        pec.update(pec.playing and mode == _MODE_TRACKING, self.v_hz * self.cfg.tick_ms // 1000, den)
         h = self.v_hz + pec.nco.hz
         f = self.v_frac + pec.nco.frac
         if f >= den:
             f -= den
             h += 1
-        if mode == C.MODE_CALIBRATING:
+        if mode == _MODE_CALIBRATING:
             self.lash.nco.set_rate(0, 0, 1)       # calibration averages both flanks itself
         else:
             h += self.lash.update(1 if h > 0 or (h == 0 and f > 0) else (-1 if h < 0 else 0))
@@ -463,7 +485,7 @@ class Axis:
         return d < 3 * cp or d > self.cfg.x_rev - 2 * cp
 
     def _latch_fault(self, reason):
-        self.mode = C.MODE_FAULT
+        self.mode = _MODE_FAULT
         self.reason = reason
         self.track_on = False
         self.v_hz, self.v_frac, self.v_den = 0, 0, 1
@@ -491,19 +513,19 @@ class Axis:
         self._set_int(self.v_hz)
         self.stop_goal_hz = goal_hz
         self.after = after
-        self.mode = C.MODE_STOPPING
+        self.mode = _MODE_STOPPING
 
     def _ramp(self, x):
         v = self._toward(self.stop_goal_hz)
         self._set_int(v)
         if v == self.stop_goal_hz:
             after = self.after
-            if after == C.MODE_TRACKING:
+            if after == _MODE_TRACKING:
                 self.obj.reset(x)
                 self.obj.set_rate(self.track_hz, self.track_frac, self.track_den)
                 self.u_hz = v - self.track_hz
                 self.settled = 0
-                self.mode = C.MODE_TRACKING
+                self.mode = _MODE_TRACKING
             else:
                 self.obj.reset(x)
                 self.obj.set_rate(0, 0, 1)
@@ -515,19 +537,19 @@ class Axis:
         obj = self.obj
         # a tracked target that reaches a software limit stops there (seed 000 §4.1)
         if obj.count > cfg.x_max:
-            self._target_at_limit(cfg.x_max, C.REASON_SOFT_MAX)
+            self._target_at_limit(cfg.x_max, _REASON_SOFT_MAX)
         elif obj.count < cfg.x_min:
-            self._target_at_limit(cfg.x_min, C.REASON_SOFT_MIN)
+            self._target_at_limit(cfg.x_min, _REASON_SOFT_MIN)
         e = obj.count - x
         self.xd = e
         ae = e if e >= 0 else -e
         base = obj.hz
         fol = self.follow
-        if fol.on and self.mode == C.MODE_TRACKING:
+        if fol.on and self.mode == _MODE_TRACKING:
             if ae > cfg.fine_pulses:
                 # seed 002 P2-7 step 5: the mismatch outgrew the following phase: slew onto the object
-                self.mode = C.MODE_SLEWING
-                self.after = C.MODE_TRACKING
+                self.mode = _MODE_SLEWING
+                self.after = _MODE_TRACKING
                 self.settled = 0
                 fol.reset()
             else:
@@ -542,7 +564,7 @@ class Axis:
                 return
         if self.capture and ae == 0 and self.guide.remaining_us <= 0 and self.guide2.remaining_us <= 0:
             self.capture = False         # reached the target with no guide pulse still moving it
-        if self.mode == C.MODE_TRACKING and not self.capture and ae <= cfg.deadband_pulses:
+        if self.mode == _MODE_TRACKING and not self.capture and ae <= cfg.deadband_pulses:
             want = 0
         elif ae <= cfg.fine_pulses:
             want = ae * 1000 // cfg.fine_gain_den
@@ -578,7 +600,7 @@ class Axis:
         self.v_hz = base + u
         self.v_frac = obj.frac
         self.v_den = obj.den
-        if self.mode == C.MODE_SLEWING:
+        if self.mode == _MODE_SLEWING:
             if ae <= 1 and -dv <= u <= dv:
                 self.settled += 1
                 if self.settled >= cfg.settle_ticks:
@@ -588,15 +610,15 @@ class Axis:
 
     def _settle(self):
         after = self.after
-        if after == C.MODE_TRACKING or after == C.MODE_SLEWING:
-            self.mode = C.MODE_TRACKING
-        elif after == C.MODE_LIMIT:
-            self.mode = C.MODE_LIMIT
-        elif after == C.MODE_IDLE and self.track_on:
+        if after == _MODE_TRACKING or after == _MODE_SLEWING:
+            self.mode = _MODE_TRACKING
+        elif after == _MODE_LIMIT:
+            self.mode = _MODE_LIMIT
+        elif after == _MODE_IDLE and self.track_on:
             base = self.obj.hz
             self.obj.set_rate(self.track_hz, self.track_frac, self.track_den)
             self.u_hz += base - self.track_hz
-            self.mode = C.MODE_TRACKING
+            self.mode = _MODE_TRACKING
         else:
             self.mode = after
 
@@ -607,9 +629,9 @@ class Axis:
         self.u_hz += base
         self.reason = reason
         self.track_on = False
-        self.after = C.MODE_LIMIT
+        self.after = _MODE_LIMIT
         self.settled = 0
-        self.mode = C.MODE_SLEWING
+        self.mode = _MODE_SLEWING
 
     def _cap_at_limits(self, x):
         # only the limit the axis moves toward can need braking for (stop_speed >= 0)
@@ -625,7 +647,7 @@ class Axis:
                 self._clip(-cap)
 
     def _clip(self, v_hz):
-        if self.mode == C.MODE_SLEWING or self.mode == C.MODE_TRACKING:
+        if self.mode == _MODE_SLEWING or self.mode == _MODE_TRACKING:
             self.u_hz = v_hz - self.obj.hz
         self._set_int(v_hz)
 
@@ -655,8 +677,8 @@ class Axis:
                     self.obj.reset(x)
                     self.obj.set_rate(0, 0, 1)
                     self.u_hz = 0
-                    self.mode = C.MODE_IDLE
+                    self.mode = _MODE_IDLE
                 else:
-                    self._latch_fault(C.REASON_CALIB_FAILED)
+                    self._latch_fault(_REASON_CALIB_FAILED)
             return
         self._set_int(self._toward(d * self.cfg.calib_hz))

@@ -8,8 +8,9 @@ hardware pulse counter).
 
 Small-int budget (|x| < 2**30 on 32-bit MicroPython), checked by
 ``tests/firmware/axis/test_nco.py``:
-  |hz| <= 65535, 1 <= den <= 65536, 0 <= frac < den, step <= 8191 us
-  hz * step  <= 65535 * 8191 = 5.37e8;   frac * step <= 65535 * 8191 = 5.37e8
+  |hz| <= 65535, 1 <= den <= 65536, 0 <= frac < den, step <= 12287 us
+  hz * step  <= 65535 * 12287 = 8.05e8;  frac * step <= 65535 * 12287 = 8.05e8
+  (a 10 ms control tick is one step: the RP2040 pays ~75 us a step)
 """
 
 try:
@@ -20,7 +21,7 @@ except ImportError:  # CPython (simulator, tests)
 
 HZ_MAX = const(65535)
 DEN_MAX = const(65536)
-_STEP_MAX_US = const(8191)
+_STEP_MAX_US = const(12287)
 _UPULSE_PER_PULSE = const(1000000)
 
 

@@ -66,3 +66,16 @@ def test_refuses_out_of_budget_rates():
     assert not n.set_rate(0, 0, 65537)
     assert not n.set_rate(0, -1, 5)
     assert n.set_rate(-65536, 0, 1)
+
+
+def test_the_largest_step_keeps_every_intermediate_a_small_int():
+    """The worst case of one _step (fastest rate, largest fraction, fullest accumulators) stays
+    below 2**30, MicroPython's small-int limit on a 32-bit board: no long int, no allocation."""
+    from axis import nco as N
+    step = N._STEP_MAX_US if hasattr(N, "_STEP_MAX_US") else 12287
+    hz, frac, den = N.HZ_MAX, N.DEN_MAX - 1, N.DEN_MAX
+    b = (den - 1) + frac * step
+    c = b // den
+    m = (1000000 - 1) + hz * step + c
+    assert b < (1 << 30) and m < (1 << 30) and abs(-(hz + 1) * step - 1000000) < (1 << 30)
+    assert step >= 10000                       # a 10 ms tick advances in one step
