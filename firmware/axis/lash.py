@@ -45,6 +45,8 @@ class Lash:
         """Set the take-up rate for the next tick from the sign of the commanded motion."""
         if motion_dir:
             self.dir = motion_dir
+        if self.pulses == 0:
+            return 0                    # no backlash set: configure() left L = 0 at rate 0, it stays
         nco = self.nco
         goal = self.pulses if self.dir > 0 else 0      # B = 0: always 0 (configure reset it)
         d = goal - nco.count
