@@ -9,7 +9,7 @@ as main.py expects.  Only this file, hal_rp2_axis.py and hal_rp2_pio.py import
 import machine
 from time import ticks_diff, ticks_ms
 
-from hal_rp2_axis import Debounced, IndexSensor, InputLevels, PioStepAxis, SsiEncoder
+from hal_rp2_axis import Debounced, IndexSensor, PioStepAxis, SsiEncoder
 
 # GPIO numbers (docs/wiring.md).  State machines 0..3 are PIO0's.
 PINS = {
@@ -121,21 +121,20 @@ class WatchdogService:
 
 
 def _axis(prefix, profile, sm_step, sm_count, pins):
-    levels = InputLevels()              # one GPIO_IN read a tick for all of this axis's inputs
-    lim_pos = Debounced(pins[prefix + "_lim_pos"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS, None, levels)
-    lim_neg = Debounced(pins[prefix + "_lim_neg"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS, None, levels)
-    alarm = Debounced(pins[prefix + "_alarm"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS, None, levels)
+    lim_pos = Debounced(pins[prefix + "_lim_pos"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    lim_neg = Debounced(pins[prefix + "_lim_neg"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
+    alarm = Debounced(pins[prefix + "_alarm"], True, LIMIT_ASSERT_MS, LIMIT_RELEASE_MS)
     mosi = pins[prefix + "_ssi_mosi"]
     enc = SsiEncoder(pins[prefix + "_ssi_spi"], pins[prefix + "_ssi_sck"], pins[prefix + "_ssi_data"],
                      profile["abs_encoder_bits"], mosi=mosi,
                      reclaim_mosi=mosi in [v for k, v in pins.items() if k != prefix + "_ssi_mosi"])
     adc = machine.ADC(pins[prefix + "_torque_adc"])
     idx_pin = pins.get(prefix + "_index")
-    index = IndexSensor(idx_pin, True, levels) if idx_pin is not None else None
+    index = IndexSensor(idx_pin) if idx_pin is not None else None
     return PioStepAxis(sm_step, sm_count, pins[prefix + "_step"], pins[prefix + "_dir"],
                        profile["tick_ms"] * 1000, profile["pulse_max_hz"],
                        STEP_TIMING["min_pulse_us"], STEP_TIMING["dir_setup_us"], False,
-                       lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM, index, levels)
+                       lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM, index)
 
 
 BOOT_COUNT_FILE = "boots.bin"      # power-ups so far, 4 bytes little-endian, in the flash root

@@ -41,34 +41,14 @@ def instr_address(sm_id):
     return base + SM0_INSTR + SM_STRIDE * (sm_id & 3)
 
 
-SIO_GPIO_IN = 0xD0000004       # SIO GPIO_IN: the input level of GPIO 0..29 (RP2040 datasheet 2.3.1.7)
-
-
-class InputLevels:
-    """Every GPIO's input level from one read of SIO GPIO_IN, taken once per control tick
-    (``PioStepAxis.count``, the first HAL call of an axis tick): each limit, alarm and index
-    input then costs a shift and a mask instead of a Pin.value() call (~0.1 ms each on the
-    RP2040, four per axis).  30 bits: a small int."""
-
-    def __init__(self):
-        self.levels = 0
-        self.refresh()
-
-    def refresh(self):
-        self.levels = machine.mem32[SIO_GPIO_IN]
-
-
 class Debounced:
     """A limit or alarm input, debounced in time: a change is accepted once the raw
     level has been stable for assert_ms (becoming active) or release_ms (inactive).
     Wire limit switches normally closed with active_high=True: a cut wire then
-    reads as 'at the limit' (fail safe).  With ``levels`` (an InputLevels) the raw level
-    comes from its last snapshot; without, from the pin itself."""
+    reads as 'at the limit' (fail safe)."""
 
-    def __init__(self, pin_no, active_high, assert_ms, release_ms, pull=None, levels=None):
+    def __init__(self, pin_no, active_high, assert_ms, release_ms, pull=None):
         self.pin = machine.Pin(pin_no, machine.Pin.IN, pull)
-        self.pin_no = pin_no
-        self.levels = levels
         self.active_high = 1 if active_high else 0
         self.assert_ms = assert_ms
         self.release_ms = release_ms
@@ -77,14 +57,10 @@ class Debounced:
         self.changed_ms = ticks_ms()
 
     def _read(self):
-        lv = self.levels
-        v = self.pin.value() if lv is None else (lv.levels >> self.pin_no) & 1
-        return 1 if v == self.active_high else 0
+        return 1 if self.pin.value() == self.active_high else 0
 
     def active(self):
-        lv = self.levels
-        v = self.pin.value() if lv is None else (lv.levels >> self.pin_no) & 1
-        raw = 1 if v == self.active_high else 0
+        raw = 1 if self.pin.value() == self.active_high else 0
         if raw == self.state and raw == self.raw:
             return raw                  # steady (nearly every tick): no clock read
         now_ms = ticks_ms()
@@ -104,8 +80,8 @@ class IndexSensor:
     more than one tick).  None of it is needed without a sensor: the PEC phase comes from
     the pulse count (docs/pec.md)."""
 
-    def __init__(self, pin_no, active_high=True, levels=None):
-        self.input = Debounced(pin_no, active_high, 2, 20, machine.Pin.PULL_UP, levels)
+    def __init__(self, pin_no, active_high=True):
+        self.input = Debounced(pin_no, active_high, 2, 20, machine.Pin.PULL_UP)
         self.last = self.input.state
 
     def edge(self):
@@ -159,7 +135,7 @@ class SsiEncoder:
 class PioStepAxis:
     def __init__(self, sm_step, sm_count, step_pin, dir_pin, tick_us, max_hz, min_pulse_us=3,
                  dir_setup_us=5, dir_invert=False, limit_pos=None, limit_neg=None, alarm=None,
-                 encoder=None, torque_adc=None, torque_full_mnm=0, index=None, levels=None):
+                 encoder=None, torque_adc=None, torque_full_mnm=0, index=None):
         self.tick_us = tick_us
         self.nco = Nco()
         self.backlog = 0                        # signed pulses owed to the output
@@ -195,7 +171,6 @@ class PioStepAxis:
         self.torque_adc = torque_adc
         self.torque_full_mnm = torque_full_mnm
         self.index_sensor = index
-        self.levels = levels                    # InputLevels shared by this axis's inputs, or None
 
     # ---- pulses ----
 
@@ -223,10 +198,7 @@ class PioStepAxis:
         self.gen.put(d)
 
     def count(self):
-        """Pulses that left the Step pin, signed: sampled from the counting state machine.
-        The first HAL call of every axis tick: the input levels are sampled here too."""
-        if self.levels is not None:
-            self.levels.refresh()
+        """Pulses that left the Step pin, signed: sampled from the counting state machine."""
         m = machine.mem32
         m[self.instr] = P.COUNT_SAMPLE_IN
         m[self.instr] = P.COUNT_SAMPLE_PUSH

@@ -7,7 +7,6 @@ emulated state machines, and UART/SPI/ADC/WDT record what the HAL configures.
 import pio_emu
 
 PIO_BASES = {0x50200000: 0, 0x50300000: 4}
-SIO_GPIO_IN = 0xD0000004
 SYS_HZ = 125_000_000
 
 
@@ -72,10 +71,7 @@ class _Mem32:
         raise ValueError(f"mem32 write to {addr:#x}: not an SMx_INSTR register")
 
     def __getitem__(self, addr):
-        if addr == SIO_GPIO_IN:                  # every pin's level, bit n = GPIO n
-            lv = pio_emu.current().level
-            return sum(1 << n for n in range(30) if lv[n])
-        raise NotImplementedError(f"mem32 read of {addr:#x}")
+        raise NotImplementedError
 
 
 mem32 = _Mem32()

@@ -460,31 +460,3 @@ def test_boot_id_survives_a_filesystem_that_refuses_writes(emu, monkeypatch):
             raise OSError(30, "read-only filesystem")
     monkeypatch.setattr(os, "urandom", lambda n: bytes(range(1, n + 1)))
     assert hal_rp2.boot_id(ReadOnly()) == (((1 << 24) | (2 << 16) | (3 << 8) | 4) ^ (1 << 14))
-
-
-def test_the_built_axes_read_their_inputs_from_one_snapshot_a_tick(emu):
-    """hal_rp2.build gives each axis one InputLevels: count() (the first HAL call of a tick)
-    samples SIO GPIO_IN, and the limit, alarm and index inputs read that sample."""
-    import hal_rp2
-    import profiles
-    ra, dec, uart, services = hal_rp2.build(profiles.RA_DEFAULT, profiles.DEC_DEFAULT, 115200)
-    P = hal_rp2.PINS
-    assert ra.levels is not None and ra.lim_pos.levels is ra.levels and ra.alarm.levels is ra.levels
-    assert ra.index_sensor.input.levels is ra.levels and dec.lim_neg.levels is dec.levels
-    ra.count()
-    assert not ra.limit_pos()
-    emu.set_pin(P["ra_lim_pos"], 1)              # the switch opens ...
-    emu.run_us(5000)
-    assert not ra.limit_pos()                    # ... unseen until the next tick samples the pins
-    ra.count()
-    ra.limit_pos()                               # the change is seen, debouncing starts
-    emu.run_us(3000)
-    ra.count()
-    assert ra.limit_pos()                        # stable 3 ms: active
-    assert not dec.limit_pos()                   # Dec's inputs are its own pins
-    emu.set_pin(P["ra_alarm"], 1)
-    ra.count()
-    ra.drive_alarm()
-    emu.run_us(3000)
-    ra.count()
-    assert ra.drive_alarm()
