@@ -33,5 +33,7 @@ def crc16(buf, n):
 if sys.implementation.name == "micropython":
     try:                                        # the board: the same loop as viper machine code
         from modbus.crc_viper import crc16      # noqa: F811
-    except SyntaxError:                         # no native emitter here (the WebAssembly port)
+    except (SyntaxError, ValueError, ImportError):
+        # SyntaxError: no native emitter here (the WebAssembly port); ValueError: a .mpy compiled
+        # for another architecture (make flash targets the RP2040's armv6m); ImportError: not copied
         pass
