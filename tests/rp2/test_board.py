@@ -62,7 +62,8 @@ def b(rp2):
 
 def test_make_flash_puts_the_firmware_on_and_it_boots(b):
     out = b.flash_result.stdout
-    assert "skyaxis firmware swapped in: 34 files" in out or re.search(r"swapped in: \d+ files", out), out[-1500:]
+    from host.tools.flash import firmware_files
+    assert f"skyaxis firmware swapped in: {len(firmware_files())} files" in out, out[-1500:]
     assert b.boots() == 2                            # the flash tool's reset, once
     text = b.printed()
     assert "skyaxis firmware" in text and "uncalibrated: no goto is accepted" in text
