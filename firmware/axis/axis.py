@@ -459,11 +459,13 @@ class Axis:
     def _output(self):
         """Step-pin rate = pointing motion + PEC (tracking only) + backlash take-up."""
         pec = self.pec
+        nco = pec.nco
         mode = self.mode
         den = self.v_den
-        pec.update(pec.playing and mode == _MODE_TRACKING, self.v_hz * self.cfg.tick_ms // 1000, den)
-        h = self.v_hz + pec.nco.hz
-        f = self.v_frac + pec.nco.frac
+        if pec.n or pec.applied or nco.hz or nco.frac:     # no PEC loaded and at rest: nothing to do
+            pec.update(pec.playing and mode == _MODE_TRACKING, self.v_hz * self.cfg.tick_ms // 1000, den)
+        h = self.v_hz + nco.hz
+        f = self.v_frac + nco.frac
         if f >= den:
             f -= den
             h += 1
