@@ -589,8 +589,12 @@ class MountModel:
         n_req = 13 + 2 * (2 + 7)                   # FC23: id, code and 7 argument words
         delay = self._wire_s(n_req) + b.t.t35_s * self.speed
         tries = 0
-        while (off is None or abs(off) > 0.5) and tries < 4:
-            when = self.clock.utc() + dt.timedelta(seconds=delay)
+        while (off is None or abs(off) > 0.5) and tries < 6:
+            # the board takes whole milliseconds (set_utc): send when the instant it will run at is
+            # one, not truncate a random 0-1 ms off it (a bias the feedback below cannot remove)
+            target = self.clock.utc() + dt.timedelta(seconds=delay)
+            when = target + dt.timedelta(microseconds=(1000 - target.microsecond % 1000) % 1000)
+            self.clock.sleep((when - target).total_seconds() / self.speed)
             self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
             self.timefilter.clear()                # the old samples describe the old clock
             self._req_delays.clear()
