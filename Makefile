@@ -64,7 +64,7 @@ mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build
 	@mkdir -p build/mpy
 	@cd firmware && find . -name '*.py' | while read f; do \
 	  mkdir -p ../build/mpy/$$(dirname $$f); \
-	  ../$(BIN)/mpy-cross -march=armv6m -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
+	  ../$(BIN)/mpy-cross -o ../build/mpy/$${f%.py}.mpy $$f || exit 1; done
 	@echo "compiled firmware into build/mpy"
 
 flash: $(BIN)/.installed  ## compile the firmware (mpy-cross) and copy it to the board: make flash PORT=/dev/ttyACM0

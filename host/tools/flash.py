@@ -4,9 +4,7 @@
 
 Every firmware module except ``main.py`` is compiled to ``.mpy`` (bytecode:
 faster import, less RAM on the board) into ``build/flash``; ``main.py`` is
-copied as source because MicroPython runs ``main.py`` at boot.  mpy-cross targets the
-RP2040's Cortex-M0+ (``-march=armv6m``): the viper CRC (modbus/crc_viper.py) becomes machine
-code.  The running
+copied as source because MicroPython runs ``main.py`` at boot.  The running
 firmware is stopped by mpremote's Ctrl-C (main.py brakes the axes to rest and
 keeps the watchdog fed from a timer, so the board is not reset mid-copy); the
 new files go into ``/.new`` first and are swapped into place in one step,
@@ -29,7 +27,6 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FIRMWARE = os.path.join(ROOT, "firmware")
 ENTRY = "main.py"
-MPY_ARCH = "armv6m"     # the RP2040's Cortex-M0+: the native emitter's target (modbus/crc_viper.py)
 
 
 def default_build_dir() -> str:
@@ -68,7 +65,7 @@ def build(out_dir: str, source: bool) -> list[tuple[str, str]]:
             dst_rel = rel[:-3] + ".mpy"
             dst = os.path.join(out_dir, dst_rel)
             os.makedirs(os.path.dirname(dst), exist_ok=True)
-            r = subprocess.run([_tool("mpy-cross"), "-march=" + MPY_ARCH, "-o", dst, rel], cwd=FIRMWARE, capture_output=True, text=True)
+            r = subprocess.run([_tool("mpy-cross"), "-o", dst, rel], cwd=FIRMWARE, capture_output=True, text=True)
             if r.returncode != 0:
                 raise SystemExit(f"mpy-cross failed on firmware/{rel}:\n{r.stderr}")
         pairs.append((os.path.join(out_dir, dst_rel), dst_rel.replace(os.sep, "/")))

@@ -118,8 +118,7 @@ def _mpy_cross():
 @pytest.mark.parametrize("rel", firmware_files())
 def test_compiles_with_mpy_cross(rel, tmp_path):
     out = tmp_path / "out.mpy"
-    from host.tools.flash import MPY_ARCH      # as `make flash` compiles it: for the RP2040's native emitter
-    r = subprocess.run([_mpy_cross(), "-march=" + MPY_ARCH, "-o", str(out), os.path.join(FW, rel)],
+    r = subprocess.run([_mpy_cross(), "-o", str(out), os.path.join(FW, rel)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 0
