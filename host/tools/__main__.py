@@ -33,28 +33,29 @@ COMMANDS = {
 }
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m host.tools", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def cli(prog: str, doc: str, commands: dict, argv=None) -> int:
+    """Subcommands from modules with add_arguments(p), run(args) -> dict and report(dict) -> str;
+    a ValueError or OSError is the user's mistake: its message and exit status 2, no traceback."""
+    ap = argparse.ArgumentParser(prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True, metavar="command")
-    for name, mod in COMMANDS.items():
+    for name, mod in commands.items():
         p = sub.add_parser(name, help=mod.__doc__.splitlines()[0], description=mod.__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
-    mod = COMMANDS[args.command]
+    mod = commands[args.command]
     try:
         result = mod.run(args)
     except (ValueError, OSError) as e:
         print(f"{args.command}: {e}", file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        print(mod.report(result))
+    print(json.dumps(result, indent=2) if args.json else mod.report(result))
     return 0
 
+
+def main(argv=None) -> int:
+    return cli("python -m host.tools", __doc__, COMMANDS, argv)
 
 if __name__ == "__main__":
     sys.exit(main())

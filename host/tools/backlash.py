@@ -14,9 +14,7 @@ Sources:
                    along N or W) measured after it settled; --rate gives the guide rate.
                    (Closed-loop guide logs are not used: each pulse is computed from the
                    same noisy offset it is compared with, which biases the response.)
-  --simulate       the same test on the simulated mount (its Dec worm has 4" of
-                   backlash): N and S pulses of 2 s in runs of 1..4, the star measured by
-                   the simulated guide camera with 0.2" seeing.
+The same test on the simulated mount: python -m sim.scenarios backlash.
 Then give the result to the bridge: --backlash-dec ARCSEC (or the Alpaca action
 skyaxis:backlash 'dec ARCSEC'), and leave PHD2's backlash compensation off.
 """
@@ -29,14 +27,10 @@ import numpy as np
 
 
 def add_arguments(p) -> None:
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--frames", help="reversal test CSV: direction, duration_ms, offset_arcsec")
-    g.add_argument("--simulate", action="store_true", help="run a reversal test on the simulated mount")
+    p.add_argument("--frames", required=True, help="reversal test CSV: direction, duration_ms, offset_arcsec")
     p.add_argument("--axis", choices=("dec", "ra"), default="dec", help="which axis's pulses (default dec)")
     p.add_argument("--rate", type=float, default=7.52,
                    help="--frames: guide rate, arcsec of sky per second (default 7.52 = 0.5x sidereal)")
-    p.add_argument("--sim-backlash", type=float, default=4.0,
-                   help="--simulate: the simulated worm's backlash, arcsec (default 4)")
 
 
 def runs_from_steps(commanded, observed) -> list[tuple[float, float]]:
@@ -113,52 +107,12 @@ def read_frames(path: str, axis: str) -> tuple[list, list]:
     return cmd, obs
 
 
-def _simulate(a) -> dict:
-    import datetime as dt
-
-    from sim.board import Board, default_dec
-    from sim.guide_camera import GuideCamera
-    dec_sim = default_dec()
-    dec_sim.mech.backlash_arcsec = a.sim_backlash
-    b = Board(dec=dec_sim, seed=12)
-    b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
-    b.mount.set_tracking(True)
-    b.run(3)
-    cam = GuideCamera(b, 30.0, seeing_rms_arcsec=0.2, seed=5)
-    rng = np.random.default_rng(4)
-    from host.units import SIDEREAL_ARCSEC_S
-    rate = 0.5 * SIDEREAL_ARCSEC_S * 2              # Dec guide rate x 2 s pulses, arcsec
-    cmd, obs = [], []
-    b.run(1.0)
-    t = 1.0
-    prev = cam.expose(0.5, 1.0)[1]
-    sign = 1
-    for _ in range(21):
-        for _ in range(int(rng.integers(1, 5))):
-            b.mount.pulse_guide(0 if sign > 0 else 1, 2000)
-            b.run(3.0)
-            t += 3.0
-            now = cam.expose(t - 0.5, t)[1]
-            cmd.append(sign * rate)
-            obs.append(now - prev)
-            prev = now
-        sign = -sign
-    r = estimate(runs_from_steps(cmd, obs))
-    r.update(source=f"simulated reversal test (true backlash {a.sim_backlash:g}\")", unit="arcsec",
-             true_backlash=a.sim_backlash)
-    return r
-
-
 def run(a) -> dict:
-    if a.simulate:
-        r = _simulate(a)
-    else:
-        if not 0.1 <= a.rate <= 100:
-            raise ValueError(f"--rate {a.rate} arcsec/s out of range 0.1..100")
-        cmd, obs = read_frames(a.frames, a.axis)
-        r = estimate(runs_from_steps([c * a.rate for c in cmd], obs))
-        r.update(source=f"reversal test {a.frames}", unit="arcsec")
+    if not 0.1 <= a.rate <= 100:
+        raise ValueError(f"--rate {a.rate} arcsec/s out of range 0.1..100")
+    cmd, obs = read_frames(a.frames, a.axis)
+    r = estimate(runs_from_steps([c * a.rate for c in cmd], obs))
+    r.update(source=f"reversal test {a.frames}", unit="arcsec")
     r["axis"] = a.axis
     return r
 

@@ -10,9 +10,8 @@ Sources (docs/pec.md):
                      coordinate (--phd2-utc-offset: hours to add to the log's
                      local time for UTC) and the model can be loaded; a log alone
                      gives the diagnosis (periods, amplitudes, parts) only;
-  --simulate         the simulated mount (default error sources: 1" at 55 s and the
-                     worm's 1.2" + 0.3"): unguided error before, guiding for
-                     --cycles worm periods, learning, unguided error after.
+The same on the simulated mount, with its unguided error before and after:
+python -m sim.scenarios pec.
 
 Parts: the worm and the motor from the RA profile (worm_ratio, gearbox_ratio; the
 record carries them), plus --parts name:turns_per_axis_turn.  Periods are reported
@@ -37,10 +36,8 @@ from host.pec.record import Recorder
 
 
 def add_arguments(p) -> None:
-    src = p.add_mutually_exclusive_group(required=False)
-    src.add_argument("--simulate", action="store_true", help="learn on the simulated mount and report before/after")
     p.add_argument("--record", help="PEC record CSV written by the bridge (skyaxis:pec.record save FILE)")
-    src.add_argument("--phd2-log", help="PHD2 guide log (PHD2_GuideLog_*.txt)")
+    p.add_argument("--phd2-log", help="PHD2 guide log (PHD2_GuideLog_*.txt)")
     p.add_argument("--section", type=int, help="PHD2 log: the guiding section to use (1 = first; default the longest)")
     p.add_argument("--dec", type=float, help="PHD2 log: declination of the guide star, deg (default: the log's header)")
     p.add_argument("--phd2-utc-offset", type=float,
@@ -49,8 +46,6 @@ def add_arguments(p) -> None:
     p.add_argument("--worm-ratio", type=int, help="the mount's worm ratio (default: the record's, else the MTM-500's 338)")
     p.add_argument("--gearbox-ratio", type=int, help="the motor-to-worm reduction (default: the record's, else 10)")
     p.add_argument("--harmonics", type=int, default=3, help="harmonics fitted per declared part (default 3)")
-    p.add_argument("--cycles", type=float, default=5.0,
-                   help="--simulate: guided worm periods to learn from (default 5)")
     p.add_argument("--save", help="write the learned model (JSON) here")
     p.add_argument("--bridge", metavar="HOST:PORT",
                    help="send the saved model to a running bridge (Alpaca action skyaxis:pec.load), which loads "
@@ -129,10 +124,8 @@ def _phd2_series(a, meta, rec):
 
 
 def run(a) -> dict:
-    if not (a.simulate or a.record or a.phd2_log):
-        raise ValueError("give a source: --record FILE, --phd2-log LOG (with or without --record) or --simulate")
-    if a.simulate:
-        return _simulate(a)
+    if not (a.record or a.phd2_log):
+        raise ValueError("give a source: --record FILE, --phd2-log LOG or both")
     rec = Recorder.load(a.record) if a.record else None
     meta = dict(_default_meta(), **(rec.meta if rec else {}))
     for k in ("worm_ratio", "gearbox_ratio"):
@@ -151,7 +144,7 @@ def run(a) -> dict:
     parts = _profile_parts(meta, a.parts)
     got = learn(t, m, y, parts, ppr, harmonics=a.harmonics)
     model = PecModel.from_learned("ra", ppr, float(meta["track_hz"]), got, source=source, **info)
-    out = _summary(model, got, parts)
+    out = summary(model, got, parts)
     out["anchored"] = anchored
     if a.save:
         if not anchored:
@@ -187,7 +180,7 @@ def _send_to_bridge(a, path) -> dict:
     return {"playing": r.get("playing"), "components": len((r.get("model") or {}).get("components", []))}
 
 
-def _summary(model, got, parts) -> dict:
+def summary(model, got, parts) -> dict:
     k = model.arcsec_per_pulse
     return {"source": model.info.get("source"), "samples": got.samples, "rejected": got.rejected,
             "span_s": got.span_s, "drift_arcsec_s": got.drift_pulses_s * k,
@@ -195,47 +188,6 @@ def _summary(model, got, parts) -> dict:
             "warnings": got.warnings,
             "components": [describe(x, parts, model.ppr, model.track_hz, k, got.span_pulses)
                            for x in model.components]}
-
-
-def _simulate(a) -> dict:
-    import datetime as _dt
-
-    from host.link.client import pec_period_words
-    from sim.board import Board
-    from sim.pec_run import detrended_rms, guide_and_record, unguided_error
-    b = Board()
-    b.calibrate()
-    b.set_time(_dt.datetime(2026, 12, 13, 20, 0, tzinfo=_dt.timezone.utc))
-    b.mount.set_tracking(True)
-    b.run(5)
-    ax = b.mount.ra
-    ppr = Fraction(ax.cfg.ppr_num, ax.cfg.ppr_den)
-    parts = chain_parts(ax.cfg.profile, a.parts)
-    worm_s = parts[0].period_sidereal_s()
-    t0, e0 = unguided_error(b, 3 * worm_s)
-    t, m, y = guide_and_record(b, a.cycles * worm_s)
-    got = learn(t, m, y, parts, ppr, harmonics=a.harmonics)
-    model = PecModel.from_learned("ra", ppr, float(ax.cfg.track_hz), got, source="simulated guiding")
-    shift, terms = model.firmware_terms()
-    for slot, (per, ca, cb) in enumerate(terms):
-        pn, pd = pec_period_words(per)
-        ax.pec_term(slot, pn, pd, ca, cb, 0)
-    ax.pec_config(shift, 1)
-    b.run(10)
-    t1, e1 = unguided_error(b, 3 * worm_s)
-    out = _summary(model, got, parts)
-    out.update(unguided_before_rms_arcsec=detrended_rms(t0, e0), unguided_after_rms_arcsec=detrended_rms(t1, e1),
-               guided_cycles=a.cycles)
-    if a.save:
-        model.save(a.save)
-        out["saved"] = a.save
-    if a.plot_dir:
-        from host.pec.plot import plot_before_after, plot_record
-        os.makedirs(a.plot_dir, exist_ok=True)
-        out["plots"] = [plot_record(t, m, y, model, os.path.join(a.plot_dir, "pec_record.png")),
-                        plot_before_after(t0, e0, t1, e1, os.path.join(a.plot_dir, "pec_before_after.png"),
-                                          "simulated mount: unguided RA tracking, PEC off and on")]
-    return out
 
 
 def report(r: dict) -> str:

@@ -9,31 +9,27 @@ hour angle and Dec axis, 180 - Dec on the flipped side; alt-az: azimuth from
 north through east and altitude).  '#' starts a comment.  The bridge writes
 its Sync points in this form (Alpaca action skyaxis:pointing, docs/pointing.md).
 
---simulate N makes N points on the simulated sky (sim/sky.py default errors,
-plate-solver noise 0.2") instead, to try the fit.  Coefficients are arcsec;
+Points from the simulated sky (sim/sky.py default errors, plate-solver noise
+0.2"), to try the fit: python -m sim.scenarios pointing-points N.  Coefficients are arcsec;
 each has its standard error; terms the data do not support are dropped
 (--no-select keeps all).
 """
 
 from __future__ import annotations
 
-import math
-
 from host.pointing.model import PointingModel
-from host.pointing.points_file import read_points, write_points
+from host.pointing.points_file import read_points
 from host.pointing.terms import TERM_SETS
 
 
 def add_arguments(p) -> None:
-    p.add_argument("points", nargs="?", help="points CSV: when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg[, label]")
+    p.add_argument("points", help="points CSV: when_utc, ha_deg, dec_deg, axis1_deg, axis2_deg[, label]")
     p.add_argument("--mount", choices=("equatorial", "altaz"), default="equatorial", help="mount type")
     p.add_argument("--lat", type=float, default=44.7277, help="site latitude, degrees north (default CrAO)")
     p.add_argument("--terms", help=f"comma-separated terms, or a set name: {', '.join(TERM_SETS)}")
     p.add_argument("--no-select", action="store_true", help="keep every requested term")
     p.add_argument("--save", metavar="JSON", help="write the fitted model")
     p.add_argument("--plot", metavar="PNG", help="write a residual plot over the sky")
-    p.add_argument("--simulate", type=int, metavar="N", help="make N points on the simulated sky instead")
-    p.add_argument("--out", metavar="CSV", help="with --simulate: write the points file too")
 
 
 def _terms(a) -> list[str] | None:
@@ -45,20 +41,11 @@ def _terms(a) -> list[str] | None:
 
 
 def run(a) -> dict:
-    if bool(a.points) == bool(a.simulate):
-        raise ValueError("give a points file or --simulate N (not both)")
-    if a.simulate:
-        if not 1 <= a.simulate <= 1000:
-            raise ValueError("--simulate N: N from 1 to 1000")
-        from sim.pointing_session import Session
-        s = Session(mount=a.mount)
-        s.sync(*s.star_at(math.pi, math.radians(50)))
-        pts = [s.point(r, d) for r, d in s.grid_stars(a.simulate)]
-        a.lat = s.site.latitude_deg
-        if a.out:
-            write_points(a.out, pts)
-    else:
-        pts = read_points(a.points)
+    return fit(read_points(a.points), a)
+
+
+def fit(pts, a) -> dict:
+    """Fit the model of a.mount/a.lat/a.terms to the points; save and plot as a asks."""
     m = PointingModel(a.mount, a.lat, _terms(a))
     f = m.fit(pts, select=not a.no_select)
     res = {"mount": a.mount, "points": f.n_points, "used": f.n_used, "rejected": f.rejected,

@@ -19,9 +19,9 @@ def test_bridge_help_names_the_pointing_model_file():
     assert "--pointing-model" in r.stdout
 
 
-def test_pointing_model_tool_simulates_fits_and_refuses_bad_input(tmp_path):
+def test_pointing_model_tool_fits_simulated_points_and_refuses_bad_input(tmp_path):
     pts = tmp_path / "points.csv"
-    r = run("host.tools", "pointing-model", "--simulate", "20", "--out", str(pts), "--save",
+    r = run("sim.scenarios", "pointing-points", "20", "--out", str(pts), "--save",
             str(tmp_path / "m.json"), "--plot", str(tmp_path / "r.png"), "--json")
     assert r.returncode == 0, r.stderr
     import json

@@ -1,9 +1,8 @@
 """The host reaches a board only through a port, never by importing the simulator (issue 22).
 
-Walks every host module's imports (the AST, imports inside functions included).  The tools whose
---simulate modes still build a simulated board are listed by name, as debt to move into
-sim/scenarios; the list may only shrink: a new host module importing sim fails, and so does a
-listed one that no longer does (take it off the list)."""
+Walks every host module's imports (the AST, imports inside functions included).  The simulated
+studies the tools once ran in-process live in sim/scenarios and hand their measurements to the host
+tools, never the other way round."""
 
 import ast
 import os
@@ -11,9 +10,6 @@ import os
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 HOST = os.path.join(ROOT, "host")
 
-# their simulated studies still run in-process beside the real-board code (issue 22 item 5)
-SIM_USERS_TO_MOVE = {"host/tools/backlash.py", "host/tools/calibrate_tracking.py", "host/tools/pec.py",
-                     "host/tools/pointing_model.py"}
 
 
 def imports(path):
@@ -38,8 +34,8 @@ def sim_importers():
     return {rel for rel, p in host_modules() if any(m == "sim" or m.startswith("sim.") for m in imports(p))}
 
 
-def test_no_host_module_imports_the_simulator_but_the_listed_debt():
-    assert sim_importers() == SIM_USERS_TO_MOVE
+def test_no_host_module_imports_the_simulator():
+    assert sim_importers() == set()
 
 
 def test_the_rule_catches_an_import_inside_a_function(tmp_path):

@@ -1,4 +1,5 @@
-"""The pec and backlash tools: simulated runs, the real PHD2 log, reversal-test files, bad input."""
+"""The pec and backlash tools: the real PHD2 log, reversal-test files, bad input (their simulated runs:
+tests/sim/scenarios)."""
 
 import csv
 import os
@@ -15,17 +16,9 @@ LOG = os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "shared", 
 
 def _args(**kw):
     import argparse
-    base = dict(frames=None, simulate=False, axis="dec", rate=7.52, sim_backlash=4.0)
+    base = dict(frames=None, axis="dec", rate=7.52)
     base.update(kw)
     return argparse.Namespace(**base)
-
-
-@pytest.mark.parametrize("true", [0.0, 4.0, 10.0])
-def test_backlash_measured_on_the_simulated_worm(true):
-    r = bl.run(_args(simulate=True, sim_backlash=true))
-    # the simulated drive loses 0.1" more than its worm's dead zone (servo settling)
-    assert abs(r["backlash"] - true) < max(0.6, 3 * r["sigma"])
-    assert r["runs_used"] >= 15
 
 
 def test_backlash_from_a_reversal_test_file(tmp_path):
