@@ -24,6 +24,7 @@ from host.platesolve.astrometry_net import AstrometryNet  # noqa: E402
 from host.platesolve.frames import write_fits  # noqa: E402
 from host.platesolve.workflows import separation_arcsec  # noqa: E402
 from host.platesolve.solver import Hint, NotSolved, apparent_to_icrs  # noqa: E402
+from host.wiring import WallClock  # noqa: E402
 from sim.camera import finder_camera  # noqa: E402
 from sim.render import render  # noqa: E402
 
@@ -39,7 +40,7 @@ def main(argv=None) -> int:
     cam = finder_camera()
     rng = np.random.default_rng(7)
     when = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
-    solver = AstrometryNet()
+    solver = AstrometryNet(clock=WallClock())
     times, errs, fails = [], [], []
     d = tempfile.mkdtemp()
     for k in range(a.n):

@@ -1,7 +1,7 @@
 """The one place that builds what the host runs on: its clock and its ports to boards.
 
 Every other host module is handed a clock (``monotonic()``, ``sleep()``,
-``utc()``) and a board link (``host.link.BoardClient`` on a port) and never
+``wait(event, s)``, ``utc()``) and a board link (``host.link.BoardClient`` on a port) and never
 reads the wall clock or opens a line itself, so the whole stack runs as well
 on the simulator's virtual clock in-process (``sim/inproc.py``) as on a real
 serial line, and a fault can be put in anywhere between.
@@ -29,6 +29,11 @@ class WallClock:
     def sleep(seconds: float) -> None:
         if seconds > 0:
             time.sleep(seconds)
+
+    @staticmethod
+    def wait(event, seconds: float) -> bool:
+        """Sleep up to `seconds` or until `event` is set (a stop); True if it was set."""
+        return event.wait(max(0.0, seconds))
 
     @staticmethod
     def utc() -> dt.datetime:

@@ -45,6 +45,12 @@ class VirtualHostClock:
         if seconds > 0:
             self.world.advance_to(self.world.t_us + max(1, int(round(seconds * 1e6))))
 
+    def wait(self, event, seconds: float) -> bool:
+        """Advance up to `seconds` of virtual time unless `event` is already set."""
+        if not event.is_set():
+            self.sleep(seconds)
+        return event.is_set()
+
     def utc(self) -> dt.datetime:
         return self.utc0 + dt.timedelta(microseconds=self.world.t_us - self.t0_us)
 

@@ -16,7 +16,6 @@ import datetime as dt
 import logging
 import math
 import threading
-import time
 from typing import Optional
 
 from host.ascom_bridge import errors as E

@@ -181,8 +181,7 @@ def _moving(m: MountModel) -> bool:
 class Lx200Session:
     def __init__(self, mount: MountModel, clock: Callable[[], dt.datetime] = None):
         self.m = mount
-        mc = getattr(mount, "clock", None)      # the mount's UTC clock (a simulation's, or the wall's)
-        self.clock = clock or (mc.now if hasattr(mc, "now") else (lambda: dt.datetime.now(dt.timezone.utc)))
+        self.clock = clock or mount.clock.now   # the mount's UTC clock (a simulation's, or the wall's)
         self.framer = Framer()
         self.high = True
         self.rate = "S"

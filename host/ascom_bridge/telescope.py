@@ -14,7 +14,6 @@ import datetime as dt
 import json
 import math
 import re
-import time
 
 from host.ascom_bridge import errors as E
 from host.ascom_bridge.alpaca import Params, member_function, unique_id
@@ -378,17 +377,18 @@ class TelescopeDevice:
         return self._slewing()
 
     def _wait_slew(self, timeout_s=400):
-        t_end = time.monotonic() + timeout_s
-        time.sleep(0.05)
-        while time.monotonic() < t_end:
+        clock = self.m.clock                  # the mount's (injected) clock, never the wall's
+        t_end = clock.monotonic() + timeout_s
+        clock.sleep(0.05)
+        while clock.monotonic() < t_end:
             self.m.refresh()
             why = self.m.take_interrupted(self.m.slew_owner)
             if why is not None:
                 raise E.DriverError(why)
             if not self._slewing():
-                time.sleep(self.m.slew_settle_s)
+                clock.sleep(self.m.slew_settle_s)
                 return
-            time.sleep(0.05)
+            clock.sleep(0.05)
         raise E.DriverError("slew did not finish")
 
     def put_slewtocoordinatesasync(self, p):

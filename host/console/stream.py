@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import logging
 import threading
-import time
 
 from host.console.snapshot import snapshot
 
@@ -23,6 +22,7 @@ class Publisher:
         if not 1.0 <= hz <= 50.0:
             raise ValueError(f"console update rate {hz} Hz: 1 to 50 Hz")
         self.mount, self.period_s = mount, 1.0 / hz
+        self.clock = mount.clock              # the bridge's injected clock (host/wiring.py)
         self.cond = threading.Condition()
         self.frame = b""
         self.seq = 0
@@ -39,27 +39,27 @@ class Publisher:
             self.cond.notify_all()
 
     def _run(self) -> None:
-        next_t = time.monotonic()
+        next_t = self.clock.monotonic()
         while not self.stopped.is_set():
             with self.cond:
                 while self.clients == 0 and not self.stopped.is_set():
                     self.cond.wait()
-            t0 = time.monotonic()
+            t0 = self.clock.monotonic()
             try:
                 frame = snapshot(self.mount, self.seq + 1)
             except Exception as e:        # never kill the stream; say what failed, once a frame
                 log.exception("console frame failed")
                 frame = {"seq": self.seq + 1, "connected": False, "error": f"console frame failed: {e}"}
             data = f"id: {frame['seq']}\ndata: {json.dumps(frame)}\n\n".encode()
-            self.build_s = time.monotonic() - t0
+            self.build_s = self.clock.monotonic() - t0
             with self.cond:
                 self.seq, self.frame = frame["seq"], data
                 self.cond.notify_all()
                 listeners = list(self._listeners)
             for wake in listeners:
                 wake()
-            next_t = max(next_t + self.period_s, time.monotonic())   # no burst after a stall
-            self.stopped.wait(max(0.0, next_t - time.monotonic()))
+            next_t = max(next_t + self.period_s, self.clock.monotonic())   # no burst after a stall
+            self.clock.wait(self.stopped, next_t - self.clock.monotonic())
 
     def event_stream(self):
         """This publisher as the HTTP stack's server-sent-event source (host/ascom_bridge/http.py):

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -76,17 +75,18 @@ class GuideError(RuntimeError):
 
 class AlpacaGuider:
     def __init__(self, camera, telescope, settings: Optional[GuideSettings] = None,
-                 progress: Callable[[str], None] = lambda s: None, sleep=time.sleep):
+                 progress: Callable[[str], None] = lambda s: None, *, clock):
         self.cam = camera
         self.tel = telescope
         self.s = settings or GuideSettings()
         self.progress = progress
-        self.sleep = sleep
+        self.clock = clock                  # monotonic(), sleep(), utc(): handed in (host/wiring.py)
+        self.sleep = clock.sleep
         self.scale = camera.PixelSizeX * 1e-3 / self.s.focal_mm * 206264.806 * camera.BinX
         self.cal: Optional[Calibration] = None
         self.lock: Optional[tuple[float, float]] = None
         self.rows: list[dict] = []
-        self.t0 = time.monotonic()
+        self.t0 = self.clock.monotonic()
         self._prev_ra_ms = 0.0
         b = camera.BinX
         self._size = (camera.CameraXSize // b, camera.CameraYSize // b)
@@ -122,9 +122,9 @@ class AlpacaGuider:
         returned array are offset by self.origin)."""
         self.origin = self._window(near)
         self.cam.StartExposure(self.s.exposure_s, True)
-        t_end = time.monotonic() + self.s.timeout_s
+        t_end = self.clock.monotonic() + self.s.timeout_s
         while not self.cam.ImageReady:
-            if time.monotonic() > t_end:
+            if self.clock.monotonic() > t_end:
                 raise GuideError(f"no image within {self.s.timeout_s:g} s of the exposure's start")
             self.sleep(0.02)
         return np.asarray(self.cam.ImageArray, dtype=np.int64)
@@ -167,9 +167,9 @@ class AlpacaGuider:
         self.tel.PulseGuide(GuideDirections(direction), int(ms))
 
     def _wait_pulses(self) -> None:
-        t_end = time.monotonic() + self.s.timeout_s
+        t_end = self.clock.monotonic() + self.s.timeout_s
         while self.tel.IsPulseGuiding:
-            if time.monotonic() > t_end:
+            if self.clock.monotonic() > t_end:
                 raise GuideError("the mount still pulse-guides long after the pulse")
             self.sleep(0.01)
 
@@ -247,7 +247,7 @@ class AlpacaGuider:
         self._pulse(ra_dir, ra_ms)
         self._pulse(dec_dir, dec_ms)
         self._wait_pulses()
-        row = {"frame": n, "time_s": time.monotonic() - self.t0, "dx": dx, "dy": dy, "ra_px": ra_px,
+        row = {"frame": n, "time_s": self.clock.monotonic() - self.t0, "dx": dx, "dy": dy, "ra_px": ra_px,
                "dec_px": dec_px, "ra_ms": ra_ms, "ra_dir": "E" if ra_dir == EAST else "W", "dec_ms": dec_ms,
                "dec_dir": "S" if dec_dir == SOUTH else "N", "mass": st.flux, "snr": st.snr}
         self.rows.append(row)
@@ -256,7 +256,7 @@ class AlpacaGuider:
     def guide(self, frames: int) -> dict:
         if self.cal is None:
             self.calibrate()
-        self.t0 = time.monotonic()
+        self.t0 = self.clock.monotonic()
         self.rows = []
         try:
             for n in range(1, frames + 1):
@@ -286,7 +286,7 @@ class AlpacaGuider:
 
     def phd2_log(self, camera_name: str = "Alpaca camera", mount_name: str = "Alpaca mount") -> str:
         """The guiding run as a PHD2 guide log (the columns PHD2 2.6 writes)."""
-        now = dt.datetime.now().strftime("%Y-%m-%d %H:%M:%S")
+        now = self.clock.utc().astimezone().strftime("%Y-%m-%d %H:%M:%S")
         c = self.cal
         lines = [f"PHD2 version skyaxis-guide, Log version 2.5. Log enabled at {now}", "",
                  f"Guiding Begins at {now}",
@@ -306,5 +306,5 @@ class AlpacaGuider:
             lines.append(f"{r['frame']},{r['time_s']:.3f},\"Mount\",{r['dx']:.3f},{r['dy']:.3f},{ra:.3f},"
                          f"{dec:.3f},{ra:.3f},{dec:.3f},{r['ra_ms']},{r['ra_dir']},"
                          f"{r['dec_ms']},{r['dec_dir']},,,{r['mass']:.0f},{r['snr']:.2f},0")
-        lines += [f"Guiding Ends at {dt.datetime.now().strftime('%Y-%m-%d %H:%M:%S')}", ""]
+        lines += [f"Guiding Ends at {self.clock.utc().astimezone().strftime('%Y-%m-%d %H:%M:%S')}", ""]
         return "\n".join(lines)

@@ -17,6 +17,7 @@ import signal
 import sys
 import threading
 
+from host.wiring import WallClock
 from host.observatory.host import ObservatoryHost
 from host.observatory.plant import load_plant
 
@@ -42,7 +43,7 @@ def main(argv=None) -> int:
         return 2
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     logging.getLogger("pymodbus").setLevel(logging.CRITICAL)   # a silent board is reported once, by us
-    host = ObservatoryHost(plant, args.period, args.timeout)
+    host = ObservatoryHost(plant, args.period, args.timeout, clock=WallClock())
     faces = []
     if args.epics or args.list_pvs:
         from host.observatory.epics import EpicsFace

@@ -14,7 +14,7 @@ w0_j from the vertex at t = 0, in the planner's 0.1 um quantum.
 from __future__ import annotations
 
 import asyncio
-import time
+import os
 from dataclasses import dataclass, field
 
 from pymodbus.client import AsyncModbusSerialClient
@@ -22,8 +22,10 @@ from pymodbus.framer import FramerType
 
 from host.tools.fast_nodes import Q_PER_MM, radius_mm
 
-STATE_AT = 100          # the state as holding registers (function 23 reads holding registers)
-STATE_N = 16
+from actuator import bank as A  # noqa: E402  (firmware/actuator/bank.py: the board's own register map)
+
+STATE_AT = A.STATE_AS_HOLDING   # the state as holding registers (function 23 reads holding registers)
+STATE_N = A.STATE_COUNT
 
 
 @dataclass
@@ -81,16 +83,17 @@ async def _open(run: BusRun, T_s: float, timeout_s: float):
 
 
 async def _bus(run: BusRun, client, T_s: float, periods: int, t0: float, paced: bool) -> None:
+    clock = asyncio.get_running_loop()      # the loop's clock (asyncio.sleep runs on it)
     try:
         for i in range(1, periods + 1):
             due = t0 + (i - 1) * T_s
             if paced:
-                delay = due - time.monotonic()
+                delay = due - clock.time()
                 if delay > 0:
                     await asyncio.sleep(delay)
-            c0 = time.monotonic()
+            c0 = clock.time()
             for n in run.nodes:
-                if paced and time.monotonic() > due + T_s:
+                if paced and clock.time() > due + T_s:
                     n.late += 1                       # the next period is due: this one is lost
                     continue
                 t = i * T_s
@@ -98,7 +101,7 @@ async def _bus(run: BusRun, client, T_s: float, periods: int, t0: float, paced: 
                 try:
                     rr = await asyncio.wait_for(
                         client.readwrite_registers(read_address=STATE_AT, read_count=STATE_N,
-                                                   write_address=0, values=values, device_id=n.unit),
+                                                   write_address=A.HR_R_NEXT, values=values, device_id=n.unit),
                         4 * run.timeout_s)
                 except Exception:                     # a lost answer: counted, the bus goes on
                     n.errors += 1
@@ -113,9 +116,15 @@ async def _bus(run: BusRun, client, T_s: float, periods: int, t0: float, paced: 
                 n.p_q = p - (1 << 32) if p & 0x80000000 else p
                 n.break_n, n.k0, n.k1, n.kn = _u32(w, 6), _u32(w, 8), _u32(w, 10), _u32(w, 12)
                 n.missed_board = w[14]
-            run.cycles_s.append(time.monotonic() - c0)
+            run.cycles_s.append(clock.time() - c0)
     finally:
         client.close()
+
+
+def _cpu_s() -> float:
+    """This process's CPU seconds (user + system): what the host spent, not a clock."""
+    t = os.times()
+    return t.user + t.system
 
 
 def spread_nodes(n: int, w_span_deg: float = 30.0) -> list[float]:
@@ -140,10 +149,11 @@ def drive(buses: list[tuple[str, list[int]]], periods: int, T_s: float = 1.0, pa
 
     async def main():
         clients = await asyncio.gather(*[_open(r, T_s, timeout_s) for r in runs])
-        t0 = time.monotonic() + 0.1                  # every bus starts period 1 together
-        cpu0 = time.process_time()
+        loop = asyncio.get_running_loop()
+        t0 = loop.time() + 0.1                       # every bus starts period 1 together
+        cpu0 = _cpu_s()
         await asyncio.gather(*[_bus(r, c, T_s, periods, t0, paced) for r, c in zip(runs, clients)])
-        took["cpu"], took["wall"] = time.process_time() - cpu0, time.monotonic() - t0
+        took["cpu"], took["wall"] = _cpu_s() - cpu0, loop.time() - t0
     asyncio.run(main())
     cpu, wall = took["cpu"], took["wall"]
     nodes = [n for r in runs for n in r.nodes]

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import asyncio
 import logging
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -44,7 +43,7 @@ class BoardState:
     error: str = "not polled yet"
     fails: int = 0
     polls: int = 0
-    last_ok: float = 0.0                     # time.monotonic() of the last answer
+    last_ok: float = 0.0                     # the event loop's time() of the last answer
     next_try: float = 0.0
     backoff_s: float = 0.0
     next_cmd_id: int = 0                     # 0: not seeded yet (from the board's last command id)
@@ -108,13 +107,14 @@ class AsyncBus:
         """One transaction; raise LinkDown (no answer) or ModbusException-derived errors."""
         if self._client is None or not self._client.connected:
             raise LinkDown(f"bus {self.spec.name} ({self.spec.where}) is closed")
-        t0 = time.perf_counter()
+        clock = asyncio.get_running_loop()      # the loop's clock: a virtual-time loop runs this unchanged
+        t0 = clock.time()
         try:
             rr = await getattr(self._client, method)(device_id=unit, **kw)
         except (ModbusException, asyncio.TimeoutError, OSError) as e:
             raise LinkDown(f"board {unit} on {self.spec.name} silent ({e})") from None
         finally:
-            self.busy_s += time.perf_counter() - t0
+            self.busy_s += clock.time() - t0
         if isinstance(rr, ExceptionResponse):
             return rr
         if rr.isError():
@@ -166,7 +166,7 @@ class AsyncBus:
     # ---- polling ----
 
     async def _poll(self, st: BoardState) -> None:
-        now = time.monotonic()
+        now = asyncio.get_running_loop().time()
         if now < st.next_try:
             return
         try:
@@ -183,7 +183,7 @@ class AsyncBus:
                     log.warning("%s (bus %s unit %d) offline: %s", st.spec.name, self.spec.name, st.spec.unit, e)
                 st.online, st.error = False, str(e)
                 st.backoff_s = min(8.0, max(0.5, 2 * st.backoff_s))
-                st.next_try = time.monotonic() + st.backoff_s
+                st.next_try = asyncio.get_running_loop().time() + st.backoff_s
             if self.on_status:
                 self.on_status(st)
             return
@@ -191,7 +191,7 @@ class AsyncBus:
             log.info("%s (bus %s unit %d) online", st.spec.name, self.spec.name, st.spec.unit)
         st.online, st.error, st.fails, st.backoff_s = True, "", 0, 0.0
         st.polls += 1
-        st.last_ok = time.monotonic()
+        st.last_ok = asyncio.get_running_loop().time()
         if self.on_status:
             self.on_status(st)
 
@@ -216,7 +216,7 @@ class AsyncBus:
                 self._all_offline(self.error)
                 await _wait(stop, 1.0)
                 continue
-            t0 = time.monotonic()
+            t0 = asyncio.get_running_loop().time()
             for st in self.boards.values():
                 while not self._jobs.empty():            # commands first: a guide pulse waits for no poll
                     await self._run_job(self._jobs.get_nowait())
@@ -230,7 +230,7 @@ class AsyncBus:
                 self._all_offline(self.error)
                 continue
             self.cycles += 1
-            rest = self.period_s - (time.monotonic() - t0)
+            rest = self.period_s - (asyncio.get_running_loop().time() - t0)
             if rest > 0:
                 try:                                      # a command wakes the bus at once
                     job = await asyncio.wait_for(self._jobs.get(), rest)

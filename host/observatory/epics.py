@@ -151,9 +151,8 @@ class EpicsFace:
             await ch.write(value, verify_value=False, severity=severity, status=status)
 
     async def _update(self) -> None:
-        import time
         h = self.host
-        up_s = max(1e-9, time.monotonic() - h.t0)
+        up_s = max(1e-9, h.clock.monotonic() - h.t0)
         for bname, (bus, st) in h.by_name.items():
             b = bname
             if not st.online:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import asyncio
 import math
 import threading
-import time
 from typing import Optional
 
 from axis import codes as C
@@ -28,7 +27,7 @@ MAS_PER_DEG = 3_600_000
 
 
 class ObservatoryHost:
-    def __init__(self, buses: list[BusSpec], period_s: float = 0.2, timeout_s: float = 0.15):
+    def __init__(self, buses: list[BusSpec], period_s: float = 0.2, timeout_s: float = 0.15, *, clock):
         self.specs = buses
         self.period_s, self.timeout_s = period_s, timeout_s
         self.buses: dict[str, AsyncBus] = {}
@@ -38,7 +37,8 @@ class ObservatoryHost:
         self._thread: Optional[threading.Thread] = None
         self._ready = threading.Event()
         self.faces = []                      # coroutines factories run on the loop (the EPICS face)
-        self.t0 = time.monotonic()
+        self.clock = clock                   # monotonic(): handed in by host/wiring.py
+        self.t0 = clock.monotonic()
 
     # ---- lifecycle ----
 
@@ -140,7 +140,7 @@ class ObservatoryHost:
     # ---- report ----
 
     def report(self) -> dict:
-        up_s = max(1e-9, time.monotonic() - self.t0)
+        up_s = max(1e-9, self.clock.monotonic() - self.t0)
         out = {"buses": {}}
         for n, bus in self.buses.items():
             out["buses"][n] = {

@@ -23,7 +23,6 @@ import shutil
 import signal
 import subprocess
 import tempfile
-import time
 import warnings
 from typing import Optional
 
@@ -37,8 +36,9 @@ MIN_STARS = 8
 class AstrometryNet:
     name = "astrometry.net"
 
-    def __init__(self, command: str = "solve-field", downsample: int = 1, keep_dir: Optional[str] = None,
+    def __init__(self, *, clock, command: str = "solve-field", downsample: int = 1, keep_dir: Optional[str] = None,
                  refine: bool = True):
+        self.clock = clock            # times the solve (monotonic()): handed in by host/wiring.py
         self.command = command
         self.refine = refine
         self.downsample = downsample
@@ -79,7 +79,7 @@ class AstrometryNet:
             cmd += ["--downsample", str(self.downsample)]
         if hint.ra_deg is not None and hint.dec_deg is not None:
             cmd += ["--ra", f"{hint.ra_deg:.5f}", "--dec", f"{hint.dec_deg:.5f}", "--radius", f"{hint.radius_deg:.3f}"]
-        t0 = time.monotonic()
+        t0 = self.clock.monotonic()
         p = subprocess.Popen(cmd + [os.path.abspath(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                              text=True, start_new_session=True)
         try:
@@ -91,7 +91,7 @@ class AstrometryNet:
             raise NotSolved(f"no solution within {hint.timeout_s:g} s at {hint.scale_low_arcsec:.2f}.."
                             f"{hint.scale_high_arcsec:.2f}\"/px{where}: the solver was stopped (a wrong scale or "
                             "position hint, or a hung solver)") from None
-        solve_s = time.monotonic() - t0
+        solve_s = self.clock.monotonic() - t0
         n_src = _count_rows(base + ".axy")
         if not os.path.exists(base + ".solved") or not os.path.exists(base + ".wcs"):
             if p.returncode != 0 and n_src is None:
@@ -112,7 +112,7 @@ class AstrometryNet:
             from host.platesolve.refine import refine
             img = np.asarray(fits.getdata(path)).T.astype(np.float64)
             sol = refine(img, fits.getheader(base + ".wcs"), sol, when, saturation=hint.saturation_adu)
-            sol.solve_s = time.monotonic() - t0
+            sol.solve_s = self.clock.monotonic() - t0
         return sol
 
     @staticmethod

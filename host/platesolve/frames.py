@@ -12,7 +12,6 @@ from __future__ import annotations
 import datetime as dt
 import os
 import tempfile
-import time
 from typing import Callable, Optional
 
 import numpy as np
@@ -41,25 +40,26 @@ def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.dateti
     return path
 
 
-def expose(camera, seconds: float, timeout_s: float = 120.0, sleep=time.sleep) -> tuple[np.ndarray, dt.datetime]:
-    """One light frame; returns the image [x, y] and its mid-exposure UTC."""
+def expose(camera, seconds: float, *, clock, timeout_s: float = 120.0) -> tuple[np.ndarray, dt.datetime]:
+    """One light frame; returns the image [x, y] and its mid-exposure UTC.  clock: monotonic() and
+    sleep() (host/wiring.py) for the wait."""
     camera.StartExposure(seconds, True)
-    t_end = time.monotonic() + timeout_s
+    t_end = clock.monotonic() + timeout_s
     while not camera.ImageReady:
-        if time.monotonic() > t_end:
+        if clock.monotonic() > t_end:
             raise NotSolved(f"no image within {timeout_s:g} s of the exposure's start")
-        sleep(0.02)
+        clock.sleep(0.02)
     img = np.asarray(camera.ImageArray, dtype=np.int64)
     start = dt.datetime.fromisoformat(camera.LastExposureStartTime).replace(tzinfo=dt.timezone.utc)
     return img, start + dt.timedelta(seconds=camera.LastExposureDuration / 2)
 
 
 def solve_camera(camera, solver, focal_mm: float, exposure_s: float, near: Optional[tuple[float, float]] = None,
-                 radius_deg: float = 5.0, scale_tolerance: float = 0.1, timeout_s: float = 30.0,
+                 *, clock, radius_deg: float = 5.0, scale_tolerance: float = 0.1, timeout_s: float = 30.0,
                  keep: Optional[str] = None) -> Solution:
     """Expose, write FITS, solve with the scale from the camera and focal_mm (+- scale_tolerance) and an
     optional position hint near = (RA h, Dec deg), apparent."""
-    img, mid = expose(camera, exposure_s)
+    img, mid = expose(camera, exposure_s, clock=clock)
     scale = camera.PixelSizeX * camera.BinX * 1e-3 / focal_mm * 206264.806
     hint = Hint(scale * (1 - scale_tolerance), scale * (1 + scale_tolerance), timeout_s=timeout_s,
                 saturation_adu=0.9 * min(camera.MaxADU, camera.FullWellCapacity / camera.ElectronsPerADU))

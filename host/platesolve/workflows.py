@@ -14,13 +14,15 @@ site's air from its defaults: refraction changes between positions); the
 pairs (dX, dt) against the first are eq (19)'s measurements, written as the CSV
 `python -m host.tools kx` reads.  A frame that does not solve changes
 nothing: no Sync, no model point; the runs record it and go on.
+
+Every workflow takes clock= (monotonic(), sleep(): handed in by host/wiring.py, never the
+wall clock read here) for its waits, and passes it on to solve_camera with the other keywords.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-import time
 from typing import Callable, Optional
 
 from host.platesolve.frames import solve_camera
@@ -33,12 +35,18 @@ def separation_arcsec(ra1_deg, dec1_deg, ra2_deg, dec2_deg) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, c)))) * 3600
 
 
-def _wait_slew(tel, timeout_s: float = 300.0) -> None:
-    t_end = time.monotonic() + timeout_s
+def _clock(kw):
+    if "clock" not in kw:
+        raise TypeError("the plate-solve workflows need clock= (host/wiring.py's WallClock at a telescope)")
+    return kw["clock"]
+
+
+def _wait_slew(tel, clock, timeout_s: float = 300.0) -> None:
+    t_end = clock.monotonic() + timeout_s
     while tel.Slewing:
-        if time.monotonic() > t_end:
+        if clock.monotonic() > t_end:
             raise NotSolved("the mount is still slewing after the timeout")
-        time.sleep(0.05)
+        clock.sleep(0.05)
 
 
 def solve_and_sync(tel, camera, solver, focal_mm: float, exposure_s: float, **kw) -> Solution:
@@ -55,10 +63,10 @@ def center(tel, camera, solver, ra_h: float, dec_deg: float, focal_mm: float, ex
     Sync on the solved place, goto again.  Returns one row per solve (its error, arcsec)."""
     rows = []
     tel.SlewToCoordinatesAsync(ra_h, dec_deg)
-    _wait_slew(tel)
+    _wait_slew(tel, _clock(kw))
     for k in range(max_iterations + 1):
         if settle_s:
-            time.sleep(settle_s)
+            _clock(kw).sleep(settle_s)
         sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(ra_h, dec_deg), **kw)
         err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, ra_h * 15, dec_deg)
         rows.append({"iteration": k, "error_arcsec": err, "solve_s": sol.solve_s, "stars": sol.stars,
@@ -68,7 +76,7 @@ def center(tel, camera, solver, ra_h: float, dec_deg: float, focal_mm: float, ex
             break
         tel.SyncToCoordinates(sol.ra_app_deg / 15, sol.dec_app_deg)
         tel.SlewToCoordinatesAsync(ra_h, dec_deg)
-        _wait_slew(tel)
+        _wait_slew(tel, _clock(kw))
     return rows
 
 
@@ -98,7 +106,7 @@ def model_points(tel, camera, solver, focal_mm: float, exposure_s: float, n: int
     for k, (az, alt) in enumerate(sky_grid(n, min_alt_deg)):
         ra, dec = _radec_of_altaz(tel, az, alt)
         tel.SlewToCoordinatesAsync(ra, dec)
-        _wait_slew(tel)
+        _wait_slew(tel, _clock(kw))
         try:
             sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(ra, dec), **kw)
         except NotSolved as e:
@@ -123,11 +131,11 @@ def error_run(tel, camera, solver, focal_mm: float, exposure_s: float, targets: 
     for ha, dec in targets:
         ra = (tel.SiderealTime - ha) % 24
         tel.SlewToCoordinatesAsync(ra, dec)
-        _wait_slew(tel)
+        _wait_slew(tel, _clock(kw))
         try:
             s1 = solve_camera(camera, solver, focal_mm, exposure_s, near=(ra, dec), **kw)
             tel.SlewToCoordinatesAsync(ra, dec + offset_arcmin / 60)
-            _wait_slew(tel)
+            _wait_slew(tel, _clock(kw))
             s2 = solve_camera(camera, solver, focal_mm, exposure_s, near=(ra, dec + offset_arcmin / 60), **kw)
         except NotSolved as e:
             progress(f"HA {ha:+.2f} h Dec {dec:+.1f}: not solved: {e}")
@@ -161,11 +169,12 @@ def kx_run(tel, camera, solver, focal_mm: float, exposure_s: float, has_h: list[
     for ha in has_h:
         tel.Tracking = True
         tel.SlewToCoordinatesAsync((tel.SiderealTime - ha) % 24, dec_deg)
-        _wait_slew(tel)
+        _wait_slew(tel, _clock(kw))
         tel.Tracking = False                      # the axis stands: X holds still, the sky drifts
-        t_end = time.monotonic() + 60
-        while json.loads(_status(tel))["ra_mode"] not in ("idle", "limit") and time.monotonic() < t_end:
-            time.sleep(0.05)
+        clock = _clock(kw)
+        t_end = clock.monotonic() + 60
+        while json.loads(_status(tel))["ra_mode"] not in ("idle", "limit") and clock.monotonic() < t_end:
+            clock.sleep(0.05)
         x = json.loads(_status(tel))["ra_x"]
         try:
             sol = solve_camera(camera, solver, focal_mm, exposure_s, near=(tel.RightAscension, dec_deg),

@@ -40,6 +40,7 @@ def run(a) -> dict:
     from alpaca.telescope import Telescope
 
     from host.guiding.loop import AlpacaGuider, GuideError, GuideSettings
+    from host.wiring import WallClock
     if a.exposure <= 0 or a.frames < 1 or a.focal_mm <= 0 or a.calib_px <= 0 or a.calib_step_ms < 10:
         raise ValueError("--exposure, --frames, --focal-mm, --calib-px must be positive, --calib-step-ms >= 10")
     if not 0 < a.aggressiveness <= 1 or not 0 <= a.hysteresis < 1 or a.min_move < 0:
@@ -54,7 +55,7 @@ def run(a) -> dict:
         s = GuideSettings(exposure_s=a.exposure, focal_mm=a.focal_mm, calib_step_ms=a.calib_step_ms,
                           calib_px=a.calib_px, ra_aggressiveness=a.aggressiveness, ra_hysteresis=a.hysteresis,
                           dec_aggressiveness=a.aggressiveness, min_move_px=a.min_move)
-        g = AlpacaGuider(cam, tel, s, progress=lambda t: print(t, file=sys.stderr, flush=True))
+        g = AlpacaGuider(cam, tel, s, progress=lambda t: print(t, file=sys.stderr, flush=True), clock=WallClock())
         res = g.guide(a.frames)
     except GuideError as e:
         raise ValueError(f"guiding stopped: {e}") from None

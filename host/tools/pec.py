@@ -110,7 +110,7 @@ def _phd2_series(a, meta, rec):
         raise ValueError(f"cannot read the section's start time {sec.started!r}") from None
     off_h = a.phd2_utc_offset
     if off_h is None:
-        off_h = -(dt.datetime.now().astimezone().utcoffset().total_seconds() / 3600)
+        off_h = -(local.astimezone().utcoffset().total_seconds() / 3600)   # this zone on the log's date
     t0 = (local.replace(tzinfo=dt.timezone.utc) + dt.timedelta(hours=off_h)).timestamp()
     rt = np.array([s[0] for s in rec.samples])
     rm = np.array([s[1] for s in rec.samples], dtype=float)

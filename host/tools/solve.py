@@ -59,7 +59,8 @@ def add_arguments(p) -> None:
 def run(a) -> dict:
     from host.platesolve.astrometry_net import AstrometryNet
     from host.platesolve.solver import Hint, NotSolved
-    solver = AstrometryNet(command=a.solver)
+    from host.wiring import WallClock
+    solver = AstrometryNet(clock=WallClock(), command=a.solver)
     if (a.fits is None) == (a.alpaca is None):
         raise ValueError("give a FITS file or --alpaca HOST:PORT (one of them)")
     if a.exposure <= 0 or a.focal_mm <= 0 or a.timeout <= 0 or not 0 < a.scale_tolerance < 0.5:
@@ -103,7 +104,8 @@ def _with_mount(a, solver) -> dict:
     tel = Telescope(a.alpaca, a.telescope)
     cam.Connected = True
     tel.Connected = True
-    kw = {"timeout_s": a.timeout, "scale_tolerance": a.scale_tolerance, "radius_deg": a.radius}
+    kw = {"timeout_s": a.timeout, "scale_tolerance": a.scale_tolerance, "radius_deg": a.radius,
+          "clock": solver.clock}
     if a.model_points:
         if not 3 <= a.model_points <= 200 or not 0 <= a.min_alt < 85:
             raise ValueError("--model-points 3..200, --min-alt 0..85 deg")

@@ -31,7 +31,7 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
         assert wait(lambda: not t.Slewing, 120)
         cam = Camera(f"127.0.0.1:{server.port}", 0)
         cam.Connected = True
-        g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0))
+        g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=mount.clock)
         cal = g.calibrate()
         # 0.5x sidereal; an hour-angle rate moves the sky cos(Dec) times as fast
         ra_px_s = t.GuideRateRightAscension * 3600 * math.cos(math.radians(t.Declination)) / g.scale

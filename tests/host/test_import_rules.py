@@ -44,7 +44,51 @@ def test_the_rule_catches_an_import_inside_a_function(tmp_path):
     assert "sim.board" in set(imports(str(p)))
 
 
-def test_no_host_module_but_the_wiring_reads_the_wall_clock_in_the_link_and_the_mount():
-    """The link and the mount model are handed their clock: no time.* in them."""
-    for rel in ("host/link/client.py", "host/link/rtu.py", "host/link/timesync.py", "host/ascom_bridge/mount.py"):
-        assert "time" not in set(imports(os.path.join(ROOT, rel))), rel
+WIRING = "host/wiring.py"            # the one module that builds the clock and the ports
+WALL_CALLS = {"now", "utcnow", "today"}  # datetime's readings of the wall clock
+
+
+def wall_clock_reads(path):
+    """(line, what) of every wall-clock reading in a module: an import of time, or datetime.now/utcnow/today."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import) and any(a.name == "time" for a in node.names):
+            yield node.lineno, "import time"
+        elif isinstance(node, ast.ImportFrom) and node.module == "time":
+            yield node.lineno, "from time import"
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in WALL_CALLS
+              and ast.unparse(node.func.value).split(".")[-1] in ("datetime", "date")):
+            yield node.lineno, ast.unparse(node.func)
+
+
+def test_no_host_module_but_the_wiring_reads_the_wall_clock():
+    """Time is handed in (host/wiring.py's WallClock, a simulation's, a virtual one), never read."""
+    found = {f"{rel}:{line}: {what}" for rel, p in host_modules() if rel != WIRING for line, what in wall_clock_reads(p)}
+    assert found == set()
+
+
+def test_the_clock_rule_catches_every_form(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text("import datetime as dt\nfrom time import sleep\n\ndef f():\n    import time\n"
+                 "    return dt.datetime.now(), dt.datetime.utcnow(), dt.date.today()\n")
+    assert [w for _, w in wall_clock_reads(str(p))] == ["from time import", "import time", "dt.datetime.now",
+                                                         "dt.datetime.utcnow", "dt.date.today"]
+
+
+def copied_register_constants(path):
+    """Module-level NAME = <int> for register-map names (HR_*, IN_*, STATE_*): a copy of a map the firmware owns."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Constant) and type(node.value.value) is int:
+            for t in node.targets:
+                if isinstance(t, ast.Name) and t.id.startswith(("HR_", "IN_", "STATE_")):
+                    yield f"{t.id} = {node.value.value}"
+
+
+def test_register_maps_are_imported_never_copied(tmp_path):
+    """firmware/regmap.py and firmware/actuator/bank.py are the maps; the host imports them."""
+    found = {f"{rel}: {c}" for rel, p in host_modules() for c in copied_register_constants(p)}
+    assert found == set()
+    p = tmp_path / "m.py"                    # the rule sees a copy (as actuators.py once had)
+    p.write_text("STATE_AT = 100\nSTATE_N = A.STATE_COUNT\n")
+    assert list(copied_register_constants(str(p))) == ["STATE_AT = 100"]

@@ -209,6 +209,10 @@ class _RecordingMount:
 
     def __init__(self):
         self.calls = []
+        import datetime as dt
+        import types
+        utc = dt.datetime(2026, 12, 16, 22, 0, tzinfo=dt.timezone.utc)
+        self.clock = types.SimpleNamespace(now=lambda: utc)       # a mount is handed its clock
 
     def __getattr__(self, name):
         def call(*a, **k):

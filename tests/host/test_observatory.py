@@ -12,6 +12,7 @@ import pytest
 
 from hostutil import wait
 from host.ascom_bridge import errors as E
+from host.wiring import WallClock
 from host.observatory.host import ObservatoryHost
 from host.observatory.plant import parse_plant
 from sim.board import Board, default_dec, default_ra
@@ -81,7 +82,7 @@ def test_a_bad_plant_says_what_is_wrong(plant, message):
 def test_many_boards_on_two_buses_concurrently_and_a_failure_stays_where_it_is():
     a = VirtualBus({1: _board(1), 2: _board(2, slew_mdeg_s=600), 3: _board(3)}, name="A").start()
     b = VirtualBus({5: _board(5), 7: _board(7)}, name="B").start()
-    host = ObservatoryHost(_plant(("A", a), ("B", b)), period_s=0.2).start()
+    host = ObservatoryHost(_plant(("A", a), ("B", b)), period_s=0.2, clock=WallClock()).start()
     try:
         st = {n: s for n, (_, s) in host.by_name.items()}
         assert wait(lambda: all(s.online for s in st.values()), 10), host.report()
@@ -148,7 +149,7 @@ def test_epics_face_read_and_written_with_channel_access_clients():
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # where beacons go (no caRepeater here)
     sink.bind(("127.0.0.1", REPEATER_PORT))
     a = VirtualBus({1: _board(1), 2: _board(2)}, name="A").start()
-    host = ObservatoryHost(_plant(("A", a)), period_s=0.2)
+    host = ObservatoryHost(_plant(("A", a)), period_s=0.2, clock=WallClock())
     face = EpicsFace(host, "TST:", period_s=0.1)
     host.start(faces=[face.run])
     ctx = Context()

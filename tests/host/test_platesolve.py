@@ -53,14 +53,15 @@ def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_
         cam = Camera(f"127.0.0.1:{server.port}", 1)
         cam.Connected = True
         ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - 1.2) % 24
-        rows = center(t, cam, AstrometryNet(), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
-                      max_iterations=3, settle_s=0.5)
+        rows = center(t, cam, AstrometryNet(clock=mount.clock), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
+                      max_iterations=3, settle_s=0.5, clock=mount.clock)
         # seed 000 §5.2 on the same mount (index errors do not change K_x): the RA axis stopped at
         # three hour angles, X and a solve at each, eq (19) from the pairs
         from host.platesolve.workflows import kx_run
         from host.tools import kx
         kx_log = str(tmp_path / "kx.csv")
-        run = kx_run(t, cam, AstrometryNet(), FINDER_MM, 3.0, [0.8, 1.3, 1.8], dec_deg=35.0, log_path=kx_log)
+        run = kx_run(t, cam, AstrometryNet(clock=mount.clock), FINDER_MM, 3.0, [0.8, 1.3, 1.8], dec_deg=35.0,
+                     log_path=kx_log, clock=mount.clock)
         ppr_board = json.loads(json.dumps(t.Action("skyaxis:status", "")))["ra_ppr"]
     print("\n" + "\n".join(f"iteration {r['iteration']}: {r['error_arcsec']:.1f}\" ({r['stars']} stars, "
                            f"{r['solve_s']:.2f} s)" for r in rows))
@@ -81,7 +82,7 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
         cam = Camera(f"127.0.0.1:{server.port}", 1)
         cam.Connected = True
         # accuracy: against where the simulated sky put the optical axis during the exposure (its mean)
-        sol = solve_camera(cam, AstrometryNet(), FINDER_MM, 5.0, near=(ra, 25.0))
+        sol = solve_camera(cam, AstrometryNet(clock=mount.clock), FINDER_MM, 5.0, near=(ra, 25.0), clock=mount.clock)
         truth = srv.cameras[1].last_pointing
         tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
         td = sum(p[1] for p in truth) / len(truth)
@@ -97,7 +98,7 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
         assert sol.pa_sigma_deg < 0.01 and abs(dpa) < max(0.01, 5 * sol.pa_sigma_deg)
         finder = srv.cameras[1].model
         before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
-        solver = AstrometryNet()
+        solver = AstrometryNet(clock=mount.clock)
         cases = {}
 
         def attempt(name, fn):
@@ -108,14 +109,14 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
         # clouds: 2 % of the starlight and a bright sky
         finder.transparency, sky_mag = 0.02, finder.sky_mag_arcsec2
         finder.sky_mag_arcsec2 = 17.0
-        attempt("clouds", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0))
+        attempt("clouds", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=mount.clock))
         finder.transparency, finder.sky_mag_arcsec2 = 1.0, sky_mag
         # an empty field: nothing brighter than the camera's limit
         limit, finder.limit_mag = finder.limit_mag, -5.0
-        attempt("empty", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0))
+        attempt("empty", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=mount.clock))
         finder.limit_mag = limit
         # a wrong scale hint: a 240 mm focal length for the 55 mm finder
-        attempt("scale", lambda: solve_and_sync(t, cam, solver, 240.0, 2.0, timeout_s=4.0))
+        attempt("scale", lambda: solve_and_sync(t, cam, solver, 240.0, 2.0, timeout_s=4.0, clock=mount.clock))
         # a corrupt file
         bad = tmp_path / "bad.fits"
         bad.write_bytes(b"SIMPLE  =                    T" + b"\0" * 500)
@@ -124,10 +125,10 @@ def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_no
         hang = tmp_path / "solve-field"
         hang.write_text("#!/bin/sh\nsleep 120\n")
         hang.chmod(hang.stat().st_mode | stat.S_IEXEC)
-        img, mid = expose(cam, 1.0)
+        img, mid = expose(cam, 1.0, clock=mount.clock)
         good = write_fits(str(tmp_path / "good.fits"), img, 1.0, mid, 3.75, FINDER_MM)
         t0 = time.monotonic()
-        attempt("hang", lambda: AstrometryNet(command=str(hang)).solve(good, Hint(13, 15, timeout_s=2.0), mid))
+        attempt("hang", lambda: AstrometryNet(clock=mount.clock, command=str(hang)).solve(good, Hint(13, 15, timeout_s=2.0), mid))
         hung_s = time.monotonic() - t0
         after = json.loads(t.Action("skyaxis:pointing", ""))["points"]
         # the mount still points where it did: no Sync moved its idea of the sky
@@ -156,11 +157,11 @@ def test_model_points_and_an_error_run_with_real_solves(tmp_path):
         t.Tracking = True
         cam = Camera(f"127.0.0.1:{server.port}", 1)
         cam.Connected = True
-        solver = AstrometryNet()
-        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=5, min_alt_deg=40.0)
+        solver = AstrometryNet(clock=mount.clock)
+        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=5, min_alt_deg=40.0, clock=mount.clock)
         model = json.loads(t.Action("skyaxis:pointing", ""))
         log = str(tmp_path / "errors.csv")
-        run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log)
+        run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log, clock=mount.clock)
     print("\n" + "\n".join(f"point {r['point']}: {r.get('error_arcsec', float('nan')):.1f}\"" for r in rows))
     print(f"model: {model['points']} points, fit {model['fit'] and round(model['fit']['rms_arcsec'], 2)}\" RMS; "
           f"errors after: {[(round(r['absolute_arcsec'], 2), round(r['relative_arcsec'], 3)) for r in run['rows']]}")
