@@ -45,6 +45,17 @@ def finder_camera() -> CameraModel:
                        limit_mag=10.5, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
 
 
+def stare_camera() -> CameraModel:
+    """The main camera for frame series (seed 002 P2-8/P2-9): 1024 x 1024, 13 um pixels at the
+    telescope's 4 m focus (0.67"/px, an 11.4' field), 0.5 m aperture, 2" seeing, stars to 15th mag;
+    each star's image moves on its own by 0.35" RMS in 2 s (0.064" in 60 s): differential image
+    motion over the field, what limits astrometry against an exact (Gaia-like) catalogue."""
+    return CameraModel(name="main camera", width=1024, height=1024, pixel_um=13.0, focal_mm=4000.0,
+                       aperture_mm=500.0, seeing_fwhm_arcsec=2.0, focus_offset_mm=0.0, read_noise_e=6.0,
+                       gain_e_adu=2.0, full_well_e=100000.0, limit_mag=15.0, sky_mag_arcsec2=20.5,
+                       jitter_arcsec_2s=0.3, differential_jitter_arcsec_2s=0.35, seed=21)
+
+
 class SimCamera:
     def __init__(self, server, sky, model: CameraModel, utc_now, st4: bool = True, seed: int = 5):
         """server: the VirtualBoardServer (its board and lock); sky: sim.sky.Sky of that mount;

@@ -16,7 +16,8 @@ into a frame of electrons and then ADU:
   motion     a star's light is shared equally among the samples: slews trail, periodic
              error and guide pulses move and smear the star as the mount moves; one
              seeing tip-tilt offset per frame (0.3" rms for a 2 s exposure, shrinking
-             as 1/sqrt(exposure)).
+             as 1/sqrt(exposure)); optionally each star's own offset too (differential
+             image motion, the floor of astrometry in a wide field; the main camera's).
   PSF        built from the optics and the air (``psf_sigma_arcsec``): seeing (a Gaussian of
              its FWHM), the aperture's diffraction (the Airy core's Gaussian equivalent,
              sigma = 0.42 lambda / D), a focus offset (the geometric blur disc, diameter
@@ -78,6 +79,7 @@ class CameraModel:
     aberration_fwhm_arcsec: float = 0.0  # a guide scope's own blur (coma, spherical), as a Gaussian FWHM
     wavelength_nm: float = 550.0
     jitter_arcsec_2s: float = 0.3
+    differential_jitter_arcsec_2s: float = 0.0   # each star's own image motion (anisoplanatic seeing), per axis
     limit_mag: float = 13.5
     transparency: float = 1.0        # fraction of the starlight through the clouds (1: clear)
     synthetic: bool = True
@@ -143,9 +145,16 @@ def project(ra, dec, ra0: float, dec0: float, pa: float):
 
 def render(cam: CameraModel, samples: Sequence[tuple[float, float, float]], exposure_s: float, when,
            bin_xy: int = 1, sub: Optional[tuple[int, int, int, int]] = None, light: bool = True,
-           rng: Optional[np.random.Generator] = None) -> np.ndarray:
+           rng: Optional[np.random.Generator] = None, movers: Sequence[tuple] = (),
+           tdi_rows_s: float = 0.0) -> np.ndarray:
     """One frame: samples = [(ra_app, dec_app, pa)] of the optical axis spread evenly over the
-    exposure; sub = (start_x, start_y, num_x, num_y) in binned pixels; returns int32 ADU [x, y]."""
+    exposure; sub = (start_x, start_y, num_x, num_y) in binned pixels; returns int32 ADU [x, y].
+    movers: objects moving against the stars (an asteroid), each (ra_app, dec_app, mag) with the
+    places (rad, arrays) at K instants spread evenly over the exposure, as the samples are; each
+    instant is seen through the optical-axis sample nearest it in time.
+    tdi_rows_s: drift-scan (time-delay integration) readout, rows per second along +y: the charge
+    deposited at time t is shifted on by tdi * (T - t) before it is read, so a star whose image moves
+    along the columns at that speed stays one point (the frame is re-centred on mid-exposure)."""
     rng = rng or np.random.default_rng()
     b = bin_xy
     w, h = cam.width, cam.height
@@ -163,20 +172,54 @@ def render(cam: CameraModel, samples: Sequence[tuple[float, float, float]], expo
         turn = max(abs(math.remainder(s[2] - samples[0][2], 2 * math.pi)) for s in samples)
         trail_px = (2 * spread + 2 * turn * cam.fov_radius) / (scale * ARCSEC)
         n_use = int(min(len(samples), max(1, math.ceil(trail_px / 0.2) + 1)))
-        if n_use < len(samples):
-            samples = [samples[i] for i in np.linspace(0, len(samples) - 1, n_use).round().astype(int)]
+        every = list(samples)
+        frac = np.linspace(0.0, 1.0, len(samples)) if len(samples) > 1 else np.array([0.5])
         r_ra, r_dec, mag, _ = stars.field(ra_c, dec_c, cam.fov_radius * 1.05 + spread, cam.limit_mag, when,
                                           with_synthetic=cam.synthetic)
+        rot = math.radians(cam.rotation_deg)
+        if tdi_rows_s and len(samples) > 2:
+            # the readout carries the charge with the sky: what trails is the stars' motion on the strip
+            # (the sky's drift less the clocking), one sample per 0.2 px of that
+            ends = []
+            for i, fr in ((0, 0.0), (len(samples) - 1, 1.0)):
+                ra0, dec0, pa = samples[i]
+                x, y, _ = project(r_ra, r_dec, ra0, dec0, pa + rot)
+                ends.append((x / (scale * ARCSEC), -y / (scale * ARCSEC) + tdi_rows_s * exposure_s * (0.5 - fr)))
+            ra0, dec0, pa = samples[len(samples) // 2]
+            xm, ym, _ = project(r_ra, r_dec, ra0, dec0, pa + rot)
+            on = (np.abs(xm / (scale * ARCSEC)) < w / 2) & (np.abs(ym / (scale * ARCSEC)) < h / 2)
+            if on.any():
+                net = np.hypot(ends[1][0] - ends[0][0], ends[1][1] - ends[0][1])[on].max()
+                n_use = int(min(len(samples), max(3, math.ceil(net / 0.2) + 1)))
+        if n_use < len(samples):
+            pick = np.linspace(0, len(samples) - 1, n_use).round().astype(int)
+            samples, frac = [samples[i] for i in pick], frac[pick]
         flux = cam.electrons_s(mag) * cam.transparency * exposure_s / len(samples)
         jit = cam.jitter_arcsec_2s * math.sqrt(2.0 / max(exposure_s, 0.05)) / scale
         jx, jy = rng.normal(0, min(jit, 3 * cam.jitter_arcsec_2s / scale), 2)
-        rot = math.radians(cam.rotation_deg)
+        # the air above the telescope moves stars an arcminute apart differently: one offset per star a
+        # frame, shrinking as 1/sqrt(exposure) like the common tip-tilt (astrometry's "seeing" floor)
+        dsig = cam.differential_jitter_arcsec_2s * math.sqrt(2.0 / max(exposure_s, 0.05)) / scale
+        djx, djy = (rng.normal(0, dsig, (2, len(r_ra))) if dsig > 0 else (0.0, 0.0))
         xs, ys, fs = [], [], []
-        for ra0, dec0, pa in samples:
+        for (ra0, dec0, pa), fr in zip(samples, frac):
             x, y, front = project(r_ra, r_dec, ra0, dec0, pa + rot)
-            xs.append((w - 1) / 2 + x / (scale * ARCSEC) + jx - ux0)
-            ys.append((h - 1) / 2 - y / (scale * ARCSEC) + jy - uy0)
+            shift = tdi_rows_s * exposure_s * (0.5 - fr)            # rows the charge moves on after t
+            xs.append((w - 1) / 2 + x / (scale * ARCSEC) + jx + djx - ux0)
+            ys.append((h - 1) / 2 - y / (scale * ARCSEC) + jy + djy + shift - uy0)
             fs.append(np.where(front, flux, 0.0))
+        for m_ra, m_dec, m_mag in movers:
+            m_ra, m_dec = np.atleast_1d(m_ra), np.atleast_1d(m_dec)
+            k = len(m_ra)
+            idx = np.linspace(0, len(every) - 1, k).round().astype(int) if k > 1 else [len(every) // 2]
+            m_flux = float(cam.electrons_s(m_mag)) * cam.transparency * exposure_s / k
+            mjx, mjy = rng.normal(0, dsig, 2) if dsig > 0 else (0.0, 0.0)
+            for n, i in enumerate(idx):
+                ra0, dec0, pa = every[i]
+                x, y, front = project(m_ra[n:n + 1], m_dec[n:n + 1], ra0, dec0, pa + rot)
+                xs.append((w - 1) / 2 + x / (scale * ARCSEC) + jx + mjx - ux0)
+                ys.append((h - 1) / 2 - y / (scale * ARCSEC) + jy + mjy - uy0)
+                fs.append(np.where(front, m_flux, 0.0))
         _add_stars(e, np.concatenate(xs), np.concatenate(ys), np.concatenate(fs),
                    cam.psf_sigma_arcsec / scale)
         sky_e_s = cam.electrons_s(cam.sky_mag_arcsec2) * scale * scale

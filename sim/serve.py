@@ -138,6 +138,11 @@ class VirtualBoardServer:
 
     # ---- pacing ----
 
+    def wall_of(self, sim_us: float) -> float:
+        """The wall-clock instant (time.monotonic()) the pacing assigns to a simulated instant: when the
+        board would be there if the simulation never lagged (a loaded host makes it run late)."""
+        return self._wall0 + (sim_us - self._sim0) / (self.speed * 1e6)
+
     def _target_us(self) -> int:
         return self._sim0 + int((time.monotonic() - self._wall0) * self.speed * 1e6)
 

@@ -20,7 +20,8 @@ from host.platesolve.solver import Hint, NotSolved, Solution
 
 
 def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float,
-               focal_mm: float, ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None) -> str:
+               focal_mm: float, ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None,
+               saturate_adu: Optional[float] = None) -> str:
     from astropy.io import fits
     data = np.ascontiguousarray(np.asarray(img).T)
     if data.min() >= 0 and data.max() <= 65535:
@@ -33,6 +34,8 @@ def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.dateti
     h["XPIXSZ"] = (float(pixel_um), "um")
     h["YPIXSZ"] = (float(pixel_um), "um")
     h["FOCALLEN"] = (float(focal_mm), "mm")
+    if saturate_adu is not None:
+        h["SATURATE"] = (float(saturate_adu), "ADU, where the pixels saturate")
     if ra_hint_deg is not None:
         h["RA"] = (float(ra_hint_deg), "deg, the mount's belief (apparent)")
         h["DEC"] = (float(dec_hint_deg), "deg")

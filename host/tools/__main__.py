@@ -11,7 +11,7 @@ import json
 import sys
 
 from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guide, guidelog,
-                        kx, pad_plane, pec, pointing_errors, pointing_model, rates, sizing, solve)
+                        kx, pad_plane, pec, pointing_errors, pointing_model, rates, sizing, solve, stare, stare_plan)
 
 COMMANDS = {
     "sizing": sizing,
@@ -23,6 +23,8 @@ COMMANDS = {
     "pad-plane": pad_plane,
     "ephemeris": ephemeris,
     "drift-scan": drift_scan,
+    "stare-plan": stare_plan,
+    "stare": stare,
     "guidelog": guidelog,
     "guide": guide,
     "solve": solve,

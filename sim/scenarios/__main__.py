@@ -9,13 +9,15 @@ from __future__ import annotations
 import sys
 
 from host.tools.__main__ import cli
-from sim.scenarios import backlash, calibrate_tracking, pec, pointing_points
+from sim.scenarios import backlash, calibrate_tracking, drift_scan, pec, pointing_points, stare
 
 COMMANDS = {
     "calibrate-tracking": calibrate_tracking,
     "backlash": backlash,
     "pec": pec,
     "pointing-points": pointing_points,
+    "stare": stare,
+    "drift-scan": drift_scan,
 }
 
 

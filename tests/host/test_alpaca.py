@@ -136,8 +136,12 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     assert abs(shift_arcsec - expected) <= 0.31, (shift_arcsec, expected)
 
 
-@pytest.mark.serial            # compares the paced simulator's clock with the wall clock: a loaded machine makes the simulator lag
+@pytest.mark.serial            # compares the paced simulator's clock with the wall clock
 def test_board_clock_within_1ms_of_the_host(stack):
+    """The board's clock against the host's at one physical instant.  The simulated board's instant is
+    its simulated time; the wall-clock instant that stands for is the pacing's (wall_of), not "now": a
+    loaded host makes the simulation run a few ms late, which makes the board late, not its clock wrong
+    (a real board's time is physical), and the bridge must not be judged by the simulator's lag."""
     b, srv, mount, server, T = stack
     T.Connected = True
     worst = 0.0
@@ -145,10 +149,12 @@ def test_board_clock_within_1ms_of_the_host(stack):
         time.sleep(0.3)
         with srv.lock:
             c = b.mount.clock
+            sim_us = b.clock.t_us
             since = b.clock.ticks_diff(b.clock.ticks_us(), b.mount.last_us)
             board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
                      + dt.timedelta(days=c.day, milliseconds=c.ms, microseconds=c._us + since)).timestamp()
-            true_ms = (board - time.time()) * 1000
+            host_then = time.time() - (time.monotonic() - srv.wall_of(sim_us))
+            true_ms = (board - host_then) * 1000
         worst = max(worst, abs(true_ms))
     rep = T.Action("skyaxis:timeoffset", "")
     print(f"board clock: true offset within {worst:.3f} ms; reported {rep['offset_ms']:.3f} "
