@@ -39,7 +39,7 @@ def serve_bridge(port: int) -> None:
     import re
     from host import wiring
     from host.ascom_bridge.alpaca import AlpacaServer
-    from host.ascom_bridge.mount import MountModel
+    from host.mount.model import MountModel
     from host.ascom_bridge.telescope import TelescopeDevice
     board = subprocess.Popen([sys.executable, "-m", "sim", "--no-bridge", "--every", "0"], cwd=ROOT,
                              stdout=subprocess.PIPE, text=True)

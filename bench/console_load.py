@@ -26,7 +26,7 @@ sys.path.insert(0, ROOT)
 from sim.board import Board  # noqa: E402
 from sim.serve import VirtualBoardServer  # noqa: E402
 from host.ascom_bridge.alpaca import AlpacaServer  # noqa: E402
-from host.ascom_bridge.mount import MountModel  # noqa: E402
+from host.mount.model import MountModel  # noqa: E402
 from host.ascom_bridge.telescope import TelescopeDevice  # noqa: E402
 from host.console.app import ConsoleApp  # noqa: E402
 

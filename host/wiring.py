@@ -1,5 +1,9 @@
 """The one place that builds what the host runs on: its clock and its ports to boards.
 
+It also builds the bridge itself (``build_bridge``) from its configuration -- the options of
+``python -m host.ascom_bridge`` and of ``python -m sim``, the same ones, from the command line or
+a TOML file (host/config.py) -- on a board link and a clock it is given.
+
 Every other host module is handed a clock (``monotonic()``, ``sleep()``,
 ``wait(event, s)``, ``utc()``) and a board link (``host.link.BoardClient`` on a port) and never
 reads the wall clock or opens a line itself, so the whole stack runs as well
@@ -60,3 +64,46 @@ def board_client(path: Optional[str] = None, tcp: Optional[tuple[str, int]] = No
                  unit_id: int = 1, baudrate: int = 115200, **kw) -> BoardClient:
     """A board link on a serial line or TCP, on the wall clock unless told otherwise."""
     return BoardClient(board_port(path, tcp, baudrate), clock or WallClock(), unit_id=unit_id, **kw)
+
+
+def build_bridge(args, link: BoardClient, clock, devices=None):
+    """The bridge from its configuration: the site and its air, the limits and horizon, the mount
+    model on this link and clock, the Alpaca server with the telescope (and devices(mount)'s
+    further devices: a dome, cameras), the web console.  Returns (mount, server), not started;
+    the LX200 servers are started by host.lx200.server.start_lx200(mount, args, host)."""
+    from host.ascom_bridge.alpaca import AlpacaServer
+    from host.ascom_bridge.telescope import TelescopeDevice
+    from host.astro.astrometry import Site
+    from host.mount.limits import Horizon, Limits
+    from host.mount.model import MountModel
+    site = Site(latitude_deg=args.lat, longitude_deg=args.lon, elevation_m=args.elevation,
+                pressure_hpa=args.pressure, temperature_c=args.temperature, humidity=args.humidity,
+                dut1_s=args.dut1)
+    site.validate()
+    limits = Limits(min_alt_deg=args.min_alt, horizon=Horizon.load(args.horizon) if args.horizon else None,
+                    max_alt_deg=args.max_alt, meridian_past_deg=args.meridian_past,
+                    meridian_before_deg=args.meridian_before)
+    limits.validate()
+    mount = MountModel(link, clock, site=site, state_path=args.state,
+                       auto_calibrate=not getattr(args, "no_auto_calibrate", False), min_altitude_deg=args.min_alt,
+                       pointing_path=args.pointing_model,
+                       track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
+                                         else args.track_correction), mount_type=args.mount_type,
+                       pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
+                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits,
+                       sync_radius_deg=args.sync_radius, time_check_s=args.time_check)
+    web = None
+    if not args.no_console:
+        from host.console.app import ConsoleApp
+        web = ConsoleApp(mount, hz=args.console_hz)
+    devs = {("telescope", 0): TelescopeDevice(mount)}
+    if devices is not None:
+        devs.update(devices(mount))
+    server = AlpacaServer(devs, host=listen_host(args), port=args.alpaca_port,
+                          discovery_port=None if args.no_discovery else args.discovery_port, web=web)
+    return mount, server
+
+
+def listen_host(args) -> str:
+    """Where the faces listen: every interface with --lan, else --host (this computer by default)."""
+    return "0.0.0.0" if args.lan else args.host

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import os
 import sys
 import time
 
@@ -79,16 +80,11 @@ def main(argv=None) -> int:
     ap.add_argument("--goto", nargs=2, type=float, metavar=("HA_HOURS", "DEC_DEG"),
                     help="after start-up, slew to this hour angle (hours, -12..12) and "
                          "declination (degrees) and track")
-    ap.add_argument("--longitude", type=float, default=34.016,
-                    help="site longitude, degrees east (default 34.016: Crimean Astrophysical Observatory)")
     ap.add_argument("--no-bridge", action="store_true",
                     help="do not start the ASCOM Alpaca bridge (only the board and its Modbus link)")
     ap.add_argument("--altaz", action="store_true",
                     help="an alt-azimuth mount (azimuth and altitude axes, tracking by streamed rates) "
                          "instead of the German equatorial MTM-500")
-    ap.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
-    ap.add_argument("--lan", action="store_true",
-                    help="let the Alpaca bridge listen on every interface (anyone on the LAN can move the mount)")
     g = ap.add_argument_group("guide camera optics (docs/cameras.md)")
     g.add_argument("--guide-seeing", type=float, default=2.5, metavar="ARCSEC",
                    help="seeing FWHM, arcsec (default 2.5)")
@@ -104,9 +100,18 @@ def main(argv=None) -> int:
                    help="the guide scope's own blur, FWHM arcsec (default 0)")
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
-    from host.ascom_bridge.lx200_server import add_lx200_arguments
-    add_lx200_arguments(ap)
-    args = ap.parse_args(argv)
+    # the bridge's own options, the same as python -m host.ascom_bridge's (host/wiring.py builds both)
+    from host.ascom_bridge.__main__ import add_bridge_arguments
+    from host import config
+    add_bridge_arguments(ap)
+    ap.set_defaults(state=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
+                    pointing_model=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
+                    pec_model=os.path.expanduser("~/.config/skyaxis/pec-sim.json"))
+    args = config.parse(ap, argv)
+    if args.altaz:
+        args.mount_type = "altaz"
+    elif args.mount_type == "altaz":
+        ap.error("--mount-type altaz: give --altaz, so that the simulated board has alt-azimuth axes too")
     if args.speed <= 0:
         ap.error("--speed must be positive")
     if not 1 <= args.unit <= 247:
@@ -136,9 +141,9 @@ def main(argv=None) -> int:
                   f"{ax.calib_sigma_mas / 1000:.1f}\", true error {err:+.1f}\" ({t_cal:.1f} s simulated)",
                   flush=True)
         now = dt.datetime.now(dt.timezone.utc)
-        b.set_time(now, args.longitude)
+        b.set_time(now, args.lon)
         print(f"board UT1 set to {now:%Y-%m-%d %H:%M:%S} UTC (DUT1 taken as 0), "
-              f"longitude {args.longitude} E; tracking", flush=True)
+              f"longitude {args.lon} E; tracking", flush=True)
         b.mount.set_tracking(True)
     try:
         srv = VirtualBoardServer(b, pty=not args.no_pty, tcp_port=args.tcp, speed=args.speed)
@@ -198,45 +203,35 @@ def main(argv=None) -> int:
 
 
 def start_bridge(srv, args):
-    """The Alpaca bridge on the virtual board's pty, in this process (its own threads), with the
-    simulated dome and cameras (the guide camera and the finder see the simulated sky through
-    the mount's true pointing)."""
-    import os
-    from host.ascom_bridge.alpaca import AlpacaServer
-    from host.ascom_bridge.astro import Site
-    from host.ascom_bridge.mount import MountModel
-    from host.ascom_bridge.telescope import TelescopeDevice
-    pty_path = srv.pty_path
-    site = Site(longitude_deg=args.longitude)
+    """The Alpaca bridge on the virtual board's pty, in this process (its own threads), built by
+    host/wiring.py from the same options as python -m host.ascom_bridge, with the simulated dome and
+    cameras (the guide camera and the finder see the simulated sky through the mount's true pointing)."""
     from host import wiring
+    from host.ascom_bridge.dome import DomeDevice, DomeModel
+    from sim.camera import sim_camera_devices
+    from sim.dome import SimDome
+    from sim.serve import SimUtcClock
+    from sim.sky import Sky
     clock = wiring.WallClock()
-    mount = MountModel(wiring.board_client(pty_path, clock=clock), clock, site=site,
-                       state_path=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
-                       pointing_path=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
-                       pec_path=os.path.expanduser("~/.config/skyaxis/pec-sim.json"),
-                       track_correction="full", mount_type="altaz" if args.altaz else "german")
-    host = "0.0.0.0" if args.lan else "127.0.0.1"
+    optics = dict(seeing_fwhm_arcsec=args.guide_seeing, focus_offset_mm=args.guide_focus_offset,
+                  aperture_mm=args.guide_aperture, focal_mm=args.guide_focal,
+                  aberration_fwhm_arcsec=args.guide_aberration)
+
+    def devices(mount):
+        sky = Sky(mount.astro.site, mount="altaz" if args.altaz else "equatorial")
+        cams = sim_camera_devices(srv, sky, SimUtcClock(srv, clock.utc()).now, st4=not args.altaz,
+                                  guide_optics=optics)
+        out = {("dome", 0): DomeDevice(DomeModel(mount, SimDome()))}
+        out.update({("camera", i): c for i, c in enumerate(cams)})
+        return out
     try:
-        from host.ascom_bridge.dome import DomeDevice, DomeModel
-        from sim.dome import SimDome
-        from sim.camera import sim_camera_devices
-        from sim.serve import SimUtcClock
-        from sim.sky import Sky
-        import datetime as dt
-        sky = Sky(site, mount="altaz" if args.altaz else "equatorial")
-        optics = dict(seeing_fwhm_arcsec=args.guide_seeing, focus_offset_mm=args.guide_focus_offset,
-                      aperture_mm=args.guide_aperture, focal_mm=args.guide_focal,
-                      aberration_fwhm_arcsec=args.guide_aberration)
-        cams = sim_camera_devices(srv, sky, SimUtcClock(srv, dt.datetime.now(dt.timezone.utc)).now,
-                                  st4=not args.altaz, guide_optics=optics)
-        devices = {("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(DomeModel(mount, SimDome()))}
-        devices.update({("camera", i): c for i, c in enumerate(cams)})
-        from host.console.app import ConsoleApp
-        server = AlpacaServer(devices, host=host, port=args.alpaca_port, web=ConsoleApp(mount)).start()
-    except OSError as e:
+        mount, server = wiring.build_bridge(args, wiring.board_client(srv.pty_path, clock=clock), clock, devices)
+        server.start()
+    except (OSError, ValueError) as e:
         print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
               "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
         return None
+    host = wiring.listen_host(args)
     where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
     print(f"ASCOM Alpaca dome (simulated, slavable) at http://127.0.0.1:{server.port}/api/v1/dome/0", flush=True)
     print(f"ASCOM Alpaca cameras (simulated, images follow the mount): guide camera "
@@ -249,8 +244,10 @@ def start_bridge(srv, args):
           " (or Discover); PHD2 on Windows: the ASCOM Platform's Alpaca dynamic clients; N.I.N.A.: Equipment -> Telescope ->"
           " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
           " clock setting; the board is already calibrated unless --cold.", flush=True)
-    print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/", flush=True)
-    from host.ascom_bridge.lx200_server import start_lx200
+    if server.web is not None:
+        print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/",
+              flush=True)
+    from host.lx200.server import start_lx200
     lx = start_lx200(mount, args, host)
     return mount, server, lx
 

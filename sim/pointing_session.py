@@ -18,7 +18,7 @@ from typing import Optional
 
 import erfa
 
-from host.ascom_bridge.astro import Astrometry, Site
+from host.astro.astrometry import Astrometry, Site
 from host.pointing import geometry as G
 from host.pointing.model import Point, PointingModel
 from sim.sky import AS2R, MountErrors, PlateSolver, Sky, centred_axes

@@ -26,7 +26,7 @@ from typing import Optional
 import erfa
 import numpy as np
 
-from host.ascom_bridge.astro import Astrometry, Site
+from host.astro.astrometry import Astrometry, Site
 
 AS2R = math.pi / (180 * 3600)
 

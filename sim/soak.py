@@ -13,6 +13,7 @@ in ``tests/host/test_soak.py``.
 from __future__ import annotations
 
 import gc
+import os
 import resource
 import socket
 import threading
@@ -24,10 +25,7 @@ from fractions import Fraction
 from alpaca.telescope import GuideDirections, Telescope
 
 from axis import codes as C
-from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.lx200_server import Lx200Server
-from host.ascom_bridge.mount import MountModel
-from host.ascom_bridge.telescope import TelescopeDevice
+from host.lx200.server import Lx200Server
 from sim.board import Board
 from sim.serve import VirtualBoardServer  # noqa: F401  (in the board process)
 
@@ -121,9 +119,17 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
     board.start()
     pty_path = bout.get(timeout=600)
     from host import wiring
+    from host.ascom_bridge.__main__ import bridge_options
+    import tempfile
+    files = tempfile.mkdtemp(prefix="skyaxis-soak-")
+    args = bridge_options(["--state", tmp_state or os.path.join(files, "bridge.json"),
+                           "--pointing-model", os.path.join(files, "pointing.json"),
+                           "--pec-model", os.path.join(files, "pec.json"), "--alpaca-port", "0",
+                           "--discovery-port", "0", "--no-console", "--time-check", "0",
+                           "--track-correction", "off"])     # the exact reference is the sidereal rate
     clock = wiring.WallClock()
-    mount = MountModel(wiring.board_client(pty_path, clock=clock), clock, state_path=tmp_state, time_check_s=0)
-    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, port=0, discovery_port=0).start()
+    mount, server = wiring.build_bridge(args, wiring.board_client(pty_path, clock=clock), clock)
+    server.start()
     lx = Lx200Server(mount, port=0).start()
     stop = threading.Event()
     T = Telescope(f"127.0.0.1:{server.port}", 0)
@@ -223,6 +229,8 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
         lx.stop()
         server.stop()
         mount.disconnect()                     # the bridge goes first: the board keeps tracking
+        import shutil
+        shutil.rmtree(files, ignore_errors=True)
         bcmd.put("check")
         res.sim_s, res.obj_counter_error, res.xd_end, res.board_mode, res.board_rss_mb = bout.get(timeout=120)
         board.join(timeout=30)

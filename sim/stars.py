@@ -12,7 +12,7 @@ frame the simulated sky's ``tube_apparent`` reports the optical axis in):
              visit; counts follow N(< m) = 3.0 * 10**(0.38 (m - 9)) per square degree
              (about 300 per square degree to m = 14, a mid-latitude field).
 
-ICRS -> apparent with ERFA (host/ascom_bridge/astro.py ``apparent_of_icrs``:
+ICRS -> apparent with ERFA (host/astro/astrometry.py ``apparent_of_icrs``:
 atci13, apparent RA = CIRS RA - equation of the origins), for every star of the
 field at the exposure's time.
 """
@@ -26,7 +26,7 @@ from typing import Optional
 
 import numpy as np
 
-from host.ascom_bridge.astro import apparent_of_icrs, icrs_of_apparent
+from host.astro.astrometry import apparent_of_icrs, icrs_of_apparent
 from host.catalog.hipparcos import hipparcos
 
 SYNTH_FAINT_LIMIT = 15.0

@@ -17,55 +17,45 @@ import signal
 import sys
 import threading
 
-from host.ascom_bridge.alpaca import DISCOVERY_PORT, AlpacaServer
-from host.ascom_bridge.astro import Site
-from host.ascom_bridge.lx200_server import add_lx200_arguments, start_lx200
-from host.ascom_bridge.mount import MountModel
-from host.ascom_bridge.telescope import TelescopeDevice
+from host.ascom_bridge.alpaca import DISCOVERY_PORT
+from host.lx200.server import add_lx200_arguments, start_lx200
 
 
-def build(args) -> tuple[MountModel, AlpacaServer]:
-    site = Site(latitude_deg=args.lat, longitude_deg=args.lon, elevation_m=args.elevation,
-                pressure_hpa=args.pressure, temperature_c=args.temperature, humidity=args.humidity,
-                dut1_s=args.dut1)
-    site.validate()
+def build(args):
+    """The bridge on the board named by --port / --tcp, on the wall clock (host/wiring.py)."""
+    from host import wiring
     tcp = None
     if args.tcp:
         host, _, port = args.tcp.rpartition(":")
         tcp = (host or "127.0.0.1", int(port))
-    from host.ascom_bridge.limits import Horizon, Limits
-    limits = Limits(min_alt_deg=args.min_alt, horizon=Horizon.load(args.horizon) if args.horizon else None,
-                    max_alt_deg=args.max_alt, meridian_past_deg=args.meridian_past,
-                    meridian_before_deg=args.meridian_before)
-    limits.validate()
-    from host import wiring
     clock = wiring.WallClock()
-    link = wiring.board_client(args.port, tcp, clock=clock, unit_id=args.unit)
-    mount = MountModel(link, clock, site=site, state_path=args.state,
-                       auto_calibrate=not args.no_auto_calibrate, min_altitude_deg=args.min_alt,
-                       pointing_path=args.pointing_model,
-                       track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
-                                         else args.track_correction), mount_type=args.mount_type,
-                       pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
-                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits,
-                       sync_radius_deg=args.sync_radius)
-    host = "0.0.0.0" if args.lan else args.host
-    web = None
-    if not args.no_console:
-        from host.console.app import ConsoleApp
-        web = ConsoleApp(mount, hz=args.console_hz)
-    server = AlpacaServer({("telescope", 0): TelescopeDevice(mount)}, host=host, port=args.alpaca_port,
-                          discovery_port=None if args.no_discovery else args.discovery_port, web=web)
-    return mount, server
+    return wiring.build_bridge(args, wiring.board_client(args.port, tcp, clock=clock, unit_id=args.unit), clock)
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
+    add_link_arguments(ap)
+    add_bridge_arguments(ap)
+
+
+def bridge_options(argv=()) -> argparse.Namespace:
+    """The bridge's options as parsed from argv (the defaults for the rest): for programs that build
+    a bridge of their own (the soak, benches) through host/wiring.py's build_bridge."""
+    ap = argparse.ArgumentParser()
+    add_bridge_arguments(ap)
+    return ap.parse_args(list(argv))
+
+
+def add_link_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("board link")
     g.add_argument("--port", help="serial device of the board (e.g. /dev/ttyUSB0 or the virtual board's pty)")
     g.add_argument("--tcp", metavar="HOST:PORT", help="the virtual board's RTU-over-TCP port instead")
     g.add_argument("--unit", type=int, default=1, help="Modbus unit id, 1..247 (default 1)")
     g.add_argument("--no-auto-calibrate", action="store_true",
                    help="do not run the power-on calibration when the board reports it uncalibrated")
+
+
+def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
+    """The bridge's own options (the simulator's bridge takes the same: python -m sim)."""
     g = ap.add_argument_group("Alpaca")
     g.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this computer only)")
     g.add_argument("--alpaca-port", type=int, default=11111, help="Alpaca HTTP port (default 11111)")
@@ -80,12 +70,15 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help="live updates per second sent to each open console page, 1..50 (default 10)")
     g = ap.add_argument_group("site and air (refraction)")
     g.add_argument("--lat", type=float, default=44.7277, help="site latitude, degrees north (default CrAO)")
-    g.add_argument("--lon", type=float, default=34.0160, help="site longitude, degrees east (default CrAO)")
+    g.add_argument("--lon", "--longitude", dest="lon", type=float, default=34.0160,
+                   help="site longitude, degrees east (default CrAO)")
     g.add_argument("--elevation", type=float, default=600.0, help="site elevation, m (default 600)")
     g.add_argument("--pressure", type=float, default=950.0, help="air pressure, hPa (0: no refraction)")
     g.add_argument("--temperature", type=float, default=5.0, help="air temperature, deg C")
     g.add_argument("--humidity", type=float, default=0.6, help="relative humidity, 0..1")
     g.add_argument("--dut1", type=float, default=0.0, help="UT1 - UTC, s (IERS Bulletin A; |DUT1| < 0.9)")
+    g.add_argument("--time-check", type=float, default=60.0, metavar="S",
+                   help="re-check the board's clock this often, s (default 60; 0: never)")
     g.add_argument("--state", default=os.path.expanduser("~/.config/skyaxis/bridge.json"),
                    help="file keeping the park position and site between runs")
     g.add_argument("--mount-type", choices=("german", "altaz"), default="german",
@@ -151,7 +144,8 @@ def main(argv=None) -> int:
     if server.web is not None:
         from host.console.app import console_url
         print(f"web console at {console_url(server)}", flush=True)
-    lx = start_lx200(mount, args, "0.0.0.0" if args.lan else args.host)
+    from host.wiring import listen_host
+    lx = start_lx200(mount, args, listen_host(args))
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())

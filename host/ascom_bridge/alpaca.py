@@ -10,7 +10,7 @@ or member, missing or non-numeric parameter) is answered HTTP 400 with a
 plain-text reason; a well-formed request whose value is refused is HTTP 200
 with the ASCOM error number (0x401 invalid value, 0x407 not connected,
 0x40B invalid operation, ...).  Loopback only unless told otherwise.  The HTTP framing,
-limits and timeouts are host/ascom_bridge/http.py's (aiohttp); discovery is discovery.py's.
+limits and timeouts are host/httpserver.py's (aiohttp); discovery is discovery.py's.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import uuid
 from typing import Optional
 from urllib.parse import parse_qsl
 
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.alpaca")
 DISCOVERY_PORT = 32227
@@ -151,7 +151,7 @@ class Params:
 
 
 class AlpacaServer:
-    """The Alpaca devices (and the console's paths) on the HTTP stack of host/ascom_bridge/http.py,
+    """The Alpaca devices (and the console's paths) on the HTTP stack of host/httpserver.py,
     with UDP discovery beside it."""
 
     def __init__(self, devices: dict, host: str = "127.0.0.1", port: int = 11111,
@@ -159,7 +159,7 @@ class AlpacaServer:
                  web=None, limits=None):
         """devices: {(device_type_lower, number): device}; each device has handle() and info().
         web: an app answering the paths it ``handles`` (the console, host/console/app.py)."""
-        from host.ascom_bridge.http import HttpServer
+        from host.httpserver import HttpServer
         self.devices = devices
         self.web = web
         self.server_name = server_name
@@ -203,7 +203,7 @@ class AlpacaServer:
 
     def respond(self, req):
         """One request, read whole, to its answer (http.Response) or the console's event stream."""
-        from host.ascom_bridge.http import Response
+        from host.httpserver import Response
         if self.web is not None and self.web.handles(req.path):
             return self.web.handle(req)
         try:
@@ -249,7 +249,7 @@ class AlpacaServer:
         return self._json(out, ctid)
 
     def _json(self, body: dict, ctid: int):
-        from host.ascom_bridge.http import Response
+        from host.httpserver import Response
         body["ClientTransactionID"] = ctid
         body["ServerTransactionID"] = self._next_stid()
         return Response(200, json.dumps(body).encode(), "application/json")

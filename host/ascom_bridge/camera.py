@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import threading
 
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 from host.ascom_bridge.alpaca import DeviceCommon, ImageValue, Params, member_function
 
 IDLE, WAITING, EXPOSING, READING, DOWNLOAD, ERROR = range(6)      # ASCOM CameraStates

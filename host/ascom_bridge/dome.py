@@ -18,7 +18,7 @@ import math
 import threading
 from typing import Optional
 
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 from host.ascom_bridge.alpaca import DeviceCommon, Params, member_function
 from host.dome.geometry import DomeGeometry
 from host.dome.slaving import DomeSlaver, _near

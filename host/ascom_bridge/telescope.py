@@ -15,9 +15,10 @@ import json
 import math
 import re
 
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
+from host.mount.errors import check_value
 from host.ascom_bridge.alpaca import Params, member_function, unique_id
-from host.ascom_bridge.mount import DRIVE_RATES, MountModel
+from host.mount.model import DRIVE_RATES, MountModel
 
 ALG_ALTAZ, ALG_GERMAN_POLAR = 0, 2
 EQU_TOPOCENTRIC = 1
@@ -31,17 +32,6 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
            "skyaxis:link", "skyaxis:sync.rezero"]
-
-
-def check_value(name, v, lo, hi, unit, lo_open=False, hi_open=False):
-    """A value's range check with the Alpaca face's message (the EPICS face uses it too)."""
-    bad = v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi)
-    if bad:
-        lo_s = "(" if lo_open else "["
-        hi_s = ")" if hi_open else "]"
-        raise E.InvalidValue(f"{name} = {v} {unit} out of range {lo_s}{lo}, {hi}{hi_s} {unit}")
-    return v
-
 
 
 def _json(obj) -> str:

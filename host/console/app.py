@@ -21,7 +21,7 @@ import mimetypes
 from pathlib import Path
 from urllib.parse import parse_qsl
 
-from host.ascom_bridge.http import Response
+from host.httpserver import Response
 from host.console import catalog
 from host.console.snapshot import ephemeris_path
 from host.console.stream import Publisher
@@ -52,7 +52,7 @@ class ConsoleApp:
         return path in ("", "/", "/favicon.ico", "/console") or path.startswith("/console/")
 
     def handle(self, req):
-        """A request (host/ascom_bridge/http.py's Request) to its Response, or the event stream."""
+        """A request (host/httpserver.py's Request) to its Response, or the event stream."""
         path = req.path
         if req.method != "GET":
             return _text(405, "the console's own paths are GET only; controls go to the Alpaca API")

@@ -15,7 +15,7 @@ import math
 import re
 from functools import lru_cache
 
-from host.ascom_bridge.astro import apparent_of_icrs
+from host.astro.astrometry import apparent_of_icrs
 
 J2000, JNOW = "J2000", "JNow"
 

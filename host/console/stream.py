@@ -62,9 +62,9 @@ class Publisher:
             self.clock.wait(self.stopped, next_t - self.clock.monotonic())
 
     def event_stream(self):
-        """This publisher as the HTTP stack's server-sent-event source (host/ascom_bridge/http.py):
+        """This publisher as the HTTP stack's server-sent-event source (host/httpserver.py):
         each page is a subscriber woken when a new frame is in; it takes the newest frame."""
-        from host.ascom_bridge.http import EventStream
+        from host.httpserver import EventStream
 
         def subscribe(notify):
             with self.cond:

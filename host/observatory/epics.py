@@ -28,7 +28,7 @@ after a command the board took):
     PREFIX B:TRACK                 write 0 | 1
     PREFIX B:PULSE_N|S|E|W         int, ms         a guide pulse (0..65535; refused while slewing)
 
-The checks and messages are the Alpaca face's (host/ascom_bridge/mount.py check_pulse,
+The checks and messages are the Alpaca face's (host/mount/model.py check_pulse,
 pulse_refusal; Declination range; "parked: Unpark first").
 """
 
@@ -42,7 +42,7 @@ import caproto as ca
 from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger, ChannelString
 
 from axis import codes as C
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.epics")
 MAS_PER_DEG = 3_600_000

@@ -15,8 +15,8 @@ import threading
 from typing import Optional
 
 from axis import codes as C
-from host.ascom_bridge import errors as E
-from host.ascom_bridge.mount import check_pulse, pulse_refusal
+from host.mount import errors as E
+from host.mount.model import check_pulse, pulse_refusal
 from host.observatory.bus import AsyncBus, BoardState
 from host.observatory.plant import BusSpec
 from host.pointing import geometry as G
@@ -97,7 +97,7 @@ class ObservatoryHost:
 
     async def goto(self, name: str, ha_deg: float, dec_deg: float, track: bool = True) -> None:
         """Slew the board's axes to this hour angle and declination (degrees) and track there."""
-        from host.ascom_bridge.telescope import check_value
+        from host.mount.errors import check_value
         for what, v, lo, hi in (("HourAngle", ha_deg, -180, 180), ("Declination", dec_deg, -90, 90)):
             if not math.isfinite(v):
                 raise E.InvalidValue(f"{what} = {v} is not a finite number")

@@ -9,7 +9,7 @@ against a better catalogue:
      intensity-weighted, background from the median, pixel centres at integer
      coordinates);
   2. take the Hipparcos 2 stars of the field, move them to the date by their proper
-     motions and to the apparent place of date (host/ascom_bridge/astro.py
+     motions and to the apparent place of date (host/astro/astrometry.py
      ``apparent_of_icrs``: the frame shows the apparent sky), and predict their pixels
      with the solver's WCS (via ICRS) to pair each with the detected star within 3 px;
   3. fit a gnomonic projection about a tangent point plus an affine pixel map (6 terms)
@@ -31,7 +31,7 @@ import warnings
 
 import numpy as np
 
-from host.ascom_bridge.astro import apparent_of_icrs, icrs_of_apparent
+from host.astro.astrometry import apparent_of_icrs, icrs_of_apparent
 from host.catalog.hipparcos import hipparcos
 from host.guiding.stars import detect
 from host.platesolve.solver import Solution

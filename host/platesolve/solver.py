@@ -56,12 +56,12 @@ class Solution:
 
 def icrs_to_apparent(ra_deg: float, dec_deg: float, when: dt.datetime) -> tuple[float, float]:
     import numpy as np
-    from host.ascom_bridge.astro import apparent_of_icrs
+    from host.astro.astrometry import apparent_of_icrs
     r, d = apparent_of_icrs(np.array([math.radians(ra_deg)]), np.array([math.radians(dec_deg)]), when)
     return math.degrees(float(r[0])) % 360, math.degrees(float(d[0]))
 
 
 def apparent_to_icrs(ra_deg: float, dec_deg: float, when: dt.datetime) -> tuple[float, float]:
-    from host.ascom_bridge.astro import icrs_of_apparent
+    from host.astro.astrometry import icrs_of_apparent
     r, d = icrs_of_apparent(math.radians(ra_deg), math.radians(dec_deg), when)
     return math.degrees(r) % 360, math.degrees(d)

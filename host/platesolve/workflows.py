@@ -162,7 +162,7 @@ def kx_run(tel, camera, solver, focal_mm: float, exposure_s: float, has_h: list[
     let the axis stop, read X, solve; dt = the astrometric change of hour angle (arcsec) for the
     change dX of the machine coordinate against the first position."""
     import json
-    from host.ascom_bridge.astro import Astrometry, Site
+    from host.astro.astrometry import Astrometry, Site
     astro = Astrometry(Site(latitude_deg=tel.SiteLatitude, longitude_deg=tel.SiteLongitude,
                             elevation_m=tel.SiteElevation))
     pts = []

@@ -36,7 +36,7 @@ class Slot:
 
 
 def _icrs_and_alt(eph, astro, when: dt.datetime):
-    from host.ascom_bridge.astro import icrs_of_apparent
+    from host.astro.astrometry import icrs_of_apparent
     ra_app, dec_app = eph.apparent(when, astro.site)
     az, zd, _, _ = astro.apparent_to_observed(ra_app, dec_app, when)[:4]
     r, d = icrs_of_apparent(ra_app, dec_app, when)

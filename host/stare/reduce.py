@@ -42,7 +42,7 @@ class Frame:
 
 def read_frame(path: str) -> Frame:
     from astropy.io import fits
-    from host.ascom_bridge.astro import icrs_of_apparent
+    from host.astro.astrometry import icrs_of_apparent
     try:
         with fits.open(path) as hd:
             data = np.asarray(hd[0].data, dtype=np.float64)
@@ -109,7 +109,7 @@ def reduce_frame(f: Frame, refcat: RefCat, sigma: float = 6.0) -> Reduced:
 
 def ephemeris_place(eph, site, when: dt.datetime) -> tuple[float, float]:
     """The object's topocentric astrometric (ICRS-aligned) place, rad."""
-    from host.ascom_bridge.astro import icrs_of_apparent
+    from host.astro.astrometry import icrs_of_apparent
     ra_app, dec_app = eph.apparent(when, site)
     return icrs_of_apparent(ra_app, dec_app, when)
 

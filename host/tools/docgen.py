@@ -1,7 +1,7 @@
 """Generate docs/profile.md, docs/registers.md and docs/lx200.md from the code's own tables.
 
 Sources of truth: firmware/profiles.py (profile fields), firmware/regmap.py
-(the Modbus register map) and host/ascom_bridge/lx200.py (the LX200 command
+(the Modbus register map) and host/lx200/session.py (the LX200 command
 table).  `python -m host.tools.docgen` rewrites all
 files; `--check` exits 1 if either is stale.
 """

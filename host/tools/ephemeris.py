@@ -15,7 +15,7 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.stare import mpc
 from host.stare.reduce import read_frame, reduce_series
 from host.stare.refcat import read_refcat

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import datetime as dt
 
-from host.ascom_bridge.astro import Astrometry, Site
+from host.astro.astrometry import Astrometry, Site
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 from host.stare.plan import plan_series

@@ -80,7 +80,7 @@ def run(a) -> dict:
         errors = [float(x) for x in a.errors.split(",") if x.strip()]
     except ValueError:
         raise ValueError(f"--errors {a.errors!r}: relative errors, comma separated") from None
-    from host.ascom_bridge.astro import Site
+    from host.astro.astrometry import Site
     from sim.render import project, render
     from sim.scenarios.stare import _poll_until, _stack, settle
     from sim.sky import MountErrors, Sky

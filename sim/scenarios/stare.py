@@ -24,7 +24,7 @@ import tempfile
 
 import numpy as np
 
-from host.ascom_bridge.astro import Astrometry, Site, icrs_of_apparent
+from host.astro.astrometry import Astrometry, Site, icrs_of_apparent
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 from host.platesolve.frames import write_fits
@@ -65,7 +65,7 @@ def write_path_refcat(path: str, eph, site, start: dt.datetime, end: dt.datetime
 
 
 def _stack(site, utc0: dt.datetime, tmp: str):
-    from host.ascom_bridge.mount import MountModel
+    from host.mount.model import MountModel
     from host.link.client import BoardClient
     from sim.board import Board
     from sim.inproc import InProcessPort, VirtualHostClock

@@ -7,7 +7,7 @@ from alpaca.telescope import Telescope
 
 from host import wiring
 from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.mount import MountModel
+from host.mount.model import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
 from sim.board import Board
 from sim.serve import VirtualBoardServer

@@ -13,7 +13,7 @@ from hostutil import alpaca_stack, wait
 from sim.board import Board, altaz_axes
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, Sky, board_axes
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 
@@ -53,7 +53,7 @@ def _altaz_run(tmp_path):
         t.Connected = True
         assert t.AlignmentMode == 0                       # algAltAz, truthfully
         assert not t.CanSetPierSide
-        from host.ascom_bridge.lx200 import Lx200Session
+        from host.lx200.session import Lx200Session
         assert Lx200Session(mount).feed(b":GW#") == b"AN1#"            # LX200: alt-az, not tracking
         t.Tracking = True
         assert Lx200Session(mount).feed(b":GW#") == b"AT1#"

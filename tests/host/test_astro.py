@@ -3,7 +3,7 @@
 import datetime as dt
 import math
 
-from host.ascom_bridge.astro import Astrometry, Site, seed002_refraction_arcsec
+from host.astro.astrometry import Astrometry, Site, seed002_refraction_arcsec
 
 WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 

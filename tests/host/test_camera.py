@@ -18,7 +18,7 @@ from alpaca.exceptions import InvalidOperationException, InvalidValueException, 
 from alpaca.telescope import GuideDirections as GD
 
 from hostutil import alpaca_stack, fast_board, wait
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.guiding.stars import centroid, detect
 from sim.sky import MountErrors, Sky
 

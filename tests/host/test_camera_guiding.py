@@ -8,7 +8,7 @@ import pytest
 from alpaca.camera import Camera
 
 from hostutil import alpaca_stack, fast_board, wait
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.guiding.loop import AlpacaGuider, GuideSettings
 from host.tools import guidelog, phd2log
 

@@ -139,7 +139,7 @@ def test_console_paths_and_refusals(tmp_path):
         assert st == 200 and b"three.core.js" in body
         st, ct, body = _get(p, "/console/vendor/three/addons/controls/OrbitControls.js")
         assert st == 200 and b"OrbitControls" in body
-        for bad in ("/console/static/../app.py", "/console/static/../../ascom_bridge/mount.py",
+        for bad in ("/console/static/../app.py", "/console/static/../../mount/model.py",
                     "/console/vendor/three/build/../package.json", "/console/vendor/elsewhere/x.js",
                     "/console/nothing"):
             assert _get(p, bad)[0] == 404, bad

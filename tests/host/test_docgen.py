@@ -35,7 +35,7 @@ def test_lx200_doc_is_current():
 
 
 def test_every_lx200_command_is_documented():
-    from host.ascom_bridge import lx200
+    from host.lx200 import session as lx200
     text = docgen.render_lx200()
     for c in lx200.COMMANDS:
         assert (f"`:{c.name}…#`" if c.takes_arg else f"`:{c.name}#`") in text

@@ -8,7 +8,7 @@ import erfa
 import numpy as np
 import pytest
 
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read, read_horizons, read_mpc
 

@@ -15,7 +15,7 @@ from urllib.parse import quote
 import pytest
 
 from host.ascom_bridge.alpaca import AlpacaServer, DeviceCommon, member_function
-from host.ascom_bridge.http import HttpLimits
+from host.httpserver import HttpLimits
 
 
 class Recorder(DeviceCommon):

@@ -92,3 +92,38 @@ def test_register_maps_are_imported_never_copied(tmp_path):
     p = tmp_path / "m.py"                    # the rule sees a copy (as actuators.py once had)
     p.write_text("STATE_AT = 100\nSTATE_N = A.STATE_COUNT\n")
     assert list(copied_register_constants(str(p))) == ["STATE_AT = 100"]
+
+
+FACES = ("host.ascom_bridge", "host.lx200", "host.observatory", "host.console")
+DOMAIN = ("host.mount", "host.astro", "host.link", "host.pointing", "host.pec", "host.ephemeris")
+
+
+def _under(mod, pkgs):
+    return next((p for p in pkgs if mod == p or mod.startswith(p + ".")), None)
+
+
+def cross_imports(pkgs_from, pkgs_to):
+    """{module: [imports]} of modules in pkgs_from importing a package of pkgs_to (not their own);
+    the entry points (__main__.py) compose the faces and are exempt."""
+    out = {}
+    for rel, p in host_modules():
+        if rel.endswith("__main__.py"):
+            continue
+        mod = rel[:-3].replace("/", ".")
+        own = _under(mod, pkgs_from)
+        if own is None:
+            continue
+        bad = [m for m in imports(p) if _under(m, pkgs_to) and _under(m, pkgs_to) != own]
+        if bad:
+            out[rel] = sorted(set(bad))
+    return out
+
+
+def test_faces_never_import_each_other():
+    """Alpaca, LX200, EPICS and the console each drive the mount's public API; only the entry points
+    (python -m host.ascom_bridge, sim) put them together."""
+    assert cross_imports(FACES, FACES) == {}
+
+
+def test_the_domain_imports_no_face():
+    assert cross_imports(DOMAIN, FACES) == {}

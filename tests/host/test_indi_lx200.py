@@ -19,7 +19,7 @@ import time
 import pytest
 
 from axis import codes as C
-from host.ascom_bridge.lx200_server import Lx200SerialServer, Lx200Server
+from host.lx200.server import Lx200SerialServer, Lx200Server
 from hostutil import alpaca_stack, wait
 import netns
 

@@ -10,8 +10,8 @@ import time
 import pytest
 from alpaca.exceptions import InvalidOperationException, InvalidValueException
 
-from host.ascom_bridge.limits import Horizon, Limits
-from host.ascom_bridge.lx200 import Lx200Session, dms, hms
+from host.mount.limits import Horizon, Limits
+from host.lx200.session import Lx200Session, dms, hms
 from host.pointing.geometry import PIER_WEST
 from hostutil import alpaca_stack, fast_board, wait
 
@@ -131,7 +131,7 @@ def test_meridian_limit_stops_tracking_on_the_board(tmp_path):
         # same star on the normal side is the way out (the flip)
         T.Tracking = True
         assert wait(lambda: not T.Tracking, 2)
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         with pytest.raises(E.InvalidValue, match="pier side is outside"):
             mount.slew_to_apparent((T.SiderealTime - 1.5 / 15) % 24, dec, side=PIER_WEST)
         T.SlewToCoordinatesAsync((T.SiderealTime - 1.5 / 15) % 24, dec)

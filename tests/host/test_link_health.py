@@ -8,7 +8,7 @@ import pytest
 
 import regmap as R
 from axis import codes as C
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 from host.ascom_bridge.alpaca import Params
 from host.ascom_bridge.telescope import TelescopeDevice
 from sim.faulty_line import FaultMix

@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from host.ascom_bridge.lx200 import dms, hms, parse_dms, parse_hms
-from host.ascom_bridge.lx200_server import Lx200Server
+from host.lx200.session import dms, hms, parse_dms, parse_hms
+from host.lx200.server import Lx200Server
 from hostutil import alpaca_stack, wait
 
 
@@ -109,7 +109,7 @@ def test_site_precision_is_kept(lx):
 
 def test_every_query_is_answered(lx):
     """Each table query (and unknown ones) answers with a '#'-terminated reply."""
-    from host.ascom_bridge.lx200 import COMMANDS
+    from host.lx200.session import COMMANDS
     b, srv, mount, c = lx
     queries = [x.name for x in COMMANDS if not x.takes_arg and (x.name[0] == "G" or x.name == "D")]
     assert {"GR", "GD", "GT", "Gt", "Gg", "GG", "GL", "GC", "Gc", "GM", "GVP", "GVN", "GVD", "GVT", "D"} \
@@ -193,7 +193,7 @@ def test_several_clients_at_once(lx):
 
 
 def test_framer_alone():
-    from host.ascom_bridge.lx200 import ACK, Framer
+    from host.lx200.session import ACK, Framer
     f = Framer()
     assert f.feed(b"\x06") == [ACK]
     assert f.feed(b"#:GR#") == ["GR"]                   # Stellarium's leading '#'
@@ -227,7 +227,7 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=300))
 def test_session_survives_any_bytes(data):
-    from host.ascom_bridge.lx200 import Lx200Session
+    from host.lx200.session import Lx200Session
     m = _RecordingMount()
     s = Lx200Session(m)
     out = s.feed(data)                                   # never raises, whatever arrives
@@ -240,7 +240,7 @@ def test_strict_fields_other_scripts_digits_and_separators_are_refused():
     assert parse_hms("\u0661\u0662:00:00") is None and parse_hms("１２:00:00") is None
     assert parse_dms("+\u0664\u0665*00") is None and parse_dms("+4_5*00") is None
     assert parse_hms(" 12:30:00") == pytest.approx(12.5)      # a handset's leading space is fine
-    from host.ascom_bridge.lx200 import ascii_number
+    from host.lx200.session import ascii_number
     assert ascii_number("60.1") == 60.1 and ascii_number("-3.5") == -3.5
     for bad in ("6_0", "\u0666\u0660", "nan", "1e1", "60.1x", ""):
         assert ascii_number(bad) is None
@@ -251,7 +251,7 @@ def test_idle_connections_never_lock_a_working_client_out():
     connection is closed after the idle timeout; a full house of active clients refuses."""
     from types import SimpleNamespace as NS
     from host import wiring
-    from host.ascom_bridge.mount import MountModel  # noqa: F401  (the sessions' mount type)
+    from host.mount.model import MountModel  # noqa: F401  (the sessions' mount type)
     mount = NS(connected=True, clock=wiring.WallClock(), altaz=False)
     srv = Lx200Server(mount, port=0, max_clients=8, idle_timeout_s=1.5, evict_idle_s=0.2).start()
     try:

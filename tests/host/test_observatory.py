@@ -11,7 +11,7 @@ import time
 import pytest
 
 from hostutil import wait
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 from host.wiring import WallClock
 from host.observatory.host import ObservatoryHost
 from host.observatory.plant import parse_plant

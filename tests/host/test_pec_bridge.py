@@ -105,7 +105,7 @@ def test_record_learn_play_through_alpaca(tmp_path):
         r = json.loads(T.Action("skyaxis:pec.load", str(saved)))
         assert r["model"] and wait(lambda: mount.fresh().ra.pec_playing, 3)
         # LX200 (OnStep's PEC commands) on the same bridge
-        from host.ascom_bridge.lx200 import Lx200Session
+        from host.lx200.session import Lx200Session
         lx = Lx200Session(mount)
         assert lx.feed(b":$QZ?#") == b"P#"
         assert lx.feed(b":$QZ-#") == b"" and lx.feed(b":$QZ?#") == b"I#"

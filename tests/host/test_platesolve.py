@@ -15,7 +15,7 @@ import pytest
 from alpaca.camera import Camera
 
 from hostutil import alpaca_stack, fast_board, wait
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 from host.platesolve.astrometry_net import AstrometryNet
 from host.platesolve.frames import expose, solve_camera, write_fits
 from host.platesolve.workflows import center, separation_arcsec, solve_and_sync

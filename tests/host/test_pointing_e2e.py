@@ -20,7 +20,7 @@ import erfa
 from hostutil import alpaca_stack, fast_board, wait
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, PlateSolver, Sky, board_axes
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 

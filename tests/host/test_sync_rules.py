@@ -9,8 +9,8 @@ import json
 
 import pytest
 
-from host.ascom_bridge import errors as E
-from host.ascom_bridge.lx200 import Lx200Session, dms as format_dms, hms as format_hms
+from host.mount import errors as E
+from host.lx200.session import Lx200Session, dms as format_dms, hms as format_hms
 from host.ascom_bridge.telescope import TelescopeDevice
 from test_link_health import alpaca
 from vstack import vstack
@@ -136,7 +136,7 @@ def test_a_refused_request_never_moves_the_mount(st):
     """Through the Alpaca edge itself (AlpacaServer.respond): malformed numbers and refused values
     leave the board's counters exactly where they were; a well-formed request moves it."""
     from host.ascom_bridge.alpaca import AlpacaServer
-    from host.ascom_bridge.http import Request
+    from host.httpserver import Request
     m = st.mount
     srv = AlpacaServer({("telescope", 0): TelescopeDevice(m)}, port=0, discovery_port=None)
     try:

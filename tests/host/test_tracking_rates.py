@@ -2,7 +2,7 @@
 
 A star low in the west: its refraction grows as it sets, so an axis tracking at
 the sidereal rate drifts off it by a few hundredths of an arcsecond per second.
-With the corrected rates (host/ascom_bridge/tracking.py) the drift must vanish.
+With the corrected rates (host/mount/tracking.py) the drift must vanish.
 The drift is measured from the board's true axis angles at the simulated
 instant (sim/sky.py), so the bridge's clock and the link's latency play no part.
 """
@@ -16,8 +16,8 @@ import pytest
 from hostutil import fast_board, pty_mount, wait
 from sim.serve import SimUtcClock, VirtualBoardServer
 from sim.sky import AS2R, MountErrors, Sky, board_axes
-from host.ascom_bridge.astro import Site
-from host.ascom_bridge import tracking
+from host.astro.astrometry import Site
+from host.mount import tracking
 from host.pointing.model import PointingModel
 from axis import codes as C
 
@@ -77,7 +77,7 @@ def test_corrected_rates_reproduce_king_high_up_and_depart_from_it_low_down():
     """King's constant rate (15.0369"/s) is the refraction-corrected rate high in the sky: ERFA's
     refraction gives it within 0.002"/s above 60 deg; near the horizon the rates depart from it
     in both axes, by more than 0.02"/s at 15 deg altitude in the west and east."""
-    from host.ascom_bridge.astro import Astrometry
+    from host.astro.astrometry import Astrometry
     astro = Astrometry(Site())
     model = PointingModel()
     lat = math.radians(Site().latitude_deg)

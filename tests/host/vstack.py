@@ -8,7 +8,7 @@ every run is identical whatever else the machine is doing.
 import datetime as dt
 from dataclasses import dataclass
 
-from host.ascom_bridge.mount import MountModel
+from host.mount.model import MountModel
 from host.link.client import BoardClient
 from sim.board import Board
 from sim.faulty_line import FaultMix, FaultyLine

@@ -14,7 +14,7 @@ import pytest
 from host.pointing import geometry as G
 from sim.pointing_session import Session
 from sim.sky import AS2R, MountErrors, Sky
-from host.ascom_bridge.astro import Site
+from host.astro.astrometry import Site
 
 
 def rms(v):

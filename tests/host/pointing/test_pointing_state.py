@@ -2,7 +2,7 @@
 
 import math
 
-from host.ascom_bridge.pointing_state import MAS2R, PointingState
+from host.mount.pointing_state import MAS2R, PointingState
 from host.pointing.points_file import write_points
 from sim.pointing_session import Session
 

@@ -32,8 +32,8 @@ import re
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from host.ascom_bridge import errors as E
-from host.ascom_bridge.mount import PIER_WEST, MountModel
+from host.mount import errors as E
+from host.mount.model import PIER_WEST, MountModel
 
 log = logging.getLogger("skyaxis.lx200")
 

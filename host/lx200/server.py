@@ -15,8 +15,8 @@ import threading
 import tty
 from typing import Optional
 
-from host.ascom_bridge.lx200 import Lx200Session
-from host.ascom_bridge.mount import MountModel
+from host.lx200.session import Lx200Session
+from host.mount.model import MountModel
 
 log = logging.getLogger("skyaxis.lx200")
 

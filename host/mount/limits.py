@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
-from host.ascom_bridge import errors as E
+from host.mount import errors as E
 
 
 class AboveLimit(E.InvalidValue):

@@ -39,3 +39,13 @@ class DriverError(MountError):
 
 class BadRequest(Exception):
     """Malformed request (missing or non-numeric parameter, unknown device): HTTP 400."""
+
+
+def check_value(name, v, lo, hi, unit, lo_open=False, hi_open=False):
+    """A value's range check, InvalidValue naming the value, its unit and the range (every face uses it)."""
+    bad = v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi)
+    if bad:
+        lo_s = "(" if lo_open else "["
+        hi_s = ")" if hi_open else "]"
+        raise InvalidValue(f"{name} = {v} {unit} out of range {lo_s}{lo}, {hi}{hi_s} {unit}")
+    return v

@@ -33,10 +33,10 @@ from typing import Optional
 import regmap as R
 from axis import codes as C
 
-from host.ascom_bridge import altaz_stream
-from host.ascom_bridge import errors as E
-from host.ascom_bridge.astro import Astrometry, Site
-from host.ascom_bridge.pointing_state import PointingState
+from host.mount import altaz_stream
+from host.mount import errors as E
+from host.astro.astrometry import Astrometry, Site
+from host.mount.pointing_state import PointingState
 from host.pointing import geometry as G
 from host.pointing.model import Point
 from host.link import BoardClient, CommandRefused, LinkError
@@ -163,9 +163,9 @@ class MountModel:
             raise ValueError(f"mount type {mount_type!r}: 'german' (equatorial) or 'altaz'")
         self.altaz = mount_type == "altaz"
         self.pstate = PointingState(site.latitude_deg, pointing_path, "altaz" if self.altaz else "equatorial")
-        from host.ascom_bridge.pec_state import PecState
+        from host.mount.pec_state import PecState
         self.pec = PecState(self, pec_path, backlash_arcsec, backlash_rate_arcsec_s, pec_parts)
-        from host.ascom_bridge import tracking
+        from host.mount import tracking
         if track_correction not in tracking.MODES:
             raise ValueError(f"track_correction {track_correction!r}: one of {', '.join(tracking.MODES)}")
         if self.altaz and track_correction == "off":
@@ -180,7 +180,7 @@ class MountModel:
         self.rates_hz: Optional[tuple[Fraction, Fraction]] = None   # the path rates last sent
         self.auto_calibrate = auto_calibrate
         self.min_altitude_deg = min_altitude_deg
-        from host.ascom_bridge.limits import Limits
+        from host.mount.limits import Limits
         self.limits = limits if limits is not None else Limits(min_alt_deg=min_altitude_deg)
         self.limits.validate()
         self.limit_latched: Optional[str] = None   # why tracking was stopped at a limit
@@ -858,7 +858,7 @@ class MountModel:
         Re-zeroes the board (its eq (12) constants) on the first Sync since the bridge connected,
         in sync mode "zero", after a board restart, or when asked (rezero: the action
         skyaxis:sync.rezero); otherwise adds a pointing-model point and refits
-        (host/ascom_bridge/pointing_state.py).  A Sync farther than ``sync_radius_deg`` from
+        (host/mount/pointing_state.py).  A Sync farther than ``sync_radius_deg`` from
         where the model says the mount points is refused with the distance, unless it re-zeroes
         as the first Sync or by request: one wrong star must not poison the model.  Returns the
         fit, if any."""
@@ -966,8 +966,8 @@ class MountModel:
 
     def _path_hz(self, ra: float, dec: float, when: dt.datetime, side: int) -> tuple[Fraction, Fraction]:
         """Axis rates (pulses/s) along the refracted, model-corrected path of an apparent place over the
-        next segment (host/ascom_bridge/tracking.py); RightAscensionRate/DeclinationRate move the place."""
-        from host.ascom_bridge import tracking
+        next segment (host/mount/tracking.py); RightAscensionRate/DeclinationRate move the place."""
+        from host.mount import tracking
         s = self.status
         ra_dot = self.ra_rate * 15 * 1.00273790935 / 206264.806   # s of RA per sidereal s -> rad/s
         dec_dot = self.dec_rate / 206264.806

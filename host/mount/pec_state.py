@@ -99,7 +99,7 @@ class PecState:
         if on:
             s = self.m.fresh()
             if not s.ra.tracking:
-                from host.ascom_bridge import errors as E
+                from host.mount import errors as E
                 raise E.InvalidOperation("PEC recording needs the mount tracking and guided: start tracking first")
             self.recorder.start()
             p = self.m.cfg[0].profile
@@ -111,7 +111,7 @@ class PecState:
         return self.report()
 
     def save_record(self, path: str) -> dict:
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         try:
             self.recorder.save(path)
         except OSError as e:
@@ -120,7 +120,7 @@ class PecState:
 
     def learn(self) -> dict:
         """Learn from the record (a residual if a model plays), load and play it, save it."""
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         self.recorder.stop()
         t, mm, y = self.recorder.series()
         ppr = self._ppr(0)
@@ -147,7 +147,7 @@ class PecState:
         return self.report()
 
     def set_play(self, on: bool) -> dict:
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         if on and self.model is None:
             raise E.InvalidOperation("no PEC model to play: record while guiding, then learn (or load a model)")
         if self.model is not None:
@@ -165,7 +165,7 @@ class PecState:
         return self.report()
 
     def save(self, path: str) -> dict:
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         if self.model is None:
             raise E.InvalidOperation("no PEC model to save")
         try:
@@ -175,7 +175,7 @@ class PecState:
         return self.report()
 
     def load(self, path: str) -> dict:
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         try:
             model = PecModel.load(path)
             self._load_model(model, True)
@@ -185,7 +185,7 @@ class PecState:
         return self.report()
 
     def set_backlash(self, axis: int, arcsec: float, rate_arcsec_s: Optional[float] = None) -> dict:
-        from host.ascom_bridge import errors as E
+        from host.mount import errors as E
         if not 0 <= arcsec <= 600:
             raise E.InvalidValue(f"backlash {arcsec} arcsec out of range 0..600 arcsec")
         if rate_arcsec_s is not None:

@@ -29,8 +29,8 @@ import datetime as dt
 import math
 from fractions import Fraction
 
-from host.ascom_bridge import errors as E
-from host.ascom_bridge import tracking
+from host.mount import errors as E
+from host.mount import tracking
 from host.pointing.geometry import wrap_pi
 
 from host.units import MAS_PER_RAD  # noqa: E402

@@ -1,0 +1,1 @@
+"""Astrometry (ERFA): the site, sidereal time, apparent <-> observed places, ICRS <-> apparent."""
