@@ -66,7 +66,7 @@ def main(argv=None) -> int:
                 name, rest = line[5:].split(":")
                 mean, worst, alloc, n = (int(v) for v in rest.split())
                 print(f"  {name:<14} {mean:>8} {worst:>8} {alloc:>7} {n:>6}")
-            elif line.startswith(("status", "overruns")):
+            elif line.startswith(("status", "overruns", "heap free")):
                 print("  " + line)
         print(f"({time.monotonic() - t0:.0f} s wall, {board.emu_s():.1f} emulated s)")
         return 0

@@ -65,8 +65,15 @@ def main(argv=None) -> int:
                 print(f"bus {n} ({r['where']}): {'up' if r['up'] else 'DOWN ' + r['error']}, {on}/{len(r['boards'])} "
                       f"boards online, {r['cycles']} cycles, {100 * r['utilisation']:.0f}% busy"
                       + (f"; offline: {bad}" if bad else ""), flush=True)
-    host.stop()
-    return 0
+    clean = host.stop()
+    if not clean:
+        print("the bus loop did not stop within 5 s; exiting anyway", file=sys.stderr, flush=True)
+    # a library's worker thread left blocked on a port (seen once in CI: SIGTERM, then no exit) must not
+    # keep a stopped service alive: everything is flushed, so leave without waiting for it
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(0 if clean else 1)
 
 
 if __name__ == "__main__":

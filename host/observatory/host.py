@@ -66,11 +66,14 @@ class ObservatoryHost:
         self._ready.set()
         await asyncio.gather(*tasks, return_exceptions=True)
 
-    def stop(self) -> None:
+    def stop(self, timeout_s: float = 5.0) -> bool:
+        """Stop the buses and faces; True if the loop ended within timeout_s."""
         if self.loop is not None and self._stop is not None:
             self.loop.call_soon_threadsafe(self._stop.set)
         if self._thread is not None:
-            self._thread.join(timeout=10)
+            self._thread.join(timeout=timeout_s)
+            return not self._thread.is_alive()
+        return True
 
     def call(self, coro, timeout_s: float = 10.0):
         """Run a coroutine on the host's loop from another thread and return its result."""

@@ -12,7 +12,10 @@ new files go into ``/.new`` first and are swapped into place in one step,
 removed - a copy cut short leaves the old firmware whole and bootable.  The
 board's configuration files (``cfg_*.bin``) are kept.  The
 ``.mpy`` format of mpy-cross 1.29 needs MicroPython >= 1.23 on the board;
-``--source`` copies the ``.py`` files instead (any MicroPython version).
+``--source`` copies the ``.py`` files instead (any MicroPython version).  The control tick's
+modules (``NATIVE``) are compiled to ARMv6-M machine code for the RP2040 (``-X emit=native``:
+the same source without the bytecode dispatch); ``--no-native`` keeps them bytecode (another
+board's CPU).
 ``--dry-run`` builds and prints the mpremote command without touching a board.
 """
 
@@ -27,6 +30,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FIRMWARE = os.path.join(ROOT, "firmware")
 ENTRY = "main.py"
+# the control tick's hot path, compiled to ARMv6-M machine code (mpy-cross -X emit=native) for the
+# RP2040's Cortex-M0+: the same source, the bytecode interpreter's dispatch gone (docs/rp2.md)
+NATIVE = ("axis/axis.py", "axis/nco.py")
+NATIVE_ARCH = "armv6m"
 
 
 def default_build_dir() -> str:
@@ -52,8 +59,9 @@ def _tool(name: str) -> str:
     return here if os.path.exists(here) else (shutil.which(name) or name)
 
 
-def build(out_dir: str, source: bool) -> list[tuple[str, str]]:
-    """Compile (or copy) the firmware into out_dir; returns (local path, board path) pairs."""
+def build(out_dir: str, source: bool, native: bool = True) -> list[tuple[str, str]]:
+    """Compile (or copy) the firmware into out_dir; returns (local path, board path) pairs.
+    native: the NATIVE modules as RP2040 machine code (else bytecode like the rest)."""
     pairs = []
     for rel in firmware_files():
         src = os.path.join(FIRMWARE, rel)
@@ -65,7 +73,9 @@ def build(out_dir: str, source: bool) -> list[tuple[str, str]]:
             dst_rel = rel[:-3] + ".mpy"
             dst = os.path.join(out_dir, dst_rel)
             os.makedirs(os.path.dirname(dst), exist_ok=True)
-            r = subprocess.run([_tool("mpy-cross"), "-o", dst, rel], cwd=FIRMWARE, capture_output=True, text=True)
+            extra = ["-march=" + NATIVE_ARCH, "-X", "emit=native"] if native and rel.replace(os.sep, "/") in NATIVE else []
+            r = subprocess.run([_tool("mpy-cross"), *extra, "-o", dst, rel], cwd=FIRMWARE, capture_output=True,
+                               text=True)
             if r.returncode != 0:
                 raise SystemExit(f"mpy-cross failed on firmware/{rel}:\n{r.stderr}")
         pairs.append((os.path.join(out_dir, dst_rel), dst_rel.replace(os.sep, "/")))
@@ -162,6 +172,9 @@ def main(argv=None) -> int:
     ap.add_argument("--port", default="auto",
                     help="the board's USB serial port, e.g. /dev/ttyACM0 (default: mpremote's auto-detection)")
     ap.add_argument("--source", action="store_true", help="copy .py sources instead of compiled .mpy")
+    ap.add_argument("--no-native", action="store_true",
+                    help="compile the control tick's modules to bytecode too (default: RP2040 machine code, "
+                         "%s)" % ", ".join(NATIVE))
     ap.add_argument("--build-dir", default=default_build_dir(),
                     help="where to build (default build/flash in a checkout, else a temporary directory)")
     ap.add_argument("--dry-run", action="store_true", help="build and print the mpremote command, touch no board")
@@ -170,7 +183,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if os.path.isdir(args.build_dir):
         shutil.rmtree(args.build_dir)
-    pairs = build(args.build_dir, args.source)
+    pairs = build(args.build_dir, args.source, native=not args.no_native)
     kind = "source" if args.source else ".mpy (needs MicroPython >= 1.23 on the board)"
     print(f"built {len(pairs)} files into {args.build_dir}: {kind}")
     cmd = mpremote_argv(args.port, pairs)

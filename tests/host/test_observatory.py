@@ -249,8 +249,13 @@ def test_the_observatory_command_reports_its_buses(tmp_path):
         assert "offline: T4: board 4 on pier silent" in lines[-1], lines
     finally:
         p.terminate()
-        p.wait(10)
-        a.stop()
+        try:
+            assert p.wait(10) == 0, "the observatory did not stop cleanly on SIGTERM"
+        finally:
+            if p.poll() is None:              # never leave it running: it would hold the next test's pty
+                p.kill()
+                p.wait(5)
+            a.stop()
     bad = tmp_path / "bad.json"
     bad.write_text('{"buses": [{"name": "x", "port": "/dev/null", "boards": [{"unit": 300}]}]}')
     r = subprocess.run([sys.executable, "-m", "host.observatory", "--plant", str(bad)], cwd=root,

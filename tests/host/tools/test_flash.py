@@ -83,3 +83,23 @@ def test_a_copy_cut_short_leaves_the_old_firmware_whole(tmp_path, monkeypatch):
     fake_os, _ = _board_fs(tmp_path, monkeypatch)
     exec(flash.CLEAR_STAGE.replace("import os\n", ""), {"os": fake_os})
     assert not (tmp_path / flash.STAGE).exists() and (tmp_path / "main.py").read_bytes() == b"old"
+
+
+def _arch(path) -> int:
+    """The native architecture in a .mpy header (byte 2: arch << 2 | sub-version; 0: bytecode only)."""
+    return path.read_bytes()[2] >> 2
+
+
+def test_the_tick_modules_are_rp2040_machine_code_and_the_rest_bytecode(tmp_path):
+    native = tmp_path / "native"
+    flash.build(str(native), source=False)
+    plain = tmp_path / "plain"
+    flash.build(str(plain), source=False, native=False)
+    for rel in flash.firmware_files():
+        if rel == "main.py":
+            continue
+        mpy = rel[:-3] + ".mpy"
+        want = 4 if rel.replace(os.sep, "/") in flash.NATIVE else 0     # MP_NATIVE_ARCH_ARMV6M: the Cortex-M0+
+        assert _arch(native / mpy) == want, rel
+        assert _arch(plain / mpy) == 0, rel
+    assert set(flash.NATIVE) <= {r.replace(os.sep, "/") for r in flash.firmware_files()}
