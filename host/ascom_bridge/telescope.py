@@ -11,12 +11,11 @@ DeclinationRate in arcseconds per SI second, durations in ms.
 from __future__ import annotations
 
 import datetime as dt
-import json
 import math
-import re
 
 from host.mount import errors as E
 from host.mount.errors import check_value
+from host.ascom_bridge.actions import SkyaxisActions
 from host.ascom_bridge.alpaca import Params, member_function, unique_id
 from host.mount.model import DRIVE_RATES, MountModel
 
@@ -26,28 +25,7 @@ EQU_TOPOCENTRIC = 1
 STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion", "interfaceversion",
           "name", "supportedactions", "connect", "disconnect", "alignmentmode", "equatorialsystem",
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
-ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:pointing.terms",
-           "skyaxis:pointing.clear", "skyaxis:pointing.remove", "skyaxis:pointing.syncmode", "skyaxis:pointing.import",
-           "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
-           "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
-           "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
-           "skyaxis:link", "skyaxis:sync.rezero"]
-
-
-def _json(obj) -> str:
-    """An action's answer as strict JSON: an undefined number (the sigma of a one-point fit) is
-    null, not Python's NaN, which JSON.parse and most clients refuse."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-    return json.dumps(clean(obj), allow_nan=False)
-
-class TelescopeDevice:
+class TelescopeDevice(SkyaxisActions):
     def __init__(self, mount: MountModel, name: str = "skyaxis MTM-500 mount",
                  aperture_m: float = 0.5, focal_length_m: float = 6.52, obstruction: float = 0.3):
         self.m = mount
@@ -108,149 +86,6 @@ class TelescopeDevice:
 
     def get_name(self, p):
         return self.name
-
-    def get_supportedactions(self, p):
-        return ACTIONS
-
-    def put_action(self, p):
-        a = p.raw("Action").lower()
-        if a == "skyaxis:timeoffset":
-            return {"offset_ms": self.m.time_offset_ms, "uncertainty_ms": self.m.time_uncertainty_ms}
-        if a == "skyaxis:link":
-            return self.m.link_health()
-        if a == "skyaxis:sync.rezero":
-            # a deliberate re-zero on a star however far it is from the model's idea: "RA_h Dec_deg"
-            args = p.opt("Parameters").split()
-            if len(args) != 2 or not all(_NUM.match(x) for x in args):
-                raise E.InvalidValue("skyaxis:sync.rezero takes 'RA_hours Dec_degrees' (apparent place of date)")
-            ra = check_value("RightAscension", float(args[0]), 0, 24, "hours", hi_open=True)
-            dec = check_value("Declination", float(args[1]), -90, 90, "degrees")
-            self.m.sync_to_apparent(ra, dec, rezero=True)
-            self.target_ra, self.target_dec = ra, dec
-            return _json(self.m.pstate.report())
-        if a == "skyaxis:status":
-            s = self.m.refresh()
-            return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
-                    "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name,
-                    "ra_x": s.ra.x, "dec_x": s.dec.x,                 # machine coordinates, pulses
-                    "ra_ppr": float(s.ra.ppr), "dec_ppr": float(s.dec.ppr)}   # pulses per axis turn (K_x)
-        if a.startswith("skyaxis:pointing"):
-            return self._pointing_action(a, p.opt("Parameters").strip())
-        if a == "skyaxis:limits":
-            return _json(self.m.limit_report())
-        if a.startswith("skyaxis:pec") or a == "skyaxis:backlash":
-            return self._pec_action(a, p.opt("Parameters").strip())
-        if a == "skyaxis:fieldrotation":
-            pt = self.m.pointing()
-            q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
-            q1 = self.m.astro.parallactic_angle(pt.ha + 2 * math.pi / 86164.0905, pt.dec)   # one second on
-            rate = math.degrees(((q1 - q0 + math.pi) % (2 * math.pi)) - math.pi)
-            return _json({"parallactic_angle_deg": math.degrees(q0), "rate_deg_s": rate,
-                               "field_rotates": self.m.altaz})
-        if a == "skyaxis:ephemeris":
-            path = p.opt("Parameters").strip()
-            if not path:
-                self.m.stop_ephemeris()
-                return _json({"following": None})
-            try:
-                return _json(self.m.follow_ephemeris(path))
-            except (OSError, ValueError) as e:
-                raise E.InvalidValue(f"ephemeris {path!r}: {e}") from None
-        raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-
-    def _pointing_action(self, a, arg):
-        """The pointing model (docs/pointing.md): report, choose terms, clear, sync mode, import, plot."""
-        ps = self.m.pstate
-        with self.m.lock:
-            if a == "skyaxis:pointing.terms":
-                try:
-                    ps.set_terms(arg.replace(",", " ").split() or ps.model.requested)
-                except ValueError as e:
-                    raise E.InvalidValue(str(e)) from None
-            elif a == "skyaxis:pointing.clear":
-                ps.clear()
-            elif a == "skyaxis:pointing.remove":
-                if not re.fullmatch(r"[0-9]+", arg):
-                    raise E.InvalidValue(f"skyaxis:pointing.remove needs a point's index (0, 1, ...), got {arg!r}")
-                try:
-                    ps.remove(int(arg))
-                except ValueError as e:
-                    raise E.InvalidValue(str(e)) from None
-            elif a == "skyaxis:pointing.syncmode":
-                if arg not in ("model", "zero"):
-                    raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
-                                         "(Syncs re-zero the board)")
-                ps.sync_mode = arg
-                ps.save()
-            elif a == "skyaxis:pointing.import":
-                try:
-                    ps.import_points(arg)
-                except (OSError, ValueError) as e:
-                    raise E.InvalidValue(f"cannot import points from {arg!r}: {e}") from None
-            elif a == "skyaxis:pointing.plot":
-                if not ps.model.fit_result:
-                    raise E.InvalidOperation("no pointing model to plot: Sync on some stars first")
-                from host.pointing.plot import plot_residuals
-                try:
-                    plot_residuals(ps.model, ps.points, arg)
-                except OSError as e:
-                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
-            elif a != "skyaxis:pointing":
-                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return _json(ps.report())
-
-    def _pec_action(self, a, arg):
-        """Periodic-error correction and backlash (docs/pec.md): report, record start|stop, learn,
-        play on|off, clear, save/load PATH, plot PATH; backlash 'ra|dec ARCSEC [RATE_ARCSEC_S]'."""
-        pec = self.m.pec
-        with self.m.lock:
-            if a == "skyaxis:pec":
-                r = pec.report()
-            elif a == "skyaxis:pec.record":
-                if arg.startswith("save "):
-                    r = pec.save_record(arg[5:].strip())
-                elif arg in ("", "start", "stop"):
-                    r = pec.record(arg != "stop")
-                else:
-                    raise E.InvalidValue(f"PEC record {arg!r}: 'start' (default), 'stop' or 'save PATH'")
-            elif a == "skyaxis:pec.learn":
-                r = pec.learn()
-            elif a == "skyaxis:pec.play":
-                if arg not in ("on", "off"):
-                    raise E.InvalidValue(f"PEC play {arg!r}: 'on' or 'off'")
-                r = pec.set_play(arg == "on")
-            elif a == "skyaxis:pec.clear":
-                r = pec.clear()
-            elif a == "skyaxis:pec.save":
-                r = pec.save(arg)
-            elif a == "skyaxis:pec.load":
-                if not arg:
-                    raise E.InvalidValue("PEC load needs the model file's path as Parameters")
-                r = pec.load(arg)
-            elif a == "skyaxis:pec.plot":
-                if not arg:
-                    raise E.InvalidValue("PEC plot needs a PNG path as Parameters")
-                from host.pec.plot import plot_record
-                t, mm, y = pec.recorder.series()
-                if len(t) < 2 or pec.model is None:
-                    raise E.InvalidOperation("nothing to plot: record while guiding and learn first")
-                try:
-                    plot_record(t, mm, y, pec.model, arg)
-                except OSError as e:
-                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
-                r = pec.report()
-            elif a == "skyaxis:backlash":
-                parts = arg.replace(",", " ").split()
-                try:
-                    axis = ("ra", "dec").index(parts[0].lower())
-                    val = float(parts[1])
-                    rate = float(parts[2]) if len(parts) > 2 else None
-                except (IndexError, ValueError):
-                    raise E.InvalidValue(f"backlash {arg!r}: 'ra|dec ARCSEC [TAKE_UP_ARCSEC_S]'") from None
-                r = pec.set_backlash(axis, val, rate)
-            else:
-                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return _json(r)
 
     def put_commandblind(self, p):
         raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")
@@ -585,9 +420,6 @@ def _axis(p: Params) -> int:
 
 def _iso(t: dt.datetime) -> str:
     return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
-
-
-_NUM = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 
 
 def _client(p) -> str:
