@@ -15,7 +15,7 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.astro.astrometry import Site
+from host.tools.args import add_site_arguments, site_of, utc
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 
@@ -25,29 +25,18 @@ def add_arguments(p) -> None:
     p.add_argument("--at", action="append", metavar="UTC", help="ISO UTC time (repeatable); default: every row")
     p.add_argument("--every-min", type=float, help="instead: from the table's start, every N minutes ...")
     p.add_argument("--hours", type=float, default=24.0, help="... for this many hours (default 24)")
-    p.add_argument("--lat", type=float, default=Site.latitude_deg, help="site latitude, degrees north")
-    p.add_argument("--lon", type=float, default=Site.longitude_deg, help="site longitude, degrees east")
-    p.add_argument("--elev", type=float, default=Site.elevation_m, help="site elevation, m")
+    add_site_arguments(p)
     p.add_argument("--geocentric", action="store_true", help="no topocentric parallax")
     p.add_argument("--linear", action="store_true", help="also show linear interpolation's error (arcsec)")
 
 
-def _utc(s: str) -> dt.datetime:
-    try:
-        t = dt.datetime.fromisoformat(s.replace("Z", "+00:00"))
-    except ValueError:
-        raise ValueError(f"--at {s!r}: not an ISO time (e.g. 2005-03-10T22:00:00Z)") from None
-    return t if t.tzinfo else t.replace(tzinfo=dt.timezone.utc)
-
-
 def run(a) -> dict:
-    site = Site(latitude_deg=a.lat, longitude_deg=a.lon, elevation_m=a.elev)
-    site.validate()
+    site = site_of(a)
     t = read(a.table)
     e = Ephemeris(t)
     first, last = e.span_utc()
     if a.at:
-        times = [_utc(s) for s in a.at]
+        times = [utc(s, "--at") for s in a.at]
     elif a.every_min:
         if a.every_min <= 0 or a.hours <= 0:
             raise ValueError("--every-min and --hours must be positive")

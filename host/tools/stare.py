@@ -17,10 +17,10 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.astro.astrometry import Site
 from host.stare import mpc
 from host.stare.reduce import read_frame, reduce_series
 from host.stare.refcat import read_refcat
+from host.tools.args import add_site_arguments, site_of
 
 
 def add_arguments(p) -> None:
@@ -36,9 +36,7 @@ def add_arguments(p) -> None:
     p.add_argument("--min-motion", type=float, default=4.0,
                    help="least motion over the series that counts as moving, arcsec (default 4)")
     p.add_argument("--plot", metavar="PNG", help="plot the O-C (with --ephemeris) and the track")
-    p.add_argument("--lat", type=float, default=Site.latitude_deg, help="site latitude, degrees north (for O-C)")
-    p.add_argument("--lon", type=float, default=Site.longitude_deg, help="site longitude, degrees east")
-    p.add_argument("--elev", type=float, default=Site.elevation_m, help="site elevation, m")
+    add_site_arguments(p, " (for O-C)")
 
 
 def run(a) -> dict:
@@ -46,8 +44,7 @@ def run(a) -> dict:
         raise ValueError("give the object's --number or --designation (MPC lines need one)")
     if a.max_rate <= 0 or a.min_motion <= 0:
         raise ValueError("--max-rate and --min-motion must be positive")
-    site = Site(latitude_deg=a.lat, longitude_deg=a.lon, elevation_m=a.elev)
-    site.validate()
+    site = site_of(a)
     eph = None
     if a.ephemeris:
         from host.ephemeris.ephemeris import Ephemeris

@@ -14,13 +14,12 @@ field's star count.
 
 from __future__ import annotations
 
-import datetime as dt
-
-from host.astro.astrometry import Astrometry, Site
+from host.astro.astrometry import Astrometry
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 from host.stare.plan import plan_series
 from host.stare.refcat import read_refcat
+from host.tools.args import add_site_arguments, site_of, utc
 
 
 def add_arguments(p) -> None:
@@ -37,24 +36,13 @@ def add_arguments(p) -> None:
     p.add_argument("--detect-arcsec", type=float, default=6.0,
                    help="motion the series must show to tell the object from the stars, arcsec (default 6: "
                         "three 2\" star images)")
-    p.add_argument("--lat", type=float, default=Site.latitude_deg, help="site latitude, degrees north")
-    p.add_argument("--lon", type=float, default=Site.longitude_deg, help="site longitude, degrees east")
-    p.add_argument("--elev", type=float, default=Site.elevation_m, help="site elevation, m")
-
-
-def _utc(s: str, what: str) -> dt.datetime:
-    try:
-        t = dt.datetime.fromisoformat(s.replace("Z", "+00:00"))
-    except ValueError:
-        raise ValueError(f"{what} {s!r}: not an ISO time (e.g. 2005-03-10T20:00:00Z)") from None
-    return t if t.tzinfo else t.replace(tzinfo=dt.timezone.utc)
+    add_site_arguments(p)
 
 
 def run(a) -> dict:
-    site = Site(latitude_deg=a.lat, longitude_deg=a.lon, elevation_m=a.elev)
-    site.validate()
+    site = site_of(a)
     eph = Ephemeris(read(a.table))
-    return plan_series(eph, Astrometry(site), read_refcat(a.refcat), _utc(a.start, "--start"), _utc(a.end, "--end"),
+    return plan_series(eph, Astrometry(site), read_refcat(a.refcat), utc(a.start, "--start"), utc(a.end, "--end"),
                        a.frames, a.exposure, a.readout, a.fov_arcmin, a.mag_limit, a.min_alt, a.detect_arcsec)
 
 

@@ -168,11 +168,8 @@ def run(a) -> dict:
         raise ValueError(f"--frames {a.frames}: 2..10")
     if not 1 <= a.exposure <= 1800:
         raise ValueError(f"--exposure {a.exposure} s out of range 1..1800")
-    try:
-        start = dt.datetime.fromisoformat(a.night.replace("Z", "+00:00"))
-    except ValueError:
-        raise ValueError(f"--night {a.night!r}: not an ISO time") from None
-    start = start if start.tzinfo else start.replace(tzinfo=dt.timezone.utc)
+    from host.tools.args import utc
+    start = utc(a.night, "--night")
     end = start + dt.timedelta(hours=a.hours)
     site = Site()
     eph = Ephemeris(read(a.table))
