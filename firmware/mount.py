@@ -151,6 +151,20 @@ class Mount:
         # tracking: Dec holds its position in a closed loop (guide pulses act on it)
         return dec.goto_tracking(xd) if track else dec.goto_fixed(xd)
 
+    def offset_axes(self, dx_ra, dx_dec):
+        """Move the axes by pulses (Axis.offset); an axis with dx = 0 is not touched (the paper's
+        "Dec clamped"); refused as a whole if either axis would refuse."""
+        for ax, dx in ((self.ra, dx_ra), (self.dec, dx_dec)):
+            if dx:
+                err = ax.offset_error(dx)
+                if err:
+                    return err
+        if dx_ra:
+            err = self.ra.offset(dx_ra)
+            if err:
+                return err
+        return self.dec.offset(dx_dec) if dx_dec else C.OK
+
     def sync_ra(self, ra_mas):
         """Seed 000 P0-3 / eq (12): the current X now points at ra_mas."""
         if not self.clock.time_set:

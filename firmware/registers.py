@@ -576,6 +576,8 @@ class RegisterBank:
         elif cmd == R.CMD_SEGMENT:
             err = m.segment(h[a], self._u32(a + 1), self._s32(a + 3), h[a + 5], self._s32(a + 6), h[a + 8],
                             h[a + 9] + 1, self._s32(a + 10))
+        elif cmd == R.CMD_OFFSET_AXES:
+            err = m.offset_axes(self._s32(a), self._s32(a + 2))
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

@@ -144,6 +144,7 @@ CMD_BACKLASH = const(24)      # axis u16, pulses u16, rate_hz u16
 CMD_AXIS_LIMITS = const(25)   # axis u16, x_lo s32, x_hi s32: run-time software limits (0, 0: the profile's)
 CMD_PULSE_AXIS = const(26)    # axis u16, channel u16, direction s16, duration_ms u16: one axis, one channel
 CMD_SEGMENT = const(27)       # axis u16, t_ms u32, x s32, x_frac u16, hz s32, frac u16, den_m1 u16, g_ref s32
+CMD_OFFSET_AXES = const(28)   # dx_ra s32, dx_dec s32: move by pulses (tracking: against the tracked sky)
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -203,6 +204,10 @@ COMMANDS = (
      "seed 002 P2-7 streamed tracking: at board UT1 t_ms (ms of day, -1 s..+10 s from now) the object "
      "counter becomes x + x_frac/65536 plus the guide displacement since the host read g_ref (guide_ra/guide_dec), then "
      "moves at hz + frac/(den_m1+1) pulses/s; replaces a segment not yet started; tracking axes only"),
+    (CMD_OFFSET_AXES, "offset_axes", (("dx_ra", "s32"), ("dx_dec", "s32")),
+     "move each axis by dx pulses with braking (seed 000 P0-5 'with tracking on, move by dX', P0-7's 1-minute "
+     "step, §5.4 'move by the measured error'): a tracking axis moves against the tracked sky and tracks on "
+     "(object counter + dx, phase kept), a resting axis moves from X; dx = 0 leaves that axis untouched (clamped)"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)

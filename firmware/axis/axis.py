@@ -184,6 +184,41 @@ class Axis:
     def goto_fixed(self, x_target):
         return self.goto(x_target, 0, 0, 1, _MODE_IDLE)
 
+    def _offset_tracks(self):
+        return self.mode == _MODE_TRACKING or (self.mode == _MODE_SLEWING and self.after == _MODE_TRACKING)
+
+    def offset_error(self, dx):
+        """Why offset(dx) would be refused (C.ERR_*), or C.OK: checked on both axes before either moves."""
+        err = self._can_move()
+        if err:
+            return err
+        if self._offset_tracks():
+            x = self.obj.count + dx
+        elif self.mode == _MODE_IDLE or self.mode == _MODE_LIMIT:
+            x = self.x + dx
+        else:
+            return C.ERR_BUSY            # a slew to a fixed place, a move at a rate, braking: not now
+        if x < self.cfg.x_min or x > self.cfg.x_max:
+            return C.ERR_LIMIT
+        return C.OK
+
+    def offset(self, dx):
+        """Move by dx pulses with braking (seed 000 P0-5 "with tracking on, move by dX", §5.4 "move
+        by the measured error").  Tracking: the target is the tracked sky's object counter + dx
+        with its rate and sub-pulse phase kept, so the sky position changes by exactly dx pulses
+        whatever the move takes; at rest: X + dx, fixed."""
+        err = self.offset_error(dx)
+        if err:
+            return err
+        if self._offset_tracks():
+            obj = self.obj
+            phase = obj.phase16()
+            err = self.goto(obj.count + dx, obj.hz, obj.frac, obj.den, _MODE_TRACKING)
+            if err == C.OK:
+                obj.reset_phase(obj.count, phase)
+            return err
+        return self.goto_fixed(self.x + dx)
+
     def set_tracking(self, on):
         """Tracking on: lock onto the sky at the current position; off: stop."""
         err = self._can_move()

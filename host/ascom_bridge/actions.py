@@ -22,7 +22,7 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
-           "skyaxis:link", "skyaxis:sync.rezero"]
+           "skyaxis:link", "skyaxis:sync.rezero", "skyaxis:offset.pulses", "skyaxis:offset.sky"]
 
 
 def _json(obj) -> str:
@@ -61,6 +61,17 @@ class SkyaxisActions:
             self.m.sync_to_apparent(ra, dec, rezero=True)
             self.target_ra, self.target_dec = ra, dec
             return _json(self.m.pstate.report())
+        if a in ("skyaxis:offset.pulses", "skyaxis:offset.sky"):
+            # seed 000 P0-5 / P0-7 / §5.4: move by pulses ("dX_ra dX_dec") or by a sky offset
+            # ("dRA_arcsec dDec_arcsec", RA in arcseconds of RA), tracking kept, 0 = that axis clamped
+            args = p.opt("Parameters").split()
+            if a == "skyaxis:offset.pulses":
+                if len(args) != 2 or not all(re.fullmatch(r"[+-]?[0-9]+", x) for x in args):
+                    raise E.InvalidValue("skyaxis:offset.pulses takes 'dX_ra dX_dec' (whole pulses, machine sense)")
+                return self.m.offset_pulses(int(args[0]), int(args[1]))
+            if len(args) != 2 or not all(_NUM.match(x) for x in args):
+                raise E.InvalidValue("skyaxis:offset.sky takes 'dRA_arcsec dDec_arcsec' (RA in arcseconds of RA)")
+            return self.m.offset_sky(float(args[0]), float(args[1]))
         if a == "skyaxis:status":
             s = self.m.refresh()
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,

@@ -373,6 +373,12 @@ class BoardClient:
         _check_range("x_dec", x_dec, -(1 << 31), (1 << 31) - 1, "pulses")
         self.command(R.CMD_GOTO_AXES, x_ra, x_dec, int(bool(track)))
 
+    def offset_axes(self, dx_ra: int, dx_dec: int) -> None:
+        """Move the axes by pulses (a tracking axis against the tracked sky); 0 leaves an axis alone."""
+        _check_range("dx_ra", dx_ra, -(1 << 31), (1 << 31) - 1, "pulses")
+        _check_range("dx_dec", dx_dec, -(1 << 31), (1 << 31) - 1, "pulses")
+        self.command(R.CMD_OFFSET_AXES, dx_ra, dx_dec)
+
     def sync_ra(self, ra_mas: int) -> None:
         _check_range("ra_mas", ra_mas, 0, REV_MAS - 1, "mas")
         self.command(R.CMD_SYNC_RA, ra_mas)

@@ -33,7 +33,7 @@ from typing import Optional
 import regmap as R
 from axis import codes as C
 
-from host.mount import altaz_stream
+from host.mount import altaz_stream, offsets
 from host.mount import errors as E
 from host.astro.astrometry import Astrometry, Site
 from host.mount.pointing_state import PointingState
@@ -935,6 +935,14 @@ class MountModel:
             if on:
                 self._apply_rates()
             self.refresh()
+
+    def offset_pulses(self, dx_ra: int, dx_dec: int) -> dict:
+        """Move the axes by pulses, tracking kept (host/mount/offsets.py: seed 000 P0-5, P0-7)."""
+        return offsets.offset_pulses(self, dx_ra, dx_dec)
+
+    def offset_sky(self, d_ra_arcsec: float, d_dec_arcsec: float) -> dict:
+        """Move the pointing by dRA (arcsec of RA), dDec (arcsec), tracking kept (seed 000 §5.4)."""
+        return offsets.offset_sky(self, d_ra_arcsec, d_dec_arcsec)
 
     # ---- rates ----
 

@@ -166,3 +166,21 @@ def make_link(unit_id=1, baud=115200):
                 lambda: clock.now, ticks_diff)
     m.tick(clock.now)
     return m, link, uart, clock, (ra_hal, dec_hal)
+
+
+def words(*vals):
+    """16-bit register values as the big-endian bytes a Modbus write carries."""
+    b = bytearray()
+    for v in vals:
+        b.append((v >> 8) & 0xFF)
+        b.append(v & 0xFF)
+    return b
+
+
+def cmd(link, code, *args):
+    """Write a command's arguments, then its code, through the register bank: (exception, result)."""
+    import regmap as R
+    bank = link.bank
+    exc = bank.write_regs(R.HR_ARG0, len(args), words(*args), 0) if args else 0
+    assert exc == 0
+    return bank.write_regs(R.HR_CMD, 1, words(code), 0), bank.last_result

@@ -2,22 +2,7 @@
 
 import regmap as R
 from axis import codes as C
-from fw_fakes import make_link, step
-
-
-def words(*vals):
-    b = bytearray()
-    for v in vals:
-        b.append((v >> 8) & 0xFF)
-        b.append(v & 0xFF)
-    return b
-
-
-def cmd(link, code, *args):
-    bank = link.bank
-    exc = bank.write_regs(R.HR_ARG0, len(args), words(*args), 0) if args else 0
-    assert exc == 0
-    return bank.write_regs(R.HR_CMD, 1, words(code), 0), bank.last_result
+from fw_fakes import cmd, make_link, step, words
 
 
 def test_pulse_guide_moves_the_target_by_rate_times_duration():
