@@ -188,6 +188,19 @@ class Mount:
         self.dec_zero_mas = dec_axis_mas - self.dec.x * REV_MAS * cfg.ppr_den // cfg.ppr_num
         return C.OK
 
+    def shift_zero(self, d_ha_mas, d_dec_mas):
+        """Add to the zero constants (eq 12): a Sync computed by the host from a dated status -
+        the axes' angles at that tick against the star's place at that instant - is the same
+        whenever it runs (sync_ha, "the current X points at ...", is not: the axis tracks on)."""
+        half = REV_MAS // 2
+        if d_ha_mas <= -half or d_ha_mas > half or d_dec_mas <= -half or d_dec_mas > half:
+            return C.ERR_RANGE
+        if not (self.ra.calibrated and self.dec.calibrated):
+            return C.ERR_NOT_CALIBRATED
+        self.ha_zero_mas = self._wrap(self.ha_zero_mas + d_ha_mas)
+        self.dec_zero_mas += d_dec_mas
+        return C.OK
+
     def set_park(self, xr, xd):
         for ax, x in ((self.ra, xr), (self.dec, xd)):
             if x < ax.cfg.x_min or x > ax.cfg.x_max:

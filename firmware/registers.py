@@ -578,6 +578,8 @@ class RegisterBank:
                             h[a + 9] + 1, self._s32(a + 10))
         elif cmd == R.CMD_OFFSET_AXES:
             err = m.offset_axes(self._s32(a), self._s32(a + 2))
+        elif cmd == R.CMD_SHIFT_ZERO:
+            err = m.shift_zero(self._s32(a), self._s32(a + 2))
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

@@ -145,6 +145,7 @@ CMD_AXIS_LIMITS = const(25)   # axis u16, x_lo s32, x_hi s32: run-time software 
 CMD_PULSE_AXIS = const(26)    # axis u16, channel u16, direction s16, duration_ms u16: one axis, one channel
 CMD_SEGMENT = const(27)       # axis u16, t_ms u32, x s32, x_frac u16, hz s32, frac u16, den_m1 u16, g_ref s32
 CMD_OFFSET_AXES = const(28)   # dx_ra s32, dx_dec s32: move by pulses (tracking: against the tracked sky)
+CMD_SHIFT_ZERO = const(29)    # d_ha_mas s32, d_dec_mas s32: add to the zero constants (a dated Sync)
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -208,6 +209,10 @@ COMMANDS = (
      "move each axis by dx pulses with braking (seed 000 P0-5 'with tracking on, move by dX', P0-7's 1-minute "
      "step, §5.4 'move by the measured error'): a tracking axis moves against the tracked sky and tracks on "
      "(object counter + dx, phase kept), a resting axis moves from X; dx = 0 leaves that axis untouched (clamped)"),
+    (CMD_SHIFT_ZERO, "shift_zero", (("d_ha_mas", "s32"), ("d_dec_mas", "s32")),
+     "add to the RA and Dec zero constants of eq (12) (|d| < 180 deg): a Sync the host computed from a "
+     "status dated by the board's tick (the axes' angles then against the star's place then), so it is "
+     "right however late it runs; nothing moves"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)

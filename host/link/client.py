@@ -379,6 +379,12 @@ class BoardClient:
         _check_range("dx_dec", dx_dec, -(1 << 31), (1 << 31) - 1, "pulses")
         self.command(R.CMD_OFFSET_AXES, dx_ra, dx_dec)
 
+    def shift_zero(self, d_ha_mas: int, d_dec_mas: int) -> None:
+        """Add to the axes' zero constants (a Sync computed from a dated status)."""
+        _check_range("d_ha_mas", d_ha_mas, -REV_MAS // 2 + 1, REV_MAS // 2, "mas")
+        _check_range("d_dec_mas", d_dec_mas, -REV_MAS // 2 + 1, REV_MAS // 2, "mas")
+        self.command(R.CMD_SHIFT_ZERO, d_ha_mas, d_dec_mas)
+
     def sync_ra(self, ra_mas: int) -> None:
         _check_range("ra_mas", ra_mas, 0, REV_MAS - 1, "mas")
         self.command(R.CMD_SYNC_RA, ra_mas)

@@ -45,7 +45,7 @@ from host.link.rtu import BITS_PER_CHAR
 from host.link.timesync import BoardClockFilter
 
 log = logging.getLogger("skyaxis.mount")
-from host.units import DRIVE_NAMES, DRIVE_RATES, MAS_PER_RAD, REV_MAS, SIDEREAL_ARCSEC_S  # noqa: E402,F401
+from host.units import DRIVE_NAMES, DRIVE_RATES, MAS_PER_RAD, REV_MAS, SIDEREAL_ARCSEC_S, SIDEREAL_PER_SOLAR  # noqa: E402,F401,E501
 PIER_EAST, PIER_WEST, PIER_UNKNOWN = G.PIER_EAST, G.PIER_WEST, G.PIER_UNKNOWN
 wrap_pi = G.wrap_pi
 
@@ -703,7 +703,7 @@ class MountModel:
                 # the object counters move with the target during the slew: its rates first
                 self._check_observed(s, ha, dec, 90 - math.degrees(zd), side)
                 self._send_rates(self._path_hz(math.radians(ra_h * 15), math.radians(dec_deg), when, PIER_EAST))
-            side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side)
+            side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side, when=when)
             self.target = (ra_h, dec_deg)
             self.goto_pending = [ra_h, dec_deg, side, 0]
 
@@ -801,12 +801,12 @@ class MountModel:
                                  "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
         return side
 
-    def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None):
+    def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None, when=None):
         side = self._check_observed(s, ha, dec, alt_deg, side)
         ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         self.moving = [0.0, 0.0]
         self.goto_pending = None
-        self._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
+        self._goto_axes_at(b, s, ha_axis, dec_axis, track, when)
         self.limit_latched = None              # a legal target: moving away from the limit
         self.at_home = False
         self.refresh()
@@ -833,8 +833,21 @@ class MountModel:
                 self._apply_rates(s)          # from the landing on, follow the refracted path
             return
         self.goto_pending[3] = n + 1
-        self._cmd(self._need().goto_hadec, _mas(ha_axis),
-                  _mas(dec_axis), True)
+        self._goto_axes_at(self._need(), s, ha_axis, dec_axis, True, when)
+
+    def _goto_axes_at(self, b, s: Status, ha_axis: float, dec_axis: float, track: bool, when) -> None:
+        """Send a goto for axis angles computed for the instant ``when``.  A tracking goto on an
+        equatorial mount goes as the axis's right ascension in the board's own sidereal time
+        (CMD_GOTO_RADEC: the board takes HA = its LST - RA at the tick it runs it), so the target is
+        right however late the command arrives - a loaded host, a slow line; the board's LST at
+        ``when`` comes from this dated status.  Otherwise an hour-angle goto."""
+        if track and when is not None and not self.altaz and s.time_set:
+            read_utc = self.status_utc + dt.timedelta(microseconds=s.tick_age_us)
+            lst_mas = s.lst_ms * 15 + (when - read_utc).total_seconds() * SIDEREAL_PER_SOLAR * 15000
+            ra_axis = int(round(lst_mas - ha_axis * MAS_PER_RAD)) % REV_MAS
+            self._cmd(b.goto_radec, ra_axis, _mas(dec_axis))
+        else:
+            self._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
 
     def sync_refusal(self, s: Status) -> Optional[str]:
         """Why a Sync is refused in this state, or None: not while the axes move (a slew, its
@@ -882,13 +895,16 @@ class MountModel:
             self.target = (ra_h, dec_deg)
             self.syncs_since_connect += 1
             if ps.wants_rezero() or rezero:
-                when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
+                # the star's place at the instant of this status's counters against the axes'
+                # angles then: a shift of the zero constants, right however late it runs (a
+                # "the axis points at ... now" would be off by the tracking over the command's delay)
+                when = self.status_utc
                 _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg),
                                                                 when)
-                side = self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD)
-                ha_axis, dec_axis = self.demand_axes(ha, dec, side)
-                self._cmd(b.sync_ha, _mas(ha_axis))
-                self._cmd(b.command, R.CMD_SYNC_DEC, _mas(dec_axis))
+                now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
+                now_dec = float(s.dec.angle_mas()) / MAS_PER_RAD
+                ha_axis, dec_axis = self.demand_axes(ha, dec, self.side_of(now_dec))
+                self._cmd(b.shift_zero, _mas(ha_axis - now_ha), _mas(dec_axis - now_dec))
                 s = self.refresh()
                 ps.to_frame((s.ra.zero_mas, s.dec.zero_mas), ours=True)
                 first_point = not ps.points and ps.sync_mode == "model"

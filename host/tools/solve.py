@@ -16,6 +16,14 @@ Sources:
                      --kx-run   seed 000 §5.2: tracking off, the RA axis stopped at HA -2, -1.5, -1 h
                               (Dec --error-dec), X and a solve at each: (dX, dt) pairs written to
                               --log CSV for `python -m host.tools kx` (eq 19).
+                     --paper-run PROCEDURE  seed 000's own procedures (host/platesolve/paper_runs.py):
+                              absolute   P0-6, Table 2: zenith Sync, 1 h steps in RA 0 -> 20 h and back;
+                              relative   P0-7, Table 3: Sync, a 1-minute RA step with Dec clamped, solve;
+                              flip       P0-8: Sync near the zenith, the same place from the other pier side;
+                              kx         P0-5: K_x with tracking on, HA -2 h and +2 h (--log CSV for kx);
+                              correction P0-9 (§5.4): after a goto, move by the measured error vs re-Sync
+                                         and goto again;
+                              --paper-iterations N runs averaged (default: absolute 3 as the paper, else 2).
 Reports the centre (ICRS and topocentric apparent), the position angle of the frame's up
 (deg E of N), the scale, the matched stars, the centre's uncertainty and the solve time;
 a frame that does not solve prints "not solved: why" (exit status 2) and changes nothing.
@@ -52,6 +60,10 @@ def add_arguments(p) -> None:
     p.add_argument("--error-run", type=int, metavar="N", help="--alpaca: absolute/relative error run over N targets")
     p.add_argument("--error-dec", type=float, default=30.0, help="--error-run: declination, deg (default 30)")
     p.add_argument("--kx-run", action="store_true", help="--alpaca: K_x measurements at HA -2, -1.5, -1 h (eq 19)")
+    p.add_argument("--paper-run", choices=("absolute", "relative", "flip", "kx", "correction"),
+                   help="--alpaca: one of seed 000's own procedures P0-5..P0-9 (see above)")
+    p.add_argument("--paper-iterations", type=int, metavar="N",
+                   help="--paper-run: runs averaged (default: absolute 3, the others 2)")
     p.add_argument("--log", metavar="CSV", help="--error-run / --kx-run: write the log for pointing-errors / kx")
     p.add_argument("--solver", default="solve-field", help="solve-field command (default: from PATH)")
 
@@ -112,6 +124,8 @@ def _with_mount(a, solver) -> dict:
         rows = model_points(tel, cam, solver, a.focal_mm, a.exposure, a.model_points, a.min_alt, progress=print, **kw)
         import json
         return {"model_points": rows, "model": json.loads(tel.Action("skyaxis:pointing", ""))}
+    if a.paper_run:
+        return {"paper_run": _paper_run(a, tel, cam, solver, kw)}
     if a.kx_run:
         return {"kx_run": kx_run(tel, cam, solver, a.focal_mm, a.exposure, [-2.0, -1.5, -1.0], a.error_dec,
                                  log_path=a.log, progress=print, **kw)}
@@ -132,7 +146,54 @@ def _with_mount(a, solver) -> dict:
                                             near=(tel.RightAscension, tel.Declination), **kw))}
 
 
+def _paper_run(a, tel, cam, solver, kw) -> dict:
+    from host.platesolve import paper_runs as P
+    n = a.paper_iterations if a.paper_iterations is not None else (3 if a.paper_run == "absolute" else 2)
+    if not 1 <= n <= 20:
+        raise ValueError("--paper-iterations 1..20")
+    args = (tel, cam, solver, a.focal_mm, a.exposure)
+    if a.paper_run == "absolute":
+        return P.absolute_run(*args, iterations=n, progress=print, **kw)
+    if a.paper_run == "relative":
+        return P.relative_run(*args, iterations=n, progress=print, **kw)
+    if a.paper_run == "flip":
+        return P.flip_run(*args, iterations=n, progress=print, **kw)
+    if a.paper_run == "kx":
+        return P.kx_tracking_run(*args, repeats=n, log_path=a.log, progress=print, **kw)
+    return P.correction_run(*args, progress=print, **kw)
+
+
+def _paper_report(r: dict) -> str:
+    from host.platesolve import paper_runs as P
+    from host.tools.pointing_errors import PAPER_TABLE2, PAPER_TABLE3
+    proc = r["procedure"]
+    if proc in ("P0-6", "P0-7"):
+        paper = [v for _, v in (PAPER_TABLE2 if proc == "P0-6" else PAPER_TABLE3)]
+        title = ("P0-6 absolute error (zenith Sync, 1 h steps out and back), arcsec" if proc == "P0-6" else
+                 "P0-7 relative error of a 1-minute RA step, Dec clamped, arcsec")
+        lines = [title, "  t (h)     " + " ".join(f"{t:>6}" for t in r["t_h"]),
+                 "  measured  " + " ".join(f"{v:>6.2f}" for v in r["mean_arcsec"])]
+        if list(r["t_h"]) == list(P.TABLE2_T_H if proc == "P0-6" else P.TABLE3_T_H):
+            lines.append("  paper     " + " ".join(f"{v:>6}" for v in paper))
+        return "\n".join(lines)
+    if proc == "P0-8":
+        return f"P0-8 flip error near the zenith: {r['rms_arcsec']:.1f}\" RMS over {len(r['runs'])} (paper: 2'30\")"
+    if proc == "P0-5":
+        lines = [f"P0-5 K_x with tracking on (board's ppr {r['ppr_board']:.3f}):"]
+        lines += [f"  dX {dx:+d} pulses, dt {d:+.3f}\" -> {d / dx:.9f}\"/pulse" for dx, d in r["rows"]]
+        if r["log"]:
+            lines.append(f"  log {r['log']} -> python -m host.tools kx {r['log']}")
+        return "\n".join(lines)
+    out = [f"P0-9 correction after a goto at t = {r['t_h']:g} h, Dec {r['dec_deg']:+.1f} deg:"]
+    for k, name in (("move_by_error", "move by the measured error"), ("resync_goto", "re-Sync and goto")):
+        if k in r:
+            out.append(f"  {name}: {r[k]['before_arcsec']:.2f}\" -> {r[k]['after_arcsec']:.2f}\"")
+    return "\n".join(out)
+
+
 def report(r: dict) -> str:
+    if "paper_run" in r:
+        return _paper_report(r["paper_run"])
     if "model_points" in r:
         ok = [x for x in r["model_points"] if x["solved"]]
         m = r["model"]

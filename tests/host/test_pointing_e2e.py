@@ -61,6 +61,10 @@ def test_syncs_build_a_model_that_every_goto_uses(tmp_path):
 
         goto(*star(*model_stars[0]))
         report = sync_here()                    # the first Sync re-zeroes the board
+        # ... to the solve's noise: the zero shift is computed from the status dated by the board's
+        # tick (a zero set for an estimated command instant left 2" in RA at this speed)
+        tr, td = look(noise=False)
+        assert separation_arcsec(math.radians(t.RightAscension * 15), math.radians(t.Declination), tr, td) < 0.6
         assert report["points"] == 1 and report["fit"]["terms"] == ["IH", "ID"]
         before = [goto(*star(az, alt)) for az, alt in test_stars]
         for az, alt in model_stars[1:]:
@@ -68,7 +72,10 @@ def test_syncs_build_a_model_that_every_goto_uses(tmp_path):
             report = sync_here()
         assert report["points"] == 7 and report["fit"]["n_used"] == 7
         fit = report["fit"]
-        assert fit["rms_arcsec"] < 0.6
+        # the 5-term model's residual on this sky (air the bridge misjudges at 25 deg altitude,
+        # 0.2" solves): 0.62-0.72" now that the first Sync re-zeroes the board to 0.2" (it used to
+        # leave 2" in HA: the zero was set for an estimated command instant, not the dated status)
+        assert fit["rms_arcsec"] < 0.8
         assert {"IH", "ID", "MA", "ME"} <= set(fit["terms"])
         rms = [math.sqrt(sum(e * e for e in v) / len(v)) for v in (before, [goto(*star(*s)) for s in test_stars])]
         assert rms[0] > 5.0 and rms[1] <= 2.0, (rms, fit)

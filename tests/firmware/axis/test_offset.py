@@ -85,3 +85,14 @@ def test_through_the_register_bank():
     assert cmd(link, R.CMD_OFFSET_AXES, v >> 16, v & 0xFFFF, 0, 0) == (0, C.OK)
     assert m.ra.mode == C.MODE_SLEWING and m.ra.obj.count == before - 70000
     assert bank.last_result == C.OK
+
+
+def test_shift_zero_moves_the_sky_frame_not_the_axes():
+    m, clock, hals = tracking_mount()
+    x, ha0, dec0 = m.ra.x, m.x_to_ha(m.ra.x), m.x_to_dec(m.dec.x)
+    assert m.shift_zero(3600000, -7200) == C.OK          # +1 deg in HA, -7.2" on the Dec axis
+    assert m.ra.x == x and m.ra.mode == C.MODE_TRACKING   # nothing moves
+    assert m.x_to_ha(x) == ha0 + 3600000 and m.x_to_dec(m.dec.x) == dec0 - 7200
+    assert m.shift_zero(648000001, 0) == C.ERR_RANGE and m.x_to_ha(x) == ha0 + 3600000
+    u, _, _ = make_mount(calibrated=False)
+    assert u.shift_zero(1, 1) == C.ERR_NOT_CALIBRATED
