@@ -34,6 +34,9 @@ def main(argv=None) -> int:
     ap.add_argument("--work", default=os.path.join(ROOT, "build", "rp2-bench"), help="scratch directory")
     ap.add_argument("--save-image", help="after flashing, save the 2 MiB flash image here (for --image)")
     ap.add_argument("--script", default=BOARD_SCRIPT, help="the board-side script (default bench/rp2/tick_modes.py)")
+    ap.add_argument("--native", metavar="MODULES",
+                    help="flash with these modules compiled to machine code (host.tools.flash --native)")
+    ap.add_argument("--boot-s", type=float, default=10.0, help="emulated seconds allowed for booting")
     a = ap.parse_args(argv)
     t0 = time.monotonic()
     board = Rp2040(a.work, flash_image=a.image)
@@ -41,11 +44,11 @@ def main(argv=None) -> int:
         board.wait_until(lambda: board.ctl("time")["cdcConnected"], 5, what="USB enumerating")
         if not a.image:
             print("flashing the firmware with host.tools.flash ...", flush=True)
-            r = flash(board, os.path.join(a.work, "build"))
+            r = flash(board, os.path.join(a.work, "build"), ("--native", a.native) if a.native else ())
             if r.returncode:
                 print(r.stdout[-2000:], r.stderr[-2000:])
                 return 1
-        board.wait_until(lambda: "running: Modbus RTU" in board.printed(), 10, what="the firmware booting")
+        board.wait_until(lambda: "running: Modbus RTU" in board.printed(), a.boot_s, what="the firmware booting")
         if a.save_image:
             board.save_flash(os.path.abspath(a.save_image))
         ppr_num, ppr_den = 17413760000, 2021        # the default profile's K_x (both axes)

@@ -80,7 +80,8 @@ def _error(tel, sol) -> dict:
     ra, dec = tel.RightAscension * 15, tel.Declination
     d_ra = math.remainder(ra - sol.ra_app_deg, 360) * 3600 * math.cos(math.radians(dec))
     return {"sep_arcsec": separation_arcsec(ra, dec, sol.ra_app_deg, sol.dec_app_deg),
-            "ra_arcsec": d_ra, "dec_arcsec": (dec - sol.dec_app_deg) * 3600, "when": sol.when}
+            "ra_arcsec": d_ra, "dec_arcsec": (dec - sol.dec_app_deg) * 3600, "when": sol.when,
+            "solve_sigma_arcsec": sol.sigma_arcsec}
 
 
 def _rezero_on(tel, sol) -> None:
@@ -140,7 +141,8 @@ def relative_run(tel, camera, solver, focal_mm: float, exposure_s: float, iterat
         for _ in range(iterations):
             _goto_ha(tel, ha_of_t(t), lat, kw)
             try:
-                _rezero_on(tel, _solve(tel, camera, solver, focal_mm, exposure_s, kw))
+                s0 = _solve(tel, camera, solver, focal_mm, exposure_s, kw)
+                _rezero_on(tel, s0)
                 ppr = float(_act(tel, "skyaxis:status")["ra_ppr"])
                 dx = -int(round(ppr / 1440))            # one minute of time: hour angle down, toward the east
                 tel.Action("skyaxis:offset.pulses", f"{dx} 0")
@@ -150,6 +152,7 @@ def relative_run(tel, camera, solver, focal_mm: float, exposure_s: float, iterat
                 progress(f"t = {t} h: not solved ({err})")
                 continue
             e["dx_pulses"] = dx
+            e["sync_sigma_arcsec"] = s0.sigma_arcsec      # the Sync's solve: its noise is in the result too
             errs.append(e)
         out.append(errs)
         if errs:

@@ -59,9 +59,11 @@ def _tool(name: str) -> str:
     return here if os.path.exists(here) else (shutil.which(name) or name)
 
 
-def build(out_dir: str, source: bool, native: bool = True) -> list[tuple[str, str]]:
+def build(out_dir: str, source: bool, native=True) -> list[tuple[str, str]]:
     """Compile (or copy) the firmware into out_dir; returns (local path, board path) pairs.
-    native: the NATIVE modules as RP2040 machine code (else bytecode like the rest)."""
+    native: True for the NATIVE modules as RP2040 machine code, False for none (bytecode like the
+    rest), or the firmware-relative paths to compile natively."""
+    native = NATIVE if native is True else () if native is False else tuple(native)
     pairs = []
     for rel in firmware_files():
         src = os.path.join(FIRMWARE, rel)
@@ -73,7 +75,7 @@ def build(out_dir: str, source: bool, native: bool = True) -> list[tuple[str, st
             dst_rel = rel[:-3] + ".mpy"
             dst = os.path.join(out_dir, dst_rel)
             os.makedirs(os.path.dirname(dst), exist_ok=True)
-            extra = ["-march=" + NATIVE_ARCH, "-X", "emit=native"] if native and rel.replace(os.sep, "/") in NATIVE else []
+            extra = ["-march=" + NATIVE_ARCH, "-X", "emit=native"] if rel.replace(os.sep, "/") in native else []
             r = subprocess.run([_tool("mpy-cross"), *extra, "-o", dst, rel], cwd=FIRMWARE, capture_output=True,
                                text=True)
             if r.returncode != 0:
@@ -175,6 +177,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-native", action="store_true",
                     help="compile the control tick's modules to bytecode too (default: RP2040 machine code, "
                          "%s)" % ", ".join(NATIVE))
+    ap.add_argument("--native", metavar="MODULES",
+                    help="compile these firmware modules (comma-separated paths under firmware/, e.g. "
+                         "axis/axis.py,mount.py) to machine code instead of the default set")
     ap.add_argument("--build-dir", default=default_build_dir(),
                     help="where to build (default build/flash in a checkout, else a temporary directory)")
     ap.add_argument("--dry-run", action="store_true", help="build and print the mpremote command, touch no board")
@@ -183,7 +188,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if os.path.isdir(args.build_dir):
         shutil.rmtree(args.build_dir)
-    pairs = build(args.build_dir, args.source, native=not args.no_native)
+    native = not args.no_native
+    if args.native is not None:
+        if args.no_native:
+            ap.error("--native and --no-native exclude each other")
+        native = tuple(m.strip() for m in args.native.split(",") if m.strip())
+        known = set(firmware_files()) - {ENTRY}
+        bad = [m for m in native if m not in known]
+        if bad:
+            ap.error(f"--native: not a compiled firmware module: {', '.join(bad)} (e.g. axis/axis.py; "
+                     f"{ENTRY} stays source)")
+    pairs = build(args.build_dir, args.source, native=native)
     kind = "source" if args.source else ".mpy (needs MicroPython >= 1.23 on the board)"
     print(f"built {len(pairs)} files into {args.build_dir}: {kind}")
     cmd = mpremote_argv(args.port, pairs)

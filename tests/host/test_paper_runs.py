@@ -82,7 +82,10 @@ def test_relative_kx_and_correction_runs_as_the_paper_ran_them(tmp_path):
     print("\n" + "\n".join(log))
     print("\n".join(solve_tool.report({"paper_run": r}) for r in (rel, k, cor)))
     assert all(len(r) == 1 for r in rel["runs"])
-    assert max(rel["mean_arcsec"]) < 1.0
+    # the reading after the step is anchored by the Sync's solve and judged by the next: two finder
+    # solves at 14"/px, which scatter 0.2-0.8" each (pairs measured 0.16-1.12"); a step of the wrong
+    # size (1 % is 9") or a Dec axis that moved would show far above it
+    assert max(rel["mean_arcsec"]) < 1.5
     assert all(r[0]["dx_pulses"] < 0 for r in rel["runs"])
     res = kx.analyse(kx.load(kx_log, "arcsec"))
     ppr = res["pulses_per_rev"] if "pulses_per_rev" in res else 1_296_000 / res["kx_arcsec_per_pulse"]

@@ -270,10 +270,12 @@ class EmuPort:
         return n
 
 
-def flash(board: Rp2040, build_dir: str) -> subprocess.CompletedProcess:
-    """`make flash PORT=<the emulated board's REPL>`: host.tools.flash, as a user runs it."""
+def flash(board: Rp2040, build_dir: str, extra=()) -> subprocess.CompletedProcess:
+    """`make flash PORT=<the emulated board's REPL>`: host.tools.flash, as a user runs it (extra: its
+    further options, e.g. ("--native", "axis/axis.py,mount.py"))."""
     import sys
-    return subprocess.run([sys.executable, "-m", "host.tools.flash", "--port", board.tty, "--build-dir", build_dir],
+    return subprocess.run([sys.executable, "-m", "host.tools.flash", "--port", board.tty, "--build-dir", build_dir,
+                           *extra],
                           cwd=ROOT, capture_output=True, text=True, timeout=900)
 
 

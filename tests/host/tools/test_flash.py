@@ -2,6 +2,8 @@
 
 import os
 
+import pytest
+
 from host.tools import flash
 
 
@@ -103,3 +105,17 @@ def test_the_tick_modules_are_rp2040_machine_code_and_the_rest_bytecode(tmp_path
         assert _arch(native / mpy) == want, rel
         assert _arch(plain / mpy) == 0, rel
     assert set(flash.NATIVE) <= {r.replace(os.sep, "/") for r in flash.firmware_files()}
+
+
+def test_native_chooses_the_machine_code_modules_and_names_a_wrong_one(tmp_path, capsys):
+    out = tmp_path / "sel"
+    flash.build(str(out), source=False, native=("mount.py",))
+    assert _arch(out / "mount.mpy") == 4 and _arch(out / "axis" / "axis.mpy") == 0
+    for bad in ("main.py", "nope.py", "axis/axis.py,axis/nope.py"):
+        with pytest.raises(SystemExit):
+            flash.main(["--native", bad, "--dry-run", "--build-dir", str(tmp_path / "b")])
+        assert "not a compiled firmware module" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        flash.main(["--native", "mount.py", "--no-native", "--dry-run", "--build-dir", str(tmp_path / "b")])
+    assert flash.main(["--native", "mount.py,axis/nco.py", "--dry-run", "--build-dir", str(tmp_path / "b")]) == 0
+    assert _arch(tmp_path / "b" / "axis" / "nco.mpy") == 4 and _arch(tmp_path / "b" / "axis" / "axis.mpy") == 0
