@@ -51,7 +51,7 @@ soak: $(BIN)/.installed node_modules/.installed  ## 12 simulated hours of load o
 	$(PY) bench/soak.py
 	node bench/soak_mpy.mjs 60
 
-bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time, web console load, FAST-scale actuator plant, Alpaca beside a peer server)
+bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed, Modbus round trips, rate search, plate-solve time, web console load, FAST-scale actuator plant, Alpaca beside a peer server, the whole stack in virtual time)
 	$(PY) bench/tick_cost.py
 	$(PY) bench/modbus_rtt.py
 	$(PY) bench/rates_search.py
@@ -59,6 +59,7 @@ bench: $(BIN)/.installed  ## print benchmark figures (tick cost, simulator speed
 	$(PY) bench/console_load.py
 	$(PY) bench/fast_scale.py
 	$(PY) bench/alpaca_peer.py
+	$(PY) bench/whole_stack.py
 
 mpy: $(BIN)/.installed  ## compile every firmware file with mpy-cross into build/mpy
 	@mkdir -p build/mpy

@@ -188,8 +188,10 @@ class RtuTransport:
         gap = self.t35_s - (clock.monotonic() - self._last_rx)
         if gap > 0:
             clock.sleep(gap)                 # the inter-frame silence before a new request
-        t_tx = clock.monotonic()
         port.write(frame)
+        # when write() returned: the request is on its way then (a host stalled inside the call,
+        # a blocking adapter, must not eat the reply's time and read as a dead line)
+        t_tx = clock.monotonic()
         self.stats.sent += 1
         # the request's wire time, the board's turnaround, the longest reply's wire time
         deadline = t_tx + self.timeout_s + self.wire_s(len(frame) + 256)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 from host.tools.__main__ import cli
-from sim.scenarios import backlash, calibrate_tracking, drift_scan, pec, pointing_points, stare
+from sim.scenarios import backlash, calibrate_tracking, drift_scan, pec, pointing_points, stare, whole_stack
 
 COMMANDS = {
     "calibrate-tracking": calibrate_tracking,
@@ -18,6 +18,7 @@ COMMANDS = {
     "pointing-points": pointing_points,
     "stare": stare,
     "drift-scan": drift_scan,
+    "whole-stack": whole_stack,
 }
 
 
