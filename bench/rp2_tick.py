@@ -48,7 +48,11 @@ def main(argv=None) -> int:
             if r.returncode:
                 print(r.stdout[-2000:], r.stderr[-2000:])
                 return 1
-        board.wait_until(lambda: "running: Modbus RTU" in board.printed(), a.boot_s, what="the firmware booting")
+        try:
+            board.wait_until(lambda: "running: Modbus RTU" in board.printed(), a.boot_s, what="the firmware booting")
+        except AssertionError as e:
+            print(f"{e}; the board printed:\n{board.printed()[-2000:]}")     # e.g. a MemoryError at import
+            return 1
         if a.save_image:
             board.save_flash(os.path.abspath(a.save_image))
         ppr_num, ppr_den = 17413760000, 2021        # the default profile's K_x (both axes)
