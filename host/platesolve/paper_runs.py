@@ -37,7 +37,6 @@ recorded and the run goes on.  Errors: ``sep_arcsec`` the separation, ``ra_arcse
 
 from __future__ import annotations
 
-import csv
 import datetime as dt
 import json
 import math
@@ -46,7 +45,7 @@ from typing import Callable, Optional
 
 from host.platesolve.frames import solve_camera
 from host.platesolve.solver import NotSolved
-from host.platesolve.workflows import _clock, _wait_slew, separation_arcsec
+from host.platesolve.workflows import _clock, _wait_slew, separation_arcsec, write_kx_log
 
 TABLE2_T_H = (0, 23, 22, 21, 20, 21, 22, 23, 0)
 TABLE3_T_H = (0, 23, 22, 21, 20)
@@ -73,6 +72,13 @@ def _goto_ha(tel, ha_h: float, dec_deg: float, kw) -> tuple[float, float]:
 
 def _solve(tel, camera, solver, focal_mm, exposure_s, kw):
     return solve_camera(camera, solver, focal_mm, exposure_s, near=(tel.RightAscension, tel.Declination), **kw)
+
+
+def _offset_and_solve(tel, dx_ra: int, camera, solver, focal_mm, exposure_s, kw):
+    """Move the RA axis by dx_ra pulses with tracking on and Dec not commanded, then solve."""
+    tel.Action("skyaxis:offset.pulses", f"{dx_ra} 0")
+    _wait_slew(tel, _clock(kw))
+    return _solve(tel, camera, solver, focal_mm, exposure_s, kw)
 
 
 def _error(tel, sol) -> dict:
@@ -145,9 +151,7 @@ def relative_run(tel, camera, solver, focal_mm: float, exposure_s: float, iterat
                 _rezero_on(tel, s0)
                 ppr = float(_act(tel, "skyaxis:status")["ra_ppr"])
                 dx = -int(round(ppr / 1440))            # one minute of time: hour angle down, toward the east
-                tel.Action("skyaxis:offset.pulses", f"{dx} 0")
-                _wait_slew(tel, _clock(kw))
-                e = _error(tel, _solve(tel, camera, solver, focal_mm, exposure_s, kw))
+                e = _error(tel, _offset_and_solve(tel, dx, camera, solver, focal_mm, exposure_s, kw))
             except NotSolved as err:
                 progress(f"t = {t} h: not solved ({err})")
                 continue
@@ -220,9 +224,7 @@ def kx_tracking_run(tel, camera, solver, focal_mm: float, exposure_s: float, t1_
         _goto_ha(tel, t1_h, dec, kw)
         try:
             a1 = _observed_ra_arcsec(astro, _solve(tel, camera, solver, focal_mm, exposure_s, kw))
-            tel.Action("skyaxis:offset.pulses", f"{dx} 0")
-            _wait_slew(tel, _clock(kw))
-            a2 = _observed_ra_arcsec(astro, _solve(tel, camera, solver, focal_mm, exposure_s, kw))
+            a2 = _observed_ra_arcsec(astro, _offset_and_solve(tel, dx, camera, solver, focal_mm, exposure_s, kw))
         except NotSolved as e:
             progress(f"repeat {k + 1}: not solved ({e})")
             continue
@@ -230,11 +232,7 @@ def kx_tracking_run(tel, camera, solver, focal_mm: float, exposure_s: float, t1_
         rows.append((dx, d_ha))
         progress(f"repeat {k + 1}: dX = {dx} pulses, dt = {d_ha:.3f}\" ({d_ha / dx:.9f}\"/pulse)")
     if log_path:
-        with open(log_path, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["dX_pulses", "dt_arcsec"])
-            for x, d in rows:
-                w.writerow([x, f"{d:.4f}"])
+        write_kx_log(log_path, rows)
     return {"procedure": "P0-5", "rows": rows, "log": log_path, "ppr_board": ppr}
 
 

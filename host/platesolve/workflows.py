@@ -196,12 +196,17 @@ def kx_run(tel, camera, solver, focal_mm: float, exposure_s: float, has_h: list[
         d = (h - pts[0][1] + 648000) % 1296000 - 648000        # the HA change, wrapped to +-12 h
         rows.append((x - pts[0][0], d))
     if log_path:
-        with open(log_path, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["dX_pulses", "dt_arcsec"])
-            for dx, d in rows:
-                w.writerow([dx, f"{d:.4f}"])
+        write_kx_log(log_path, rows)
     return {"rows": rows, "log": log_path}
+
+
+def write_kx_log(path: str, rows) -> None:
+    """(dX pulses, dt arcsec) pairs as the CSV `python -m host.tools kx` reads (eq 19)."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["dX_pulses", "dt_arcsec"])
+        for dx, d in rows:
+            w.writerow([dx, f"{d:.4f}"])
 
 
 def _status(tel) -> str:
