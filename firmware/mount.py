@@ -14,9 +14,10 @@ changes nothing.  RA/Dec gotos check both axes before moving either.
 
 from axis import codes as C
 from axis.axis import Axis
-from axis.sidereal import SiderealClock
+from axis.sidereal import K_ST_DEN, K_ST_NUM, SiderealClock
 
 REV_MAS = 1296000000
+SHIFT_CLOCK_MAX_US = 10000000     # a larger error is a setting, not a correction: set_utc
 _MAS_PER_MDEG = 3600
 
 
@@ -74,6 +75,16 @@ class Mount:
             day += 1
         return self.set_ut1(day, ms, longitude_mas)
 
+    def shift_clock(self, d_us):
+        """Move the UT1 clock (and S with it) by d_us: the host's correction of an offset it measured
+        from dated status reads, the same whenever the command runs."""
+        if not self.clock.time_set:
+            return C.ERR_NO_TIME
+        if d_us < -SHIFT_CLOCK_MAX_US or d_us > SHIFT_CLOCK_MAX_US:
+            return C.ERR_RANGE
+        self.clock.shift_us(d_us)
+        return C.OK
+
     def lst_mas(self):
         return self.clock.lst_ms * 15
 
@@ -120,24 +131,44 @@ class Mount:
         """Slew to a fixed hour angle (track=False) or to that HA now, then track."""
         if ha_mas <= -REV_MAS or ha_mas >= REV_MAS:
             return C.ERR_RANGE
-        xr = self.ha_to_x(ha_mas)
         xd = self.dec_to_x(dec_axis_mas)
-        return self._goto(xr, xd, track)
+        if not track:
+            return self._goto(self.ha_to_x(ha_mas), xd, False)
+        return self._goto_tracking_q16(self.ha_uas_to_x_q16(ha_mas * 1000), xd)
 
     def goto_ra_dec(self, ra_mas, dec_axis_mas):
-        """Slew onto the moving sky position (RA, Dec-axis angle) and track it."""
+        """Slew onto the moving sky position (RA, Dec-axis angle) and track it: the object counter
+        starts on the place to 2**-16 pulse at the sidereal time of the last tick (to the microsecond),
+        not on the pulse below it - the same sky position whenever the command runs."""
         if not self.clock.time_set:
             return C.ERR_NO_TIME
         if ra_mas < 0 or ra_mas >= REV_MAS:
             return C.ERR_RANGE
-        ha = self.lst_mas() - ra_mas
-        return self.goto_ha_dec(ha, dec_axis_mas, True)
+        ha_uas = self.lst_uas() - ra_mas * 1000
+        return self._goto_tracking_q16(self.ha_uas_to_x_q16(ha_uas), self.dec_to_x(dec_axis_mas))
+
+    def _goto_tracking_q16(self, xr_q16, xd):
+        return self._goto(xr_q16 >> 16, xd, True, xr_q16 & 0xFFFF)
+
+    def lst_uas(self):
+        """The sidereal time at the last tick in micro-arcseconds (long ints: commands only): S with
+        its K_st remainder and the UT1 clock's sub-ms carry."""
+        c = self.clock
+        return (c.lst_ms * 15000 + c._s_acc * 15000 // K_ST_DEN
+                + c._us * 15 * K_ST_NUM // K_ST_DEN) % (REV_MAS * 1000)
+
+    def ha_uas_to_x_q16(self, ha_uas):
+        """Hour angle (uas) -> RA machine coordinate in 1/65536 pulse (eq 12, exact fractions)."""
+        cfg = self.ra.cfg
+        rev = REV_MAS * 1000
+        a = (ha_uas - self.ha_zero_mas * 1000) % rev
+        return a * cfg.ppr_num * 65536 // (rev * cfg.ppr_den)
 
     def goto_axes(self, xr, xd, track):
         """Slew to machine coordinates (pulses); track=True follows the sky from there."""
         return self._goto(xr, xd, track)
 
-    def _goto(self, xr, xd, track):
+    def _goto(self, xr, xd, track, ra_phase16=0):
         ra, dec = self.ra, self.dec
         for ax, x in ((ra, xr), (dec, xd)):
             err = ax._can_move()
@@ -145,7 +176,7 @@ class Mount:
                 return err
             if x < ax.cfg.x_min or x > ax.cfg.x_max:
                 return C.ERR_LIMIT
-        err = ra.goto_tracking(xr) if track else ra.goto_fixed(xr)
+        err = ra.goto_tracking(xr, ra_phase16) if track else ra.goto_fixed(xr)
         if err:
             return err
         # tracking: Dec holds its position in a closed loop (guide pulses act on it)

@@ -580,6 +580,8 @@ class RegisterBank:
             err = m.offset_axes(self._s32(a), self._s32(a + 2))
         elif cmd == R.CMD_SHIFT_ZERO:
             err = m.shift_zero(self._s32(a), self._s32(a + 2))
+        elif cmd == R.CMD_SHIFT_CLOCK:
+            err = m.shift_clock(self._s32(a))
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

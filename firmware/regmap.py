@@ -146,6 +146,7 @@ CMD_PULSE_AXIS = const(26)    # axis u16, channel u16, direction s16, duration_m
 CMD_SEGMENT = const(27)       # axis u16, t_ms u32, x s32, x_frac u16, hz s32, frac u16, den_m1 u16, g_ref s32
 CMD_OFFSET_AXES = const(28)   # dx_ra s32, dx_dec s32: move by pulses (tracking: against the tracked sky)
 CMD_SHIFT_ZERO = const(29)    # d_ha_mas s32, d_dec_mas s32: add to the zero constants (a dated Sync)
+CMD_SHIFT_CLOCK = const(30)   # d_us s32: move the board's UT1 clock by d (|d| <= 10 s), S with it
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -213,6 +214,10 @@ COMMANDS = (
      "add to the RA and Dec zero constants of eq (12) (|d| < 180 deg): a Sync the host computed from a "
      "status dated by the board's tick (the axes' angles then against the star's place then), so it is "
      "right however late it runs; nothing moves"),
+    (CMD_SHIFT_CLOCK, "shift_clock", (("d_us", "s32"),),
+     "move the board's UT1 clock and its sidereal time S by d_us (|d| <= 10 s; the time must be set): the "
+     "host's correction of an offset it measured from dated status reads, right however late the request "
+     "leaves a stalled host (set_utc is not: its instant is the one the frame arrives at); nothing moves"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)

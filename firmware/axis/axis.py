@@ -148,8 +148,8 @@ class Axis:
             return C.ERR_PARKED
         return C.OK
 
-    def goto(self, x_target, hz, frac, den, after):
-        """Slew onto a target at X = x_target now, moving at hz + frac/den."""
+    def goto(self, x_target, hz, frac, den, after, phase16=0):
+        """Slew onto a target at X = x_target + phase16/65536 now, moving at hz + frac/den."""
         err = self._can_move()
         if err:
             return err
@@ -165,7 +165,7 @@ class Axis:
         base_old = self.v_hz
         self.follow.reset()
         self.seg_pending = False
-        self.obj.reset(x_target)
+        self.obj.reset_phase(x_target, phase16)
         self.obj.set_rate(hz, frac, den)
         self.u_hz = base_old - hz        # keep the commanded speed continuous
         self.capture = True
@@ -177,9 +177,9 @@ class Axis:
             self.reason = _REASON_NONE
         return C.OK
 
-    def goto_tracking(self, x_target):
+    def goto_tracking(self, x_target, phase16=0):
         self.track_on = True
-        return self.goto(x_target, self.track_hz, self.track_frac, self.track_den, _MODE_TRACKING)
+        return self.goto(x_target, self.track_hz, self.track_frac, self.track_den, _MODE_TRACKING, phase16)
 
     def goto_fixed(self, x_target):
         return self.goto(x_target, 0, 0, 1, _MODE_IDLE)

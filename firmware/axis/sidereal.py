@@ -77,6 +77,19 @@ class SiderealClock:
         self.rt_ms = 0
         self.time_set = True
 
+    def shift_us(self, d_us):
+        """Move UT1 by d_us (a command, not the tick: long ints allowed) and recompute S from it; R_t
+        and the sub-ms carry run on, so the next tick advances as it would have."""
+        total = self.ms * 1000 + self._us + d_us
+        days = total // (MS_PER_DAY * 1000)
+        total -= days * MS_PER_DAY * 1000
+        self.day += days
+        self.ms = total // 1000
+        self._us = total - self.ms * 1000
+        s = lmst_u(self.day, self.ms, self.longitude_mas)
+        self.lst_ms = s // _U
+        self._s_acc = (s % _U) * K_ST_DEN // _U
+
     def tick(self, dt_us):
         us = self._us + dt_us
         dms = us // 1000

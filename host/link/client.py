@@ -512,6 +512,11 @@ class BoardClient:
         self.command(R.CMD_SET_UTC, d.days, ms, int(round(dut1_s * 1000)),
                      int(round(longitude_deg * 3_600_000)))
 
+    def shift_clock(self, d_us: int) -> None:
+        """Move the board's UT1 clock (and its sidereal time) by d_us microseconds, |d| <= 10 s."""
+        _check_range("d_us", d_us, -10_000_000, 10_000_000, "us")
+        self.command(R.CMD_SHIFT_CLOCK, d_us)
+
     # ---- configuration (profile values, behind the unlock sequence) ----
 
     def read_config(self, staged: bool = False) -> tuple[dict, dict]:

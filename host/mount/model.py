@@ -50,6 +50,9 @@ PIER_EAST, PIER_WEST, PIER_UNKNOWN = G.PIER_EAST, G.PIER_WEST, G.PIER_UNKNOWN
 wrap_pi = G.wrap_pi
 
 
+SHIFT_CLOCK_MAX_MS = 10_000.0      # a larger clock error is set anew (set_utc), a smaller one shifted
+
+
 def _mas(axis_rad: float) -> int:
     """An axis angle for the board: milliarcseconds in (-180, 180] deg (a flipped Dec axis at
     180 deg - Dec exceeds 180 deg for southern targets; the board takes it modulo a turn)."""
@@ -584,25 +587,31 @@ class MountModel:
         off = unc = None
         if s.time_set:
             off, unc = self._measure_time_offset(9)
-        # the set_utc request is executed after its wire time and the silence; what the host's
-        # own send path adds is measured after the first setting and taken off (feedback)
-        n_req = 13 + 2 * (2 + 7)                   # FC23: id, code and 7 argument words
-        delay = self._wire_s(n_req) + b.t.t35_s * self.speed
-        tries = 0
-        while (off is None or abs(off) > 0.5) and tries < 6:
-            # the board takes whole milliseconds (set_utc): send when the instant it will run at is
-            # one, not truncate a random 0-1 ms off it (a bias the feedback below cannot remove)
+        if off is None or abs(off) > SHIFT_CLOCK_MAX_MS:
+            # set it: the set_utc request is executed after its wire time and the silence, and
+            # the board takes whole milliseconds - so send when the instant it will run at is one,
+            # not truncate a random 0-1 ms off it. What the host's own send path adds (a stall
+            # before the bytes leave) this cannot know: the shifts below take it out.
+            delay = self._wire_s(13 + 2 * (2 + 7)) + b.t.t35_s * self.speed    # FC23, 7 words
             target = self.clock.utc() + dt.timedelta(seconds=delay)
             when = target + dt.timedelta(microseconds=(1000 - target.microsecond % 1000) % 1000)
             self.clock.sleep((when - target).total_seconds() / self.speed)
             self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
-            self.timefilter.clear()                # the old samples describe the old clock
-            self._req_delays.clear()
-            off, unc = self._measure_time_offset(9)
-            delay -= off / 1000
+            off, unc = self._remeasure_time_offset()
+        tries = 0
+        while abs(off) > 0.5 and tries < 6:
+            # a relative correction by the offset measured from dated reads: right however late
+            # the request leaves the host (CMD_SHIFT_CLOCK), unlike a second absolute setting
+            self._cmd(b.shift_clock, -int(round(off * 1000)))
+            off, unc = self._remeasure_time_offset()
             tries += 1
         self.time_offset_ms, self.time_uncertainty_ms = off, unc
         log.info("board clock offset %.3f ms (+- %.3f ms)", off, unc)
+
+    def _remeasure_time_offset(self) -> tuple[float, float]:
+        self.timefilter.clear()                # the old samples describe the old clock
+        self._req_delays.clear()
+        return self._measure_time_offset(9)
 
     # ---- geometry ----
 
@@ -821,18 +830,24 @@ class MountModel:
         repeated from a fresh ERFA computation until within ``landing_arcsec``.
         """
         ra_h, dec_deg, side, n = self.goto_pending
-        when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
-        _, _, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-        ha_axis, dec_axis = self.demand_axes(ha, dec, side)
+        ra, de = math.radians(ra_h * 15), math.radians(dec_deg)
+        # judged against the target at the instant the status describes (its board tick), not at
+        # when a new command would arrive: the hour angle moves 15"/s, so comparing the axes then
+        # with the target later called every landing 0.3-2" off and touched up for nothing
+        _, _, ha, dec = self.astro.apparent_to_observed(ra, de, self.status_utc)
+        ha_then, dec_then = self.demand_axes(ha, dec, side)
         now_ha = float(s.ra.angle_mas()) / MAS_PER_RAD
         now_dec = float(s.dec.angle_mas()) / MAS_PER_RAD
-        err = math.hypot(wrap_pi(ha_axis - now_ha) * math.cos(dec), wrap_pi(dec_axis - now_dec)) * 206264.806
+        err = math.hypot(wrap_pi(ha_then - now_ha) * math.cos(dec), wrap_pi(dec_then - now_dec)) * 206264.806
         if err <= self.landing_arcsec or n >= 3:
             self.goto_pending = None
             if self._corrected_rates_apply(s):
                 self._apply_rates(s)          # from the landing on, follow the refracted path
             return
         self.goto_pending[3] = n + 1
+        when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
+        _, _, ha, dec = self.astro.apparent_to_observed(ra, de, when)
+        ha_axis, dec_axis = self.demand_axes(ha, dec, side)
         self._goto_axes_at(self._need(), s, ha_axis, dec_axis, True, when)
 
     def _goto_axes_at(self, b, s: Status, ha_axis: float, dec_axis: float, track: bool, when) -> None:
@@ -842,8 +857,11 @@ class MountModel:
         right however late the command arrives - a loaded host, a slow line; the board's LST at
         ``when`` comes from this dated status.  Otherwise an hour-angle goto."""
         if track and when is not None and not self.altaz and s.time_set:
-            read_utc = self.status_utc + dt.timedelta(microseconds=s.tick_age_us)
-            lst_mas = s.lst_ms * 15 + (when - read_utc).total_seconds() * SIDEREAL_PER_SOLAR * 15000
+            # S (lst_ms) is the board's sidereal time at its last tick, for the whole UT1 ms of that
+            # tick; the tick's UT1 is past that ms by its microseconds - from there on, at K_st
+            past_ms_s = (s.counters_ut1.microsecond % 1000) / 1e6
+            lst_mas = s.lst_ms * 15 + ((when - self.status_utc).total_seconds() + past_ms_s) \
+                * SIDEREAL_PER_SOLAR * 15000
             ra_axis = int(round(lst_mas - ha_axis * MAS_PER_RAD)) % REV_MAS
             self._cmd(b.goto_radec, ra_axis, _mas(dec_axis))
         else:

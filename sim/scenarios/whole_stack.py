@@ -11,8 +11,11 @@ reading (0.7 gain, the board's 0.5x sidereal guide rate).
 
 host_delay_ms: before every request the host stalls a random 0..host_delay_ms (seeded): a loaded
 telescope computer.  The goto is sent as the board's own sidereal-time RA and a Sync as a zero
-shift dated by the board's tick, so where the mount lands and tracks does not depend on it:
-`tests/sim/scenarios/test_whole_stack.py` compares the physical axis angles with and without.
+shift dated by the board's tick, and the board's clock is corrected by relative shifts, so where
+the mount lands and tracks does not depend on it: `tests/sim/scenarios/test_whole_stack.py`
+compares the physical axis angles with and without, averaged over every board tick (landed: 2 s;
+guided: the second half) as a camera integrates them. The board has no periodic error or
+backlash here: they would show the different instants of two runs, not the host.
 The digest is a SHA-256 of every second's board state (tick, counters, guide displacement) and
 the bridge's readings: two runs of the same arguments give the same digest.
 """
@@ -54,7 +57,7 @@ class StallingPort:
 def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, work_dir: str | None = None) -> dict:
     work = work_dir or tempfile.mkdtemp(prefix="skyaxis-whole-stack-")
     import pathlib
-    st = vstack(pathlib.Path(work), seed=seed)
+    st = vstack(pathlib.Path(work), board=_board(seed), seed=seed)
     m, b, clock = st.mount, st.board, st.clock
     if host_delay_ms > 0:
         st.link.t.port = StallingPort(st.link.t.port, clock, host_delay_ms / 1000, seed + 1000)
@@ -75,16 +78,29 @@ def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, 
             break
     if t_land is None:
         raise RuntimeError("the goto did not land within 300 virtual seconds")
-    st.poll(5.0)
-    landed = _true_axes(b)
+    st.poll(3.0)
+    landed = _mean_axes(st, 2.0)            # the tube over 2 s, as a camera integrating sees it
     land_err = _reading_error(m, ra0_h, dec0_deg)
     # a deliberate tracking error, then the guider
     m.set_ra_rate(0.02)
     m.set_dec_rate(0.1)
     guide_rate = 15.041067 * 0.5                        # the board's default: 0.5x sidereal, arcsec/s
     digest = hashlib.sha256()
-    errs, sky, pulses, t_next = [], [], 0, clock.monotonic()
+    errs, pulses, t_next = [], 0, clock.monotonic()
     t_end = v0 + t_land + 5.0 + seconds
+    # where the guided tube points, as a camera integrating over the second half would see it: the
+    # true axes every board tick (not at the guider's sampling instants, which a stalled host shifts
+    # along the guiding sawtooth)
+    half_us = int((t_end - seconds / 2) * 1e6) + (b.clock.t_us - int(clock.monotonic() * 1e6))
+    sums = [0.0, 0.0, 0]
+
+    def integrate(board):
+        if board.clock.t_us >= half_us:
+            a1, a2 = _true_axes(board)
+            sums[0] += a1
+            sums[1] += a2
+            sums[2] += 1
+    b.observers.append(integrate)
     while clock.monotonic() < t_end:
         m.poll_once()
         now = clock.monotonic()
@@ -92,7 +108,6 @@ def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, 
             t_next += 2.0
             e_ra, e_dec = _reading_error(m, ra0_h, dec0_deg)
             errs.append(math.hypot(e_ra, e_dec))
-            sky.append(_true_axes(b))
             for e, plus, minus in ((e_ra, 3, 2), (e_dec, 1, 0)):    # W lowers the RA, S the Dec
                 ms = int(round(abs(e) * 0.7 / guide_rate * 1000))
                 if ms >= 5:
@@ -102,16 +117,47 @@ def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, 
             digest.update(json.dumps([s.tick_seq, s.ra.x, s.dec.x, s.guide_ra, s.guide_dec,
                                       round(e_ra, 6), round(e_dec, 6)]).encode())
         clock.sleep(0.1)
+    b.observers.remove(integrate)
     wall = time.perf_counter() - w0
     sim_s = clock.monotonic() - v0
     settled = errs[len(errs) // 2:]
-    guided_axes = [statistics.fmean(v[k] for v in sky[len(sky) // 2:]) for k in (0, 1)]
+    guided_axes = [sums[0] / sums[2], sums[1] / sums[2]]
     return {"seconds_simulated": sim_s, "wall_s": wall, "sim_per_wall": sim_s / wall,
             "landed_after_s": t_land, "landing_reading_error_arcsec": list(land_err),
             "landed_true_axes_arcsec": list(landed), "guided_true_axes_arcsec": guided_axes,
             "guide_pulses": pulses, "guided_rms_arcsec": math.sqrt(statistics.fmean(e * e for e in settled)),
             "guided_max_arcsec": max(settled), "host_delay_ms": host_delay_ms,
             "digest": digest.hexdigest()}
+
+
+def _board(seed: int):
+    """The default board without periodic error and backlash: the run compares where a stalled and
+    a prompt host put the drives, and a periodic error would show the different instants at which
+    each landed (the worm's 1" at 55 s moves 0.1" in a second), not the host."""
+    from sim.board import Board, default_dec, default_ra
+    ra, dec = default_ra(), default_dec()
+    for a in (ra, dec):
+        a.mech.pe = []
+        a.mech.backlash_arcsec = 0.0
+    return Board(ra, dec, link=True, seed=seed)
+
+
+def _mean_axes(st, seconds: float) -> tuple[float, float]:
+    """The true axes averaged over every board tick of the next ``seconds`` (the bridge polling):
+    the tube's mean place, free of the sub-pulse sawtooth of a tracking axis's steps."""
+    sums = [0.0, 0.0, 0]
+
+    def add(board):
+        a1, a2 = _true_axes(board)
+        sums[0] += a1
+        sums[1] += a2
+        sums[2] += 1
+    st.board.observers.append(add)
+    try:
+        st.poll(seconds)
+    finally:
+        st.board.observers.remove(add)
+    return sums[0] / sums[2], sums[1] / sums[2]
 
 
 def _true_axes(b) -> tuple[float, float]:

@@ -77,3 +77,36 @@ def test_running_clock_carries_sub_ms_ticks():
     assert c.rt_ms == 999
     assert c.ms == 999
     assert 0 <= (c.lst_ms - s0) - 1001 <= 1   # 999 ms * 1.0027379 = 1001.73
+
+
+def test_a_clock_shift_is_a_setting_moved_by_d_and_the_clock_runs_on():
+    day, ms, lon = 9843, 86399990, 122457600   # 10 ms before midnight: a shift carries the day
+    for d_us in (1580, -2500, 12345678 // 10, -86399990 * 1000 // 100):
+        c = S.SiderealClock()
+        c.set_ut1(day, ms, lon)
+        c.tick(4321)                        # a sub-ms carry under way
+        rt = c.rt_ms
+        c.shift_us(d_us)
+        total = ms * 1000 + 4321 + d_us     # UT1 in us of the day
+        want = S.SiderealClock()
+        want.set_ut1(day + total // 86400000000, (total % 86400000000) // 1000, lon)
+        assert (c.day, c.ms, c._us) == (want.day, want.ms, total % 1000)
+        assert c.lst_ms == want.lst_ms and c._s_acc == want._s_acc
+        assert c.rt_ms == rt                # R_t runs on: not a new setting
+        for i in range(250):
+            c.tick(10000)
+            want.tick(10000)
+        # the shifted clock is the setting plus its sub-ms part, ticking alike
+        assert c.ms * 1000 + c._us == want.ms * 1000 + want._us + total % 1000
+        assert abs(c.lst_ms - want.lst_ms) <= 1
+
+
+def test_the_mount_refuses_a_shift_before_the_time_is_set_or_beyond_10_s():
+    from axis import codes as C
+    from fw_fakes import make_mount
+    m = make_mount()[0]
+    assert m.shift_clock(1000) == C.ERR_NO_TIME
+    m.set_utc(9843, 64800000, 0, 0)
+    assert m.shift_clock(10000001) == C.ERR_RANGE and m.shift_clock(-10000001) == C.ERR_RANGE
+    ms = m.clock.ms
+    assert m.shift_clock(-10000000) == C.OK and m.clock.ms == ms - 10000

@@ -1,0 +1,39 @@
+"""The board's clock set by a host that stalls before every request (issue 22): the setting's own
+instant is then off by the stall, and a second absolute setting would be off again - the offset
+measured from dated status reads is taken out by a relative shift (CMD_SHIFT_CLOCK), right however
+late it leaves. Virtual time: the truth is the simulated board's own clock against the time line."""
+
+import datetime as dt
+
+from sim.clock import VirtualClock
+from sim.scenarios.whole_stack import StallingPort
+from sim.vstack import vstack
+
+from host.link.client import J2000          # the board counts UT1 days from 2000-01-01 0h
+
+
+def _true_offset_ms(vs) -> float:
+    """Board UT1 at its last tick minus the time line's UTC then (DUT1 0), ms."""
+    c = vs.board.mount.clock
+    board = J2000 + dt.timedelta(days=c.day, milliseconds=c.ms, microseconds=c._us)
+    b = vs.board
+    tick_us = b.clock.t_us - VirtualClock.ticks_diff(b.clock.ticks_us(), b.mount.last_us)
+    host = vs.clock.utc0 + dt.timedelta(microseconds=tick_us - vs.clock.t0_us)
+    return (board - host).total_seconds() * 1000
+
+
+def test_a_host_stalling_300_ms_sets_the_board_clock_within_half_a_millisecond(tmp_path):
+    vs = vstack(tmp_path, seed=3)
+    assert abs(_true_offset_ms(vs)) < 0.5
+    vs.link.t.port = StallingPort(vs.link.t.port, vs.clock, 0.3, 7)
+    for error_ms in (250.0, -40.0, 3.0):
+        vs.board.mount.shift_clock(int(error_ms * 1000))          # the board's clock put off
+        vs.mount.timefilter.clear()         # its earlier reads describe the clock before the jump
+        assert abs(_true_offset_ms(vs) - error_ms) < 0.6
+        vs.mount.sync_time()
+        assert abs(_true_offset_ms(vs)) < 0.5, error_ms
+        assert abs(vs.mount.time_offset_ms) <= 0.5
+    # unset (a restarted board): set absolutely first, the stall then shifted out
+    vs.board.mount.clock.time_set = False
+    vs.mount.sync_time()
+    assert abs(_true_offset_ms(vs)) < 0.5
