@@ -32,9 +32,12 @@ def test_tracking_at_a_scan_rate_scans_slower_and_shows_the_drive():
     r = _run(mode="scan-rate", scan_rate=5.0, errors="0.01")
     exact, e10 = r["scans"]
     assert r["calculator"]["exposure_s"] == pytest.approx(1024 / (5.0 / 0.67036), rel=1e-3)     # 137 s per star
-    # the drive's periodic error (1" at 55 s) moves the sky on the chip while the mount tracks; standing
-    # still it does not: the scan at the scan rate is the less sharp one
-    assert exact["elongation"] > still["scans"][0]["elongation"] + 0.15
+    # the drive's periodic error (1" at 55 s: +-1.5 px at 0.67"/px) moves the sky along the columns
+    # while the mount tracks; standing still it does not: the scan at the scan rate is the less sharp
+    # one along the scan - the sinusoid's RMS added to the 3.1 px image makes it 28 % wider. (Judged
+    # along, not by the along/across ratio: across, the median of a few catalogue stars moves by a
+    # pixel with a few arcsec of pointing, when an unresolved pair enters the strip.)
+    assert exact["fwhm_along_px"] > 1.2 * still["scans"][0]["fwhm_along_px"]
     assert e10["fwhm_along_px"] > exact["fwhm_along_px"]
 
 
