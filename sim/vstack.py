@@ -35,6 +35,33 @@ class VStack:
             self.mount.poll_once()
             self.clock.sleep(period_s)
 
+    def until(self, cond, timeout_s: float, period_s: float = 0.1) -> bool:
+        """Run the poller until ``cond()`` holds (True) or ``timeout_s`` virtual seconds pass (False)."""
+        t_end = self.clock.monotonic() + timeout_s
+        while not cond():
+            if self.clock.monotonic() >= t_end:
+                return False
+            self.mount.poll_once()
+            self.clock.sleep(period_s)
+        return True
+
+    def sim_s(self) -> float:
+        """The board's own time, s."""
+        return self.board.clock.t_us / 1e6
+
+    def polled_clock(self, period_s: float = 0.1) -> "PolledClock":
+        """The clock for the actors beside the bridge (a guider, a client script): while one sleeps,
+        the bridge's poller runs every ``period_s``, as its thread would."""
+        return PolledClock(self, period_s)
+
+    def cameras(self, sky, st4: bool = True) -> list:
+        """The observatory's Alpaca cameras (0 guide, 1 finder: sim/camera.py) on this board and clock."""
+        import threading
+        from types import SimpleNamespace
+        from sim.camera import sim_camera_devices
+        server = SimpleNamespace(board=self.board, lock=threading.RLock())
+        return sim_camera_devices(server, sky, self.clock.now, st4=st4)
+
     def power_cycle(self) -> Board:
         """The board's power cut and restored: a fresh firmware instance on the same flash, time line and line."""
         nb = self.board.power_cycled()
@@ -44,11 +71,44 @@ class VStack:
         return nb
 
 
-def vstack(tmp_path, board=None, seed=11, mix=None, timeout_s=0.25, **mount_kw) -> VStack:
+class PolledClock:
+    """A VStack's virtual clock whose sleep() runs the bridge's poller on its period meanwhile."""
+
+    speed = 1.0
+
+    def __init__(self, vs: "VStack", period_s: float):
+        self.vs = vs
+        self.period_s = period_s
+        self._next = vs.clock.monotonic() + period_s
+
+    def monotonic(self) -> float:
+        return self.vs.clock.monotonic()
+
+    def utc(self) -> dt.datetime:
+        return self.vs.clock.utc()
+
+    now = utc
+
+    def sleep(self, seconds: float) -> None:
+        c = self.vs.clock
+        t_end = c.monotonic() + max(seconds, 0.0)
+        while True:
+            t = c.monotonic()
+            if t >= self._next:
+                self.vs.mount.poll_once()
+                self._next = max(self._next + self.period_s, c.monotonic())
+                continue
+            if t >= t_end:
+                return
+            c.sleep(min(self._next, t_end) - t)
+
+
+def vstack(tmp_path, board=None, seed=11, mix=None, timeout_s=0.25, utc0: dt.datetime = UTC0,
+           **mount_kw) -> VStack:
     b = board or Board(link=True, seed=seed)
     b.calibrate()
     w = World(b)
-    clock = VirtualHostClock(w, UTC0)
+    clock = VirtualHostClock(w, utc0)
     port = InProcessPort(w)
     line = FaultyLine(port, w, seed=seed, mix=FaultMix.none())     # connected on a clean line ...
     link = BoardClient(line, clock, timeout_s=timeout_s, retries=2, reconnect_s=0.5)
@@ -59,3 +119,65 @@ def vstack(tmp_path, board=None, seed=11, mix=None, timeout_s=0.25, **mount_kw) 
     m.connect(poller=False)
     line.mix = mix or FaultMix.none()                                # ... then the faults, if asked
     return VStack(b, w, clock, port, line, link, m)
+
+
+def _wire(v) -> str:
+    """A value as an Alpaca client puts it on the wire (form fields are strings)."""
+    import numbers
+    if isinstance(v, bool):
+        return "True" if v else "False"
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        return repr(float(v))
+    return str(v)
+
+
+class VAlpaca:
+    """An Alpaca device driven in-process, member by member, the way alpyca drives it over HTTP:
+    ``t.Slewing`` is a GET of ``slewing``, ``t.Tracking = True`` a PUT with ``Tracking=True``, the
+    parameters as the wire's strings through the same parsing and errors (``host.ascom_bridge.
+    errors``' exceptions, not alpyca's). With a VStack the device runs on its virtual clock; the
+    HTTP server and alpyca themselves are tested in real time (tests/host/test_alpaca*.py)."""
+
+    def __init__(self, device, client_id: int = 7):
+        object.__setattr__(self, "_dev", device)
+        object.__setattr__(self, "_client", client_id)
+        object.__setattr__(self, "_tid", 0)
+
+    def call(self, method: str, member: str, **params):
+        from host.ascom_bridge.alpaca import Params
+        tid = self._tid + 1
+        object.__setattr__(self, "_tid", tid)
+        pairs = [(k, _wire(v)) for k, v in params.items()]
+        pairs += [("ClientID", str(self._client)), ("ClientTransactionID", str(tid))]
+        from host.ascom_bridge.alpaca import ImageValue
+        v = self._dev.handle(method, member.lower(), Params(pairs))
+        return v.a if isinstance(v, ImageValue) else v
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return self.call("GET", name)
+
+    def __setattr__(self, name: str, value) -> None:
+        self.call("PUT", name, **{name: value})
+
+    # the methods with parameters, named as alpyca names them
+    def SlewToCoordinatesAsync(self, ra_h: float, dec_deg: float) -> None:
+        self.call("PUT", "slewtocoordinatesasync", RightAscension=ra_h, Declination=dec_deg)
+
+    def SyncToCoordinates(self, ra_h: float, dec_deg: float) -> None:
+        self.call("PUT", "synctocoordinates", RightAscension=ra_h, Declination=dec_deg)
+
+    def PulseGuide(self, direction: int, duration_ms: int) -> None:
+        self.call("PUT", "pulseguide", Direction=int(direction), Duration=duration_ms)
+
+    def MoveAxis(self, axis: int, rate_deg_s: float) -> None:
+        self.call("PUT", "moveaxis", Axis=int(axis), Rate=float(rate_deg_s))
+
+    def StartExposure(self, duration_s: float, light: bool) -> None:
+        self.call("PUT", "startexposure", Duration=float(duration_s), Light=bool(light))
+
+    def Action(self, name: str, parameters: str = ""):
+        return self.call("PUT", "action", Action=name, Parameters=parameters)

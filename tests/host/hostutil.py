@@ -54,6 +54,20 @@ def fast_board(seed=4, clean_mechanics=True):
     return Board(ra, dec, link=True, seed=seed)
 
 
+def vobservatory(tmp_path, board, sky=None, utc0=None, seed=11, **mount_kw):
+    """The virtual observatory in virtual time (sim/vstack.py): the calibrated board, the bridge's
+    mount on the in-process port, its Alpaca telescope and (with a sky) cameras 0 guide and 1 finder,
+    driven in-process member by member (VAlpaca), and the clock for the actors beside it (a guider,
+    a plate-solving run), which runs the bridge's poller while they wait. Returns (vs, telescope,
+    cameras, clock)."""
+    from host.ascom_bridge.telescope import TelescopeDevice
+    from sim.vstack import UTC0, VAlpaca, vstack
+    vs = vstack(tmp_path, board=board, seed=seed, utc0=utc0 or UTC0, **mount_kw)
+    t = VAlpaca(TelescopeDevice(vs.mount))
+    cams = [VAlpaca(d) for d in vs.cameras(sky)] if sky is not None else []
+    return vs, t, cams, vs.polled_clock()
+
+
 @contextlib.contextmanager
 def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=None, console_hz=None, **mount_kw):
     """A calibrated virtual board on a pty, the bridge on it, and an alpyca Telescope (not connected).

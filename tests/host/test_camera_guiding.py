@@ -1,59 +1,60 @@
 """A PHD2-style guiding run without PHD2: frames from the Alpaca guide camera, pulses to the Alpaca
-mount, centroids from real pixels (issue 12 item 4), and its PHD2-format log read by guidelog."""
+mount, centroids from real pixels (issue 12 item 4), and its PHD2-format log read by guidelog - in
+virtual time (sim/vstack.py: board, bridge poller, camera and guider on one clock, in-process; the
+Alpaca HTTP path of the camera is tested in tests/host/test_camera.py)."""
 
 import datetime as dt
 import math
 
 import pytest
-from alpaca.camera import Camera
 
-from hostutil import alpaca_stack, fast_board, wait
+from hostutil import fast_board
+from host.ascom_bridge.telescope import TelescopeDevice
 from host.astro.astrometry import Site
 from host.guiding.loop import AlpacaGuider, GuideSettings
 from host.tools import guidelog, phd2log
 
 from sim.sky import MountErrors, Sky
+from sim.vstack import VAlpaca, vstack
 
 UTC0 = dt.datetime(2026, 12, 13, 21, 0, tzinfo=dt.timezone.utc)
 
 
-@pytest.mark.serial
 def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
     sky = Sky(Site(), MountErrors.none())
     # the default mechanics: periodic error 1" at 55 s plus the worm's, Dec backlash 4"
-    with alpaca_stack(tmp_path, board=fast_board(seed=21, clean_mechanics=False), speed=10.0, utc0=UTC0,
-                      cameras=sky) as st:
-        b, srv, mount, server, t = st
-        t.Connected = True
-        t.Tracking = True
-        ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi + 1.0) % 24
-        t.SlewToCoordinatesAsync(ra, 35.0)
-        assert wait(lambda: not t.Slewing, 120)
-        cam = Camera(f"127.0.0.1:{server.port}", 0)
-        cam.Connected = True
-        g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=mount.clock)
-        cal = g.calibrate()
-        # 0.5x sidereal; an hour-angle rate moves the sky cos(Dec) times as fast
-        ra_px_s = t.GuideRateRightAscension * 3600 * math.cos(math.radians(t.Declination)) / g.scale
-        dec_px_s = t.GuideRateDeclination * 3600 / g.scale
-        ra_s, dec_s = 1000 * math.hypot(*cal.ra_px_per_ms), 1000 * math.hypot(*cal.dec_px_per_ms)
-        # the periodic error (up to 0.11"/s against the 7.5"/s guide rate) and the servo's settling run
-        # on during the ~30 s of each axis's calibration, as at a real mount: within 10 %
-        assert ra_s == pytest.approx(ra_px_s, rel=0.1) and dec_s == pytest.approx(dec_px_s, rel=0.1), (ra_s, dec_s)
-        between = (cal.angle_deg("dec") - cal.angle_deg("ra")) % 360
-        assert min(abs(between - 90), abs(between - 270)) < 5
-        # a drift the guider must take out, as from a polar misalignment: 0.05"/s in Dec and in RA
-        t.DeclinationRate = 0.05
-        t.RightAscensionRate = 0.05 / 15 / math.cos(math.radians(t.Declination)) / 1.00273790935
-        s0 = b.clock.t_us
-        res = g.guide(24)
-        drift_s = (b.clock.t_us - s0) / 1e6
-        log_text = g.phd2_log()
-        print("guided:", res, f"over {drift_s:.0f} s")
+    vs = vstack(tmp_path, board=fast_board(seed=21, clean_mechanics=False), seed=21, utc0=UTC0)
+    b, mount = vs.board, vs.mount
+    t = VAlpaca(TelescopeDevice(mount))
+    t.Tracking = True
+    ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi + 1.0) % 24
+    t.SlewToCoordinatesAsync(ra, 35.0)
+    assert vs.until(lambda: not t.Slewing, 120)
+    cam = VAlpaca(vs.cameras(sky)[0])
+    cam.Connected = True
+    g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=vs.polled_clock())
+    cal = g.calibrate()
+    # 0.5x sidereal; an hour-angle rate moves the sky cos(Dec) times as fast
+    ra_px_s = t.GuideRateRightAscension * 3600 * math.cos(math.radians(t.Declination)) / g.scale
+    dec_px_s = t.GuideRateDeclination * 3600 / g.scale
+    ra_s, dec_s = 1000 * math.hypot(*cal.ra_px_per_ms), 1000 * math.hypot(*cal.dec_px_per_ms)
+    # the periodic error (up to 0.11"/s against the 7.5"/s guide rate) and the servo's settling run
+    # on during the ~30 s of each axis's calibration, as at a real mount: within 10 %
+    assert ra_s == pytest.approx(ra_px_s, rel=0.1) and dec_s == pytest.approx(dec_px_s, rel=0.1), (ra_s, dec_s)
+    between = (cal.angle_deg("dec") - cal.angle_deg("ra")) % 360
+    assert min(abs(between - 90), abs(between - 270)) < 5
+    # a drift the guider must take out, as from a polar misalignment: 0.05"/s in Dec and in RA
+    t.DeclinationRate = 0.05
+    t.RightAscensionRate = 0.05 / 15 / math.cos(math.radians(t.Declination)) / 1.00273790935
+    s0 = b.clock.t_us
+    res = g.guide(24)
+    drift_s = (b.clock.t_us - s0) / 1e6
+    log_text = g.phd2_log()
+    print("guided:", res, f"over {drift_s:.0f} s")
     # unguided, the star would have run off by 0.05"/s per axis x the run (>= 3.4"); guided, it is held to
     # the seeing (0.3" a 2 s frame), the periodic error the loop leaves and the proportional
     # guider's lag behind a drift (0.25" a 5 s cycle / 0.7)
-    # 24 exposures of 2 s at least (the HTTP side is now fast, so little more): 3.4" of drift unguided
+    # 24 exposures of 2 s at least (and each frame's pulses): 3.4" of drift unguided
     assert res["frames"] == 24 and drift_s >= 48
     assert res["ra_rms_arcsec"] < 1.5 and res["dec_rms_arcsec"] < 1.5, res      # unguided: about 3.5"
     late = g.rows[-10:]
@@ -66,7 +67,7 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
     import argparse
     p = argparse.ArgumentParser()
     guidelog.add_arguments(p)
-    # --section 1: the log's times are wall-clock seconds, 10x shorter than the simulated run
+    # --section 1: the guiding section (the log's times are the guider's clock: simulated seconds)
     sec = guidelog.run(p.parse_args([str(path), "--section", "1"]))["sections"][0]
     assert sec["ra_rms_arcsec"] == pytest.approx(res["ra_rms_arcsec"], rel=0.02)
     assert sec["dec_rms_arcsec"] == pytest.approx(res["dec_rms_arcsec"], rel=0.02)

@@ -3,7 +3,8 @@
 The camera measures the star's offset from the mount's *true* pointing (the
 1", 55 s periodic error, backlash, servo lag; a Dec drift as from polar
 misalignment; 0.3" RMS seeing noise), every 2 s exposure; the guider sends
-PulseGuide through the Alpaca bridge, the bridge over Modbus to the board.
+PulseGuide through the Alpaca telescope, the bridge over Modbus to the board - all in virtual time
+(sim/vstack.py: the board, the bridge's poller, the camera and the guider on one clock, in-process).
 Reported: the RMS of the true RA pointing error while guided (goal <= 0.3")
 and a guide graph (build/artifacts/guide_graph.png).
 """
@@ -11,16 +12,15 @@ and a guide graph (build/artifacts/guide_graph.png).
 import math
 import os
 import statistics
-import time
 
-import pytest
 from alpaca.telescope import GuideDirections
 
-from hostutil import alpaca_stack, fast_board, wait_camera
+from hostutil import fast_board
+from host.ascom_bridge.telescope import TelescopeDevice
 from sim.guide_camera import GuideCamera
 from sim.guider import Guider, PredictiveGuider
+from sim.vstack import VAlpaca, vstack
 
-SPEED = 10                  # simulated seconds per wall second (at 20 a loaded CI machine put Dec at 0.41")
 EXPOSURE_S = 2.0
 GUIDED_S = 360.0
 ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -29,34 +29,27 @@ ART = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 def run_guiding(tmp_path, predictive=False):
     # the slew is not the subject: the fast-slewing board, its mechanics (PE, backlash) kept
-    with alpaca_stack(tmp_path, seed=31, speed=SPEED, board=fast_board(seed=31, clean_mechanics=False)) \
-            as (b, srv, mount, server, T):
-        T.Connected = True
-        T.Tracking = True
-        dec = 30.0
-        T.SlewToCoordinatesAsync((T.SiderealTime - 0.5) % 24, dec)
-        t_end = time.monotonic() + 60
-        while T.Slewing and time.monotonic() < t_end:
-            time.sleep(0.05)
-        time.sleep(0.5)                                   # 10 s simulated: settled
-        with srv.lock:
-            cam = GuideCamera(b, dec, side_sign=1 if T.SideOfPier == 0 else -1, dec_drift_arcsec_s=0.01)
-        rate = T.GuideRateRightAscension * 3600
-        g = PredictiveGuider(guide_rate_arcsec_s=rate) if predictive else Guider(guide_rate_arcsec_s=rate)
-        frames = []
-        n = int(GUIDED_S / EXPOSURE_S)
-        for i in range(n):
-            t0, t1 = i * EXPOSURE_S, (i + 1) * EXPOSURE_S
-            wait_camera(srv, cam, t1)
-            with srv.lock:
-                ra_off, dec_off = cam.expose(t0, t1)
-            pulses = g.corrections(ra_off, dec_off)
-            for d, ms in pulses:
-                T.PulseGuide(GuideDirections(d), ms)
-            frames.append((t1, ra_off, dec_off, pulses))
-        with srv.lock:
-            samples = list(cam.samples)
-        return frames, samples
+    vs = vstack(tmp_path, board=fast_board(seed=31, clean_mechanics=False), seed=31)
+    T = VAlpaca(TelescopeDevice(vs.mount))
+    T.Tracking = True
+    dec = 30.0
+    T.SlewToCoordinatesAsync((T.SiderealTime - 0.5) % 24, dec)
+    assert vs.until(lambda: not T.Slewing, 60)
+    vs.poll(10.0)                                     # settled
+    cam = GuideCamera(vs.board, dec, side_sign=1 if T.SideOfPier == 0 else -1, dec_drift_arcsec_s=0.01)
+    rate = T.GuideRateRightAscension * 3600
+    g = PredictiveGuider(guide_rate_arcsec_s=rate) if predictive else Guider(guide_rate_arcsec_s=rate)
+    frames = []
+    n = int(GUIDED_S / EXPOSURE_S)
+    for i in range(n):
+        t0, t1 = i * EXPOSURE_S, (i + 1) * EXPOSURE_S
+        assert vs.until(lambda: cam.samples and cam.samples[-1][0] >= t1, 2 * EXPOSURE_S, period_s=0.02)
+        ra_off, dec_off = cam.expose(t0, t1)
+        pulses = g.corrections(ra_off, dec_off)
+        for d, ms in pulses:
+            T.PulseGuide(GuideDirections(d), ms)
+        frames.append((t1, ra_off, dec_off, pulses))
+    return frames, list(cam.samples)
 
 
 def plot(frames, samples, path, rms_ra, rms_dec):
@@ -94,7 +87,6 @@ def rms(samples, k, t_from):
     return math.sqrt(statistics.fmean(v * v for v in sel))
 
 
-@pytest.mark.serial
 def test_closed_loop_guiding_rms(tmp_path):
     """PHD2's default Hysteresis guiding, and with Predictive PEC (period entered, as in PHD2)."""
     results = {}

@@ -1,6 +1,7 @@
 """Seed 000's own procedures P0-5 … P0-9 with real plate solves (issue 27): finder frames rendered at the
 simulated mount's true pointing, solved by astrometry.net, through the bridge's Alpaca telescope and
-camera.  The simulated sky has the default mount errors (polar misalignment, collimation,
+camera - in virtual time (tests/host/hostutil.py vobservatory: board, bridge and the run on one clock,
+in-process; a solve takes no simulated time, its frame is dated by its exposure).  The simulated sky has the default mount errors (polar misalignment, collimation,
 non-perpendicularity, tube flexure, air the bridge misjudges), so each run has something to find."""
 
 import math
@@ -8,9 +9,8 @@ import os
 import shutil
 
 import pytest
-from alpaca.camera import Camera
 
-from hostutil import alpaca_stack, fast_board
+from hostutil import fast_board, vobservatory
 from host.astro.astrometry import Site
 from host.platesolve import paper_runs as P
 from host.platesolve.astrometry_net import AstrometryNet
@@ -26,29 +26,22 @@ if shutil.which("solve-field") is None:
     pytest.skip("astrometry.net's solve-field is not installed", allow_module_level=True)
 
 
-def _stack(tmp_path, errors, seed):
-    return alpaca_stack(tmp_path, board=fast_board(seed=seed), speed=10.0, utc0=UTC0,
-                        cameras=Sky(Site(), errors))
-
-
-def _connect(server, t):
-    t.Connected = True
+def _observatory(tmp_path, errors, seed):
+    vs, t, cams, clock = vobservatory(tmp_path, fast_board(seed=seed), Sky(Site(), errors), UTC0, seed=seed)
     t.Tracking = True
-    cam = Camera(f"127.0.0.1:{server.port}", 1)
-    cam.Connected = True
-    return cam
+    cams[1].Connected = True
+    return t, cams[1], clock
 
 
 def test_absolute_and_flip_runs_as_the_paper_ran_them(tmp_path):
     """P0-6: the error grows from the zenith Sync toward the horizon and the way back retraces it;
     P0-8: the other side of the pier shows the collimation and non-perpendicularity, which change
     sign across the pier, far above the solves' noise."""
-    with _stack(tmp_path, MountErrors(), 51) as (b, srv, mount, server, t):
-        cam = _connect(server, t)
-        solver = AstrometryNet(clock=mount.clock)
-        log = []
-        ab = P.absolute_run(t, cam, solver, FINDER_MM, 3.0, iterations=1, clock=mount.clock, progress=log.append)
-        fl = P.flip_run(t, cam, solver, FINDER_MM, 3.0, iterations=1, clock=mount.clock, progress=log.append)
+    t, cam, clock = _observatory(tmp_path, MountErrors(), 51)
+    solver = AstrometryNet(clock=clock)
+    log = []
+    ab = P.absolute_run(t, cam, solver, FINDER_MM, 3.0, iterations=1, clock=clock, progress=log.append)
+    fl = P.flip_run(t, cam, solver, FINDER_MM, 3.0, iterations=1, clock=clock, progress=log.append)
     print("\n" + "\n".join(log))
     table = solve_tool.report({"paper_run": ab})                 # what `solve --paper-run absolute` prints
     print(table + "\n" + solve_tool.report({"paper_run": fl}))
@@ -69,16 +62,14 @@ def test_absolute_and_flip_runs_as_the_paper_ran_them(tmp_path):
 def test_relative_kx_and_correction_runs_as_the_paper_ran_them(tmp_path):
     """P0-7: a one-minute RA step with Dec clamped is right to the solves' noise; P0-5 with tracking
     on gives the board's K_x; P0-9: both corrections bring a goto's error under 1.5"."""
-    with _stack(tmp_path, MountErrors(), 52) as (b, srv, mount, server, t):
-        cam = _connect(server, t)
-        solver = AstrometryNet(clock=mount.clock)
-        log = []
-        rel = P.relative_run(t, cam, solver, FINDER_MM, 3.0, t_h=(0, 22, 20), clock=mount.clock,
-                             progress=log.append)
-        kx_log = str(tmp_path / "kx.csv")
-        k = P.kx_tracking_run(t, cam, solver, FINDER_MM, 3.0, repeats=2, log_path=kx_log, clock=mount.clock,
-                              progress=log.append)
-        cor = P.correction_run(t, cam, solver, FINDER_MM, 3.0, clock=mount.clock, progress=log.append)
+    t, cam, clock = _observatory(tmp_path, MountErrors(), 52)
+    solver = AstrometryNet(clock=clock)
+    log = []
+    rel = P.relative_run(t, cam, solver, FINDER_MM, 3.0, t_h=(0, 22, 20), clock=clock, progress=log.append)
+    kx_log = str(tmp_path / "kx.csv")
+    k = P.kx_tracking_run(t, cam, solver, FINDER_MM, 3.0, repeats=2, log_path=kx_log, clock=clock,
+                          progress=log.append)
+    cor = P.correction_run(t, cam, solver, FINDER_MM, 3.0, clock=clock, progress=log.append)
     print("\n" + "\n".join(log))
     print("\n".join(solve_tool.report({"paper_run": r}) for r in (rel, k, cor)))
     assert all(len(r) == 1 for r in rel["runs"])

@@ -1,6 +1,8 @@
 """Real plate solving in the loop (issue 11): finder frames rendered from Hipparcos 2 at the simulated
 mount's true pointing, solved by astrometry.net's solve-field with the Tycho-2 index; the automatic
-correction of seed 000 §5.4; and every way a frame can fail to solve, leaving mount and model alone."""
+correction of seed 000 §5.4; and every way a frame can fail to solve, leaving mount and model alone.
+In virtual time (tests/host/hostutil.py vobservatory): a solve takes no simulated time, its frame is
+dated by its exposure; the Alpaca HTTP path of the cameras is tested in tests/host/test_camera.py."""
 
 import datetime as dt
 import json
@@ -12,9 +14,8 @@ import stat
 import time
 
 import pytest
-from alpaca.camera import Camera
 
-from hostutil import alpaca_stack, fast_board, wait
+from hostutil import fast_board, vobservatory
 from host.astro.astrometry import Site
 from host.platesolve.astrometry_net import AstrometryNet
 from host.platesolve.frames import expose, solve_camera, write_fits
@@ -32,37 +33,36 @@ if shutil.which("solve-field") is None:
                 "astrometry-data-tycho2-10-19-littleendian)", allow_module_level=True)
 
 
-def _stack(tmp_path, errors):
-    return alpaca_stack(tmp_path, board=fast_board(seed=41), speed=4.0, utc0=UTC0,
-                        cameras=Sky(Site(), errors))
+def _observatory(tmp_path, errors, seed=41):
+    """(vs, the simulated cameras, telescope, finder camera, clock) on a tracking mount."""
+    vs, t, cams, clock = vobservatory(tmp_path, fast_board(seed=seed), Sky(Site(), errors), UTC0, seed=seed)
+    t.Tracking = True
+    cams[1].Connected = True
+    return vs, [c._dev.cam for c in cams], t, cams[1], clock
 
 
-def _point(mount, t, ha_h, dec):
-    ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - ha_h) % 24
+def _point(vs, t, ha_h, dec):
+    ra = (vs.mount.astro.last_rad(vs.clock.now()) * 12 / math.pi - ha_h) % 24
     t.SlewToCoordinatesAsync(ra, dec)
-    assert wait(lambda: not t.Slewing, 120)
+    assert vs.until(lambda: not t.Slewing, 120)
     return ra
 
 
 def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_path):
     errors = MountErrors.none()
     errors.ih, errors.id = 740.0, -715.0                      # index errors: the goto lands 15' off
-    with _stack(tmp_path, errors) as (b, srv, mount, server, t):
-        t.Connected = True
-        t.Tracking = True
-        cam = Camera(f"127.0.0.1:{server.port}", 1)
-        cam.Connected = True
-        ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi - 1.2) % 24
-        rows = center(t, cam, AstrometryNet(clock=mount.clock), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
-                      max_iterations=3, settle_s=0.5, clock=mount.clock)
-        # seed 000 §5.2 on the same mount (index errors do not change K_x): the RA axis stopped at
-        # three hour angles, X and a solve at each, eq (19) from the pairs
-        from host.platesolve.workflows import kx_run
-        from host.tools import kx
-        kx_log = str(tmp_path / "kx.csv")
-        run = kx_run(t, cam, AstrometryNet(clock=mount.clock), FINDER_MM, 3.0, [0.8, 1.3, 1.8], dec_deg=35.0,
-                     log_path=kx_log, clock=mount.clock)
-        ppr_board = json.loads(json.dumps(t.Action("skyaxis:status", "")))["ra_ppr"]
+    vs, sims, t, cam, clock = _observatory(tmp_path, errors)
+    ra = (vs.mount.astro.last_rad(clock.now()) * 12 / math.pi - 1.2) % 24
+    rows = center(t, cam, AstrometryNet(clock=clock), ra, 40.0, FINDER_MM, 5.0, tolerance_arcsec=2.0,
+                  max_iterations=3, settle_s=0.5, clock=clock)
+    # seed 000 §5.2 on the same mount (index errors do not change K_x): the RA axis stopped at
+    # three hour angles, X and a solve at each, eq (19) from the pairs
+    from host.platesolve.workflows import kx_run
+    from host.tools import kx
+    kx_log = str(tmp_path / "kx.csv")
+    run = kx_run(t, cam, AstrometryNet(clock=clock), FINDER_MM, 3.0, [0.8, 1.3, 1.8], dec_deg=35.0,
+                 log_path=kx_log, clock=clock)
+    ppr_board = json.loads(json.dumps(t.Action("skyaxis:status", "")))["ra_ppr"]
     print("\n" + "\n".join(f"iteration {r['iteration']}: {r['error_arcsec']:.1f}\" ({r['stars']} stars, "
                            f"{r['solve_s']:.2f} s)" for r in rows))
     assert rows[0]["error_arcsec"] > 900                     # the uncorrected goto: over 15'
@@ -75,64 +75,60 @@ def test_automatic_correction_brings_a_15_arcmin_goto_error_within_2_arcsec(tmp_
 
 
 def test_solved_centre_is_the_true_pointing_and_bad_frames_say_why_and_change_nothing(tmp_path):
-    with _stack(tmp_path, MountErrors.none()) as (b, srv, mount, server, t):
-        t.Connected = True
-        t.Tracking = True
-        ra = _point(mount, t, 0.5, 25.0)
-        cam = Camera(f"127.0.0.1:{server.port}", 1)
-        cam.Connected = True
-        # accuracy: against where the simulated sky put the optical axis during the exposure (its mean)
-        sol = solve_camera(cam, AstrometryNet(clock=mount.clock), FINDER_MM, 5.0, near=(ra, 25.0), clock=mount.clock)
-        truth = srv.cameras[1].last_pointing
-        tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
-        td = sum(p[1] for p in truth) / len(truth)
-        err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, math.degrees(tr) % 360, math.degrees(td))
-        print(f"\nsolved in {sol.solve_s:.2f} s, {sol.stars} stars, centre {err:.2f}\" from the truth "
-              f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
-        assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
-        assert err < 1.0
-        # the frame's rotation: the position angle of its up, against the sky's, with its uncertainty
-        pa_true = math.degrees(math.atan2(sum(math.sin(p[2]) for p in truth), sum(math.cos(p[2]) for p in truth)))
-        dpa = (sol.pa_deg - pa_true + 180) % 360 - 180
-        print(f"position angle {sol.pa_deg:.4f} deg (+- {sol.pa_sigma_deg:.4f}), truth {pa_true:.4f}")
-        assert sol.pa_sigma_deg < 0.01 and abs(dpa) < max(0.01, 5 * sol.pa_sigma_deg)
-        finder = srv.cameras[1].model
-        before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
-        solver = AstrometryNet(clock=mount.clock)
-        cases = {}
+    vs, sims, t, cam, clock = _observatory(tmp_path, MountErrors.none())
+    ra = _point(vs, t, 0.5, 25.0)
+    # accuracy: against where the simulated sky put the optical axis during the exposure (its mean)
+    sol = solve_camera(cam, AstrometryNet(clock=clock), FINDER_MM, 5.0, near=(ra, 25.0), clock=clock)
+    truth = sims[1].last_pointing
+    tr = math.atan2(sum(math.sin(p[0]) for p in truth), sum(math.cos(p[0]) for p in truth))
+    td = sum(p[1] for p in truth) / len(truth)
+    err = separation_arcsec(sol.ra_app_deg, sol.dec_app_deg, math.degrees(tr) % 360, math.degrees(td))
+    print(f"\nsolved in {sol.solve_s:.2f} s, {sol.stars} stars, centre {err:.2f}\" from the truth "
+          f"(sigma {sol.sigma_arcsec:.2f}\"), scale {sol.scale_arcsec:.3f}\"/px")
+    assert sol.stars >= 15 and abs(sol.scale_arcsec - 14.06) < 0.05
+    assert err < 1.0
+    # the frame's rotation: the position angle of its up, against the sky's, with its uncertainty
+    pa_true = math.degrees(math.atan2(sum(math.sin(p[2]) for p in truth), sum(math.cos(p[2]) for p in truth)))
+    dpa = (sol.pa_deg - pa_true + 180) % 360 - 180
+    print(f"position angle {sol.pa_deg:.4f} deg (+- {sol.pa_sigma_deg:.4f}), truth {pa_true:.4f}")
+    assert sol.pa_sigma_deg < 0.01 and abs(dpa) < max(0.01, 5 * sol.pa_sigma_deg)
+    finder = sims[1].model
+    before = json.loads(t.Action("skyaxis:pointing", ""))["points"]
+    solver = AstrometryNet(clock=clock)
+    cases = {}
 
-        def attempt(name, fn):
-            with pytest.raises(NotSolved) as e:
-                fn()
-            cases[name] = str(e.value)
+    def attempt(name, fn):
+        with pytest.raises(NotSolved) as e:
+            fn()
+        cases[name] = str(e.value)
 
-        # clouds: 2 % of the starlight and a bright sky
-        finder.transparency, sky_mag = 0.02, finder.sky_mag_arcsec2
-        finder.sky_mag_arcsec2 = 17.0
-        attempt("clouds", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=mount.clock))
-        finder.transparency, finder.sky_mag_arcsec2 = 1.0, sky_mag
-        # an empty field: nothing brighter than the camera's limit
-        limit, finder.limit_mag = finder.limit_mag, -5.0
-        attempt("empty", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=mount.clock))
-        finder.limit_mag = limit
-        # a wrong scale hint: a 240 mm focal length for the 55 mm finder
-        attempt("scale", lambda: solve_and_sync(t, cam, solver, 240.0, 2.0, timeout_s=4.0, clock=mount.clock))
-        # a corrupt file
-        bad = tmp_path / "bad.fits"
-        bad.write_bytes(b"SIMPLE  =                    T" + b"\0" * 500)
-        attempt("corrupt", lambda: solver.solve(str(bad), Hint(13, 15), UTC0))
-        # a solver that hangs
-        hang = tmp_path / "solve-field"
-        hang.write_text("#!/bin/sh\nsleep 120\n")
-        hang.chmod(hang.stat().st_mode | stat.S_IEXEC)
-        img, mid = expose(cam, 1.0, clock=mount.clock)
-        good = write_fits(str(tmp_path / "good.fits"), img, 1.0, mid, 3.75, FINDER_MM)
-        t0 = time.monotonic()
-        attempt("hang", lambda: AstrometryNet(clock=mount.clock, command=str(hang)).solve(good, Hint(13, 15, timeout_s=2.0), mid))
-        hung_s = time.monotonic() - t0
-        after = json.loads(t.Action("skyaxis:pointing", ""))["points"]
-        # the mount still points where it did: no Sync moved its idea of the sky
-        pointed = (t.RightAscension - ra) * 15 * math.cos(math.radians(25.0)) * 3600, (t.Declination - 25.0) * 3600
+    # clouds: 2 % of the starlight and a bright sky
+    finder.transparency, sky_mag = 0.02, finder.sky_mag_arcsec2
+    finder.sky_mag_arcsec2 = 17.0
+    attempt("clouds", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=clock))
+    finder.transparency, finder.sky_mag_arcsec2 = 1.0, sky_mag
+    # an empty field: nothing brighter than the camera's limit
+    limit, finder.limit_mag = finder.limit_mag, -5.0
+    attempt("empty", lambda: solve_and_sync(t, cam, solver, FINDER_MM, 2.0, clock=clock))
+    finder.limit_mag = limit
+    # a wrong scale hint: a 240 mm focal length for the 55 mm finder
+    attempt("scale", lambda: solve_and_sync(t, cam, solver, 240.0, 2.0, timeout_s=4.0, clock=clock))
+    # a corrupt file
+    bad = tmp_path / "bad.fits"
+    bad.write_bytes(b"SIMPLE  =                    T" + b"\0" * 500)
+    attempt("corrupt", lambda: solver.solve(str(bad), Hint(13, 15), UTC0))
+    # a solver that hangs
+    hang = tmp_path / "solve-field"
+    hang.write_text("#!/bin/sh\nsleep 120\n")
+    hang.chmod(hang.stat().st_mode | stat.S_IEXEC)
+    img, mid = expose(cam, 1.0, clock=clock)
+    good = write_fits(str(tmp_path / "good.fits"), img, 1.0, mid, 3.75, FINDER_MM)
+    t0 = time.monotonic()
+    attempt("hang", lambda: AstrometryNet(clock=clock, command=str(hang)).solve(good, Hint(13, 15, timeout_s=2.0), mid))
+    hung_s = time.monotonic() - t0
+    after = json.loads(t.Action("skyaxis:pointing", ""))["points"]
+    # the mount still points where it did: no Sync moved its idea of the sky
+    pointed = (t.RightAscension - ra) * 15 * math.cos(math.radians(25.0)) * 3600, (t.Declination - 25.0) * 3600
     print("\n" + "\n".join(f"{k}: not solved: {v}" for k, v in cases.items()))
     assert "clouds" in cases["clouds"]
     # an empty field: no star, or a noise peak or two the detector kept - named as too few, with the causes
@@ -151,17 +147,12 @@ def test_model_points_and_an_error_run_with_real_solves(tmp_path):
     from host.platesolve.workflows import error_run, model_points
     from host.tools import pointing_errors
     sky_errors = MountErrors()                                # the default: 16" RMS after one Sync
-    with alpaca_stack(tmp_path, board=fast_board(seed=43), speed=25.0, utc0=UTC0,
-                      cameras=Sky(Site(), sky_errors)) as (b, srv, mount, server, t):
-        t.Connected = True
-        t.Tracking = True
-        cam = Camera(f"127.0.0.1:{server.port}", 1)
-        cam.Connected = True
-        solver = AstrometryNet(clock=mount.clock)
-        rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=5, min_alt_deg=40.0, clock=mount.clock)
-        model = json.loads(t.Action("skyaxis:pointing", ""))
-        log = str(tmp_path / "errors.csv")
-        run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log, clock=mount.clock)
+    vs, sims, t, cam, clock = _observatory(tmp_path, sky_errors, seed=43)
+    solver = AstrometryNet(clock=clock)
+    rows = model_points(t, cam, solver, FINDER_MM, 3.0, n=5, min_alt_deg=40.0, clock=clock)
+    model = json.loads(t.Action("skyaxis:pointing", ""))
+    log = str(tmp_path / "errors.csv")
+    run = error_run(t, cam, solver, FINDER_MM, 3.0, [(-1.5, 20.0), (2.0, 50.0)], log_path=log, clock=clock)
     print("\n" + "\n".join(f"point {r['point']}: {r.get('error_arcsec', float('nan')):.1f}\"" for r in rows))
     print(f"model: {model['points']} points, fit {model['fit'] and round(model['fit']['rms_arcsec'], 2)}\" RMS; "
           f"errors after: {[(round(r['absolute_arcsec'], 2), round(r['relative_arcsec'], 3)) for r in run['rows']]}")

@@ -98,13 +98,13 @@ def test_corrected_rates_reproduce_king_high_up_and_depart_from_it_low_down():
         tracking.axis_rates_rad_s(astro, model, 0, 0, 0, 0, UTC0, 0, "bogus")
 
 
-@pytest.mark.serial
 def test_following_a_moving_object_from_its_ephemeris(tmp_path):
     """(94) Aurora from seed 002's Table 1 on 2005-03-10: goto through the Alpaca action, then the
-    true pointing stays on the object's topocentric place while it moves ~1" in 3 minutes."""
+    true pointing stays on the object's topocentric place while it moves ~1" in 3 minutes (virtual
+    time: board, bridge and its Alpaca telescope in-process on one clock)."""
     import json
     import os
-    from hostutil import alpaca_stack
+    from hostutil import vobservatory
     from host.ephemeris.ephemeris import Ephemeris
     from host.ephemeris.formats import read
     table = os.path.join(os.path.dirname(__file__), "data", "aurora_seed002.txt")
@@ -112,32 +112,28 @@ def test_following_a_moving_object_from_its_ephemeris(tmp_path):
     utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
     site = Site()
     sky = Sky(site, MountErrors.none())
-    with alpaca_stack(tmp_path, board=fast_board(seed=7), speed=12.0, utc0=utc0,
-                      track_correction="full") as (b, srv, mount, server, t):
-        t.Connected = True
-        t.Tracking = True
-        r = json.loads(t.Action("skyaxis:ephemeris", table))
-        assert r["object"] == "94 Aurora" and r["ra_rate"] < 0 < r["dec_rate"]
-        assert wait(lambda: not t.Slewing, 60)
-        assert t.RightAscensionRate == pytest.approx(r["ra_rate"], rel=0.05)
+    vs, t, _, _ = vobservatory(tmp_path, fast_board(seed=7), utc0=utc0, track_correction="full")
+    t.Tracking = True
+    r = json.loads(t.Action("skyaxis:ephemeris", table))
+    assert r["object"] == "94 Aurora" and r["ra_rate"] < 0 < r["dec_rate"]
+    assert vs.until(lambda: not t.Slewing, 600)           # a long way round: about 70 s
+    assert t.RightAscensionRate == pytest.approx(r["ra_rate"], rel=0.05)
 
-        def error():
-            with srv.lock:
-                a, now = board_axes(srv.board), mount.clock.now()
-            tr, td = sky.tube_apparent(*a, now)
-            er, ed = eph.apparent(now, site)
-            return ((tr - er) * math.cos(ed) / AS2R, (td - ed) / AS2R), now
+    def error():
+        a, now = board_axes(vs.board), vs.clock.now()
+        tr, td = sky.tube_apparent(*a, now)
+        er, ed = eph.apparent(now, site)
+        return ((tr - er) * math.cos(ed) / AS2R, (td - ed) / AS2R), now
 
-        e0, n0 = error()
-        t_end = srv.board.clock.t_us + 180_000_000
-        assert wait(lambda: srv.board.clock.t_us >= t_end, 60)
-        e1, n1 = error()
-        moved = float(erfa.seps(*eph.apparent(n0, site), *eph.apparent(n1, site))) / AS2R
-        assert moved > 0.9                                    # the object moved on the sky ...
-        assert math.hypot(e1[0] - e0[0], e1[1] - e0[1]) < 0.2, (e0, e1)   # ... and the mount with it
-        # a time beyond the table is refused with a clear message and changes nothing
-        f = tmp_path / "short.txt"
-        f.write_text(open(table).read().split("2005 03 05.00")[0])
-        from alpaca.exceptions import InvalidValueException
-        with pytest.raises(InvalidValueException, match="outside the ephemeris"):
-            t.Action("skyaxis:ephemeris", str(f))
+    e0, n0 = error()
+    vs.poll(180.0)
+    e1, n1 = error()
+    moved = float(erfa.seps(*eph.apparent(n0, site), *eph.apparent(n1, site))) / AS2R
+    assert moved > 0.9                                    # the object moved on the sky ...
+    assert math.hypot(e1[0] - e0[0], e1[1] - e0[1]) < 0.2, (e0, e1)   # ... and the mount with it
+    # a time beyond the table is refused with a clear message and changes nothing
+    f = tmp_path / "short.txt"
+    f.write_text(open(table).read().split("2005 03 05.00")[0])
+    from host.mount import errors as E
+    with pytest.raises(E.InvalidValue, match="outside the ephemeris"):
+        t.Action("skyaxis:ephemeris", str(f))
