@@ -33,7 +33,9 @@ from typing import Optional
 import regmap as R
 from axis import codes as C
 
-from host.mount import altaz_stream, offsets
+from host.mount import guiding, offsets
+from host.mount import poller as polling
+from host.mount import park as parking
 from host.mount import errors as E
 from host.astro.astrometry import Astrometry, Site
 from host.mount.pointing_state import PointingState
@@ -106,40 +108,10 @@ class Pointing:
     alt: float
 
 
-@dataclass
-class LinkHealth:
-    """What the poller knows of the link: "ok", "degraded" (a read failed, answers since) or
-    "down" (no answer in the last poll), with the counts and the last error."""
-    state: str = "ok"
-    since_utc: Optional[str] = None
-    polls: int = 0
-    poll_errors: int = 0
-    consecutive_errors: int = 0
-    last_error: str = ""
-    longest_gap_s: float = 0.0     # longest time between two good status reads
-    restarts: int = 0
-    watchdog_stops: int = 0
-
-
 def _separation_deg(ra1: float, dec1: float, ra2: float, dec2: float) -> float:
     """Angle between two places (radians in), degrees: the haversine form, exact at small angles."""
     h = math.sin((dec2 - dec1) / 2) ** 2 + math.cos(dec1) * math.cos(dec2) * math.sin((ra2 - ra1) / 2) ** 2
     return math.degrees(2 * math.asin(min(1.0, math.sqrt(h))))
-
-
-def check_pulse(direction: int, duration_ms: int) -> None:
-    """PulseGuide's argument checks, the same for every face (Alpaca, LX200, EPICS)."""
-    if direction not in (0, 1, 2, 3):
-        raise E.InvalidValue(f"PulseGuide direction {direction} invalid: 0 north, 1 south, 2 east, 3 west")
-    if not 0 <= duration_ms <= 65535:
-        raise E.InvalidValue(f"PulseGuide duration {duration_ms} ms out of range 0..65535 ms")
-
-
-def pulse_refusal(s: Status, names=("RA", "Dec")) -> Optional[str]:
-    """Why a guide pulse is refused in this status (an axis slewing or stopping), or None."""
-    busy = (C.MODE_SLEWING, C.MODE_STOPPING)
-    what = ", ".join(f"{n} axis {C.MODE_NAMES[st.mode]}" for n, st in zip(names, (s.ra, s.dec)) if st.mode in busy)
-    return f"PulseGuide refused: the mount is slewing ({what})" if what else None
 
 
 class MountModel:
@@ -162,21 +134,18 @@ class MountModel:
             if hasattr(site, k):
                 setattr(site, k, v)
         self.astro = Astrometry(site)
-        if mount_type not in ("german", "altaz"):
-            raise ValueError(f"mount type {mount_type!r}: 'german' (equatorial) or 'altaz'")
-        self.altaz = mount_type == "altaz"
-        self.pstate = PointingState(site.latitude_deg, pointing_path, "altaz" if self.altaz else "equatorial")
+        from host.mount import axes
+        self.axes = axes.for_mount_type(mount_type)     # German equatorial or alt-az (host/mount/axes.py)
+        self.pstate = PointingState(site.latitude_deg, pointing_path, self.axes.frame)
         from host.mount.pec_state import PecState
         self.pec = PecState(self, pec_path, backlash_arcsec, backlash_rate_arcsec_s, pec_parts)
         from host.mount import tracking
         if track_correction not in tracking.MODES:
             raise ValueError(f"track_correction {track_correction!r}: one of {', '.join(tracking.MODES)}")
-        if self.altaz and track_correction == "off":
-            raise ValueError("an alt-az mount tracks only by the host's streamed rates: "
-                             "track_correction 'refraction' or 'full'")
+        self.axes.check_tracking_mode(track_correction)
         self.track_correction = track_correction
         # seed 002 P2-7: alt-az rates from a lead of one second; equatorial rates change slowly
-        self.track_update_s = track_update_s or (1.0 if self.altaz else 10.0)
+        self.track_update_s = track_update_s or self.axes.track_update_s
         self.reference_az = math.pi          # centre of the azimuth axis's travel (cable wrap)
         self.track_rates_rad_s: Optional[tuple[float, float]] = None   # what the last update set
         self.ephemeris = None              # a moving object being followed (host/ephemeris)
@@ -195,7 +164,7 @@ class MountModel:
         self.lock = threading.RLock()
         self.status: Optional[Status] = None
         self.status_time = -1e9            # clock.monotonic() of the last good status read
-        self.health = LinkHealth()
+        self.health = polling.LinkHealth()
         self._req_delays = deque(maxlen=512)  # (host monotonic, request -> board read, UTC s)
         self.down_after_s = 2.0            # no good read for this long: the link is down, say so at once
         self.timefilter = BoardClockFilter()
@@ -231,6 +200,11 @@ class MountModel:
         self.last_read: Optional[tuple[Status, dt.datetime]] = None   # (status, its counters' UTC)
         self.guide_log: deque = deque(maxlen=200)   # (UTC s, direction 0 N 1 S 2 E 3 W, ms) as asked
 
+    @property
+    def altaz(self) -> bool:
+        """An alt-azimuth mount (else German equatorial): for the faces' answers (AlignmentMode...)."""
+        return self.axes.name == "altaz"
+
     # ---- connection ----
 
     @property
@@ -264,7 +238,7 @@ class MountModel:
             self.board = b
             self.status = None
             self.syncs_since_connect = 0
-            self.health = LinkHealth(since_utc=self.clock.utc().isoformat())
+            self.health = polling.LinkHealth(since_utc=self.clock.utc().isoformat())
             self.refresh()
             self.sync_time()
             if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
@@ -295,71 +269,15 @@ class MountModel:
             self.poll_once()
 
     def poll_once(self) -> None:
-        """One poll: the status, then what it calls for (restart recovery, limits, rates, the clock).
-        Never raises: every failure - the link's, a bug's - is counted, logged once per change of
-        state and reported as the link's health; the next poll tries again."""
-        now = self.clock.monotonic()
-        if self._last_rates is None:
-            self._last_rates = self._last_time_check = now
-        try:
-            s = self.refresh()
-            if self.recovering is not None:
-                self._recover_step()
-            else:
-                with self.lock:
-                    self._arm_meridian_window(s)
-                    self._watch_limits(s)
-            if (self.track_correction != "off" or self.ephemeris is not None) and \
-                    now - self._last_rates > self.track_update_s / self.speed:
-                self._last_rates = now
-                with self.lock:
-                    if self.ephemeris is not None:
-                        self._ephemeris_rates()
-                    if self._corrected_rates_apply(s) or self.ephemeris is not None:
-                        self._apply_rates()
-            if self.time_check_s and now - self._last_time_check > self.time_check_s:
-                self._last_time_check = now
-                with self.lock:
-                    self.sync_time()
-        except Exception as e:              # the poller must outlive anything (issue 23)
-            self._poll_failed(e)
+        """One poll (host/mount/poller.py): never raises; every failure is counted and reported."""
+        polling.poll_once(self)
 
     _last_rates: Optional[float] = None
     _last_time_check: Optional[float] = None
 
-    def _poll_failed(self, e: Exception) -> None:
-        if self._stop.is_set():
-            return                          # disconnecting: a read cut short is not a fault
-        h = self.health
-        h.poll_errors += 1
-        h.consecutive_errors += 1
-        h.last_error = f"{type(e).__name__}: {e}"
-        state = "down" if self.clock.monotonic() - self.status_time > self.down_after_s else "degraded"
-        if state != h.state:
-            h.state, h.since_utc = state, self.clock.utc().isoformat()
-            log.warning("board link %s: %s", state, h.last_error)
-        if not isinstance(e, (LinkError, E.MountError)):
-            log.exception("status poll failed (a bug, reported and survived)")
-
-    def _poll_ok(self) -> None:
-        h = self.health
-        h.polls += 1
-        h.consecutive_errors = 0
-        if h.state != "ok":
-            h.state, h.since_utc = "ok", self.clock.utc().isoformat()
-            log.info("board link ok again")
-
     def link_health(self) -> dict:
         """The link as the poller sees it, for clients (Alpaca skyaxis:link, the console, EPICS)."""
-        h = self.health
-        st = self.link.stats
-        age = self.clock.monotonic() - self.status_time
-        return dict(asdict(h), status_age_s=round(age, 3) if self.status is not None else None,
-                    stale_statuses=self.link.stale_statuses, commands=self.link.commands_sent,
-                    requests=st.requests, sent=st.sent, retries=st.retries, timeouts=st.timeouts,
-                    frames_discarded=st.frames_discarded, bytes_dropped=st.bytes_dropped + st.stale_dropped,
-                    reconnects=st.reconnects, board_duplicates=self.status.dup_cmds if self.status else None,
-                    board_restarts=self.board_restarts, interrupted=self.interrupted)
+        return polling.link_health(self)
 
     def _need(self) -> BoardClient:
         if self.board is None:
@@ -378,13 +296,13 @@ class MountModel:
             if prev is not None and gap > self.health.longest_gap_s:
                 self.health.longest_gap_s = gap
             self.status, self.status_time = s, s.rx_s
-            self._poll_ok()
+            polling.poll_ok(self)
             self.pstate.to_frame((s.ra.zero_mas, s.dec.zero_mas))
             self._date(s)
             if prev is not None and prev.boot_id != s.boot_id:
-                self._board_restarted(prev, s)
+                polling.board_restarted(self, prev, s)
             elif prev is not None and s.watchdog_trips != prev.watchdog_trips:
-                self._watchdog_stopped(s)
+                polling.watchdog_stopped(self, s)
             self.last_read = (s, self.status_utc)      # one assignment: readers without the lock
             self.pec.on_status(self.status_utc.timestamp(), s)
             if self.goto_pending is not None and s.ra.mode == C.MODE_TRACKING \
@@ -444,41 +362,6 @@ class MountModel:
             self.status_utc = host_rx - dt.timedelta(seconds=s.wire_reply_s * self.speed,
                                                      microseconds=s.tick_age_us)
 
-    def _board_restarted(self, prev: Status, s: Status) -> None:
-        """A new boot id: the board lost its RAM (time, calibration, park, PEC, limits, Sync zero).
-        Re-establish what the bridge knows, report it, and never replay an interrupted goto."""
-        self.board_restarts += 1
-        self.health.restarts += 1
-        was_slewing = self.goto_pending is not None or any(
-            st.mode in (C.MODE_SLEWING, C.MODE_STOPPING) for st in (prev.ra, prev.dec))
-        self.goto_pending = None
-        self.moving = [0.0, 0.0]
-        self.at_home = False
-        self.homing = False
-        self._window_zero = None            # the meridian window must be armed again
-        self.timefilter.clear()
-        self._req_delays.clear()
-        if was_slewing:
-            self.interrupted = ("the slew was interrupted: the board restarted (power cut or watchdog reset) "
-                                "during it; it is not resumed - slew again")
-            self.interrupted_owner = self.slew_owner
-        self.recovering = "time"
-        log.warning("the board restarted (boot id %08x -> %08x): its time, calibration, park position, "
-                    "limits, PEC and Sync are gone; recovering (time, %s, park, limits, PEC, backlash). "
-                    "The next Sync re-zeroes.", prev.boot_id, s.boot_id,
-                    "calibration" if self.auto_calibrate else "no auto-calibration")
-
-    def _watchdog_stopped(self, s: Status) -> None:
-        """The board's comms watchdog stopped a slew (the host was silent past watchdog_ms)."""
-        self.health.watchdog_stops += 1
-        if self.goto_pending is not None or any(st.reason == C.REASON_COMM_TIMEOUT for st in (s.ra, s.dec)):
-            self.interrupted = ("the slew was stopped by the board's watchdog: the host was silent past "
-                                "its limit (host silent during slew); it is not resumed - slew again")
-            self.interrupted_owner = self.slew_owner
-        self.goto_pending = None
-        self.moving = [0.0, 0.0]
-        log.error("board watchdog: %s", self.interrupted or "a slew was stopped (host silent)")
-
     def take_interrupted(self, owner: Optional[str] = None) -> Optional[str]:
         """The interrupted slew's report, once, to the client that asked for the slew (any client
         if it is not known); other clients simply see the mount not slewing."""
@@ -486,33 +369,6 @@ class MountModel:
             return None
         why, self.interrupted = self.interrupted, None
         return why
-
-    def _recover_step(self) -> None:
-        """After a board restart: set its clock, calibrate it (if allowed), send the park position.
-        One step per status poll, so Alpaca and LX200 requests go on meanwhile."""
-        with self.lock:
-            s = self.status
-            if self.recovering == "time":
-                self._sync_time()
-                if self.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
-                    self._cmd(self._need().calibrate)
-                    self.recovering = "calibrating"
-                else:
-                    self.recovering = "park"
-            elif self.recovering == "calibrating":
-                if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
-                    log.error("recovery: calibration failed (RA %s, Dec %s)", s.ra.reason_name, s.dec.reason_name)
-                    self.recovering = None
-                elif s.ra.calibrated and s.dec.calibrated:
-                    self.recovering = "park"
-            if self.recovering == "park":
-                if self.state.park_ha_axis_mas is not None and s.ra.calibrated:
-                    self._send_park()
-                if s.ra.calibrated and s.dec.calibrated:
-                    self.pec.apply()          # PEC terms and backlash settings
-                self._arm_meridian_window(s)
-                self.recovering = None
-                log.info("recovered from the board restart")
 
     def fresh(self, max_age_s: float = 0.25) -> Status:
         """A status at most max_age_s old; a new read if the last is older.  While the link is
@@ -622,11 +478,7 @@ class MountModel:
     def ideal_axes(self, ha: float, dec: float, side: int = PIER_EAST) -> tuple[float, float]:
         """Observed HA/Dec -> ideal axis angles: German (pier side) or alt-az (the azimuth nearest
         the middle of the axis's travel: seed 002 P2-3 step 6 against a reference azimuth)."""
-        if self.altaz:
-            import erfa
-            az, alt = erfa.hd2ae(ha, dec, math.radians(self.astro.site.latitude_deg))
-            return G.near_azimuth(float(az), self.reference_az), float(alt)
-        return G.axes_for(ha, dec, side)
+        return self.axes.ideal_axes(self, ha, dec, side)
 
     def demand_axes(self, ha: float, dec: float, side: int) -> tuple[float, float]:
         """Observed HA/Dec -> the axis angles to drive to: ideal geometry, then the pointing model."""
@@ -635,11 +487,7 @@ class MountModel:
     def _sky_of_axes(self, a1: float, a2: float) -> tuple[float, float, int]:
         """Axis angles -> observed HA, Dec and pier side (alt-az: PIER_UNKNOWN), through the model."""
         i1, i2 = self.pstate.model.ideal_from_axis(a1, a2)
-        if self.altaz:
-            import erfa
-            ha, dec = erfa.ae2hd(i1, i2, math.radians(self.astro.site.latitude_deg))
-            return float(ha), float(dec), PIER_UNKNOWN
-        return self.sky_from_axes(i1, i2)
+        return self.axes.sky_of_ideal(self, i1, i2)
 
     def pointing(self, s: Optional[Status] = None, when: Optional[dt.datetime] = None) -> Pointing:
         """Where the mount points, at the instant of the status read (its counters' time)."""
@@ -680,13 +528,7 @@ class MountModel:
 
     def destination_side(self, ha: float, dec: float, s: Optional[Status] = None) -> int:
         s = s or self.fresh()
-        if self.altaz:
-            return PIER_EAST if self._within(s, *self.demand_axes(ha, dec, PIER_EAST)) else PIER_UNKNOWN
-        prefer = PIER_WEST if wrap_pi(ha) < 0 else PIER_EAST
-        for side in (prefer, 1 - prefer):
-            if self._within(s, *self.demand_axes(ha, dec, side)):
-                return side
-        return PIER_UNKNOWN
+        return self.axes.destination_side(self, s, ha, dec)
 
     # ---- commands ----
 
@@ -708,10 +550,8 @@ class MountModel:
                 raise E.InvalidOperation("SlewToCoordinates needs Tracking = true (use SlewToAltAz with tracking off)")
             when = self.clock.utc() + dt.timedelta(seconds=self.command_delay_s)
             az, zd, ha, dec = self.astro.apparent_to_observed(math.radians(ra_h * 15), math.radians(dec_deg), when)
-            if self.altaz:
-                # the object counters move with the target during the slew: its rates first
-                self._check_observed(s, ha, dec, 90 - math.degrees(zd), side)
-                self._send_rates(self._path_hz(math.radians(ra_h * 15), math.radians(dec_deg), when, PIER_EAST))
+            self.axes.before_sky_slew(self, s, math.radians(ra_h * 15), math.radians(dec_deg), ha, dec,
+                                      90 - math.degrees(zd), side, when)
             side = self._slew_observed(b, s, ha, dec, 90 - math.degrees(zd), track=True, side=side, when=when)
             self.target = (ra_h, dec_deg)
             self.goto_pending = [ra_h, dec_deg, side, 0]
@@ -740,7 +580,7 @@ class MountModel:
     def _arm_meridian_window(self, s: Status) -> None:
         """Send the meridian limits to the board as RA run-time limits; again after a Sync or
         restart (the machine coordinate of the meridian moves with the zero)."""
-        w = None if self.altaz else self.limits.ra_axis_window_rad()
+        w = self.axes.ra_axis_window(self)
         if w is None or s is None or not s.ra.calibrated or self._window_zero == s.ra.zero_mas:
             return
         lo_rad, hi_rad = w
@@ -803,11 +643,7 @@ class MountModel:
         else:
             side = self.destination_side(ha, dec, s)
         if side == PIER_UNKNOWN:
-            if self.altaz:
-                raise E.InvalidValue("target outside the alt-az mount's axis limits (the azimuth travel "
-                                     "around the cable-wrap point, the altitude range)")
-            raise E.InvalidValue("target outside the mount's limits on both pier sides "
-                                 "(RA axis HA 18h30m..17h30m through 0h; Dec axis -95..+255 deg)")
+            raise E.InvalidValue(self.axes.no_side_message)
         return side
 
     def _slew_observed(self, b, s, ha, dec, alt_deg, track, side=None, when=None):
@@ -851,21 +687,9 @@ class MountModel:
         self._goto_axes_at(self._need(), s, ha_axis, dec_axis, True, when)
 
     def _goto_axes_at(self, b, s: Status, ha_axis: float, dec_axis: float, track: bool, when) -> None:
-        """Send a goto for axis angles computed for the instant ``when``.  A tracking goto on an
-        equatorial mount goes as the axis's right ascension in the board's own sidereal time
-        (CMD_GOTO_RADEC: the board takes HA = its LST - RA at the tick it runs it), so the target is
-        right however late the command arrives - a loaded host, a slow line; the board's LST at
-        ``when`` comes from this dated status.  Otherwise an hour-angle goto."""
-        if track and when is not None and not self.altaz and s.time_set:
-            # S (lst_ms) is the board's sidereal time at its last tick, for the whole UT1 ms of that
-            # tick; the tick's UT1 is past that ms by its microseconds - from there on, at K_st
-            past_ms_s = (s.counters_ut1.microsecond % 1000) / 1e6
-            lst_mas = s.lst_ms * 15 + ((when - self.status_utc).total_seconds() + past_ms_s) \
-                * SIDEREAL_PER_SOLAR * 15000
-            ra_axis = int(round(lst_mas - ha_axis * MAS_PER_RAD)) % REV_MAS
-            self._cmd(b.goto_radec, ra_axis, _mas(dec_axis))
-        else:
-            self._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
+        """Send a goto for axis angles computed for the instant ``when`` (host/mount/axes.py: on an
+        equatorial mount a tracking goto goes in the board's own sidereal time)."""
+        self.axes.goto_at(self, b, s, ha_axis, dec_axis, track, when)
 
     def sync_refusal(self, s: Status) -> Optional[str]:
         """Why a Sync is refused in this state, or None: not while the axes move (a slew, its
@@ -963,8 +787,8 @@ class MountModel:
                 why = self._limit_ahead(self.pointing(s))
                 if why is not None:
                     raise E.InvalidOperation(f"tracking refused: {why}; slew away from the limit first")
-            if on and self.altaz:
-                self._send_rates(self._corrected_hz(s))      # never a moment at a wrong (sidereal) rate
+            if on:
+                self.axes.before_tracking_on(self, s)
             self._cmd(b.set_tracking, on)
             if on:
                 self._apply_rates()
@@ -998,13 +822,7 @@ class MountModel:
     def _corrected_rates_apply(self, s: Status) -> bool:
         """Refraction/model-corrected rates apply: correction on, sidereal rate, tracking, no slew or MoveAxis
         (alt-az: whenever the axes are not slewing - its tracking is nothing but these rates)."""
-        if self.altaz:
-            busy = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_PARKED, C.MODE_CALIBRATING, C.MODE_FAULT,
-                    C.MODE_UNCALIBRATED)
-            return (s.ra.mode not in busy and s.dec.mode not in busy and self.goto_pending is None
-                    and not any(self.moving) and s.ra.tracking)
-        return (self.track_correction != "off" and self.tracking_rate == 0 and s.ra.mode == C.MODE_TRACKING
-                and s.dec.mode == C.MODE_TRACKING and not any(self.moving) and self.goto_pending is None)
+        return self.axes.corrected_rates_apply(self, s)
 
     def _path_hz(self, ra: float, dec: float, when: dt.datetime, side: int) -> tuple[Fraction, Fraction]:
         """Axis rates (pulses/s) along the refracted, model-corrected path of an apparent place over the
@@ -1013,7 +831,7 @@ class MountModel:
         s = self.status
         ra_dot = self.ra_rate * 15 * 1.00273790935 / 206264.806   # s of RA per sidereal s -> rad/s
         dec_dot = self.dec_rate / 206264.806
-        ideal = (lambda h, d: self.ideal_axes(h, d)) if self.altaz else None
+        ideal = self.axes.path_ideal(self)
         r1, r2 = tracking.axis_rates_rad_s(self.astro, self.pstate.model, ra, dec, ra_dot, dec_dot, when, side,
                                            self.track_correction, self.track_update_s, ideal)
         self.track_rates_rad_s = (r1, r2)
@@ -1033,8 +851,7 @@ class MountModel:
     def _apply_rates(self, s: Optional[Status] = None) -> None:
         b = self._need()
         s = s or self.fresh(0)
-        if self.altaz and self._corrected_rates_apply(s):
-            altaz_stream.send_segments(self, s)      # position-and-rate segments (seed 002 P2-7)
+        if self.axes.stream(self, s):
             return
         if self._corrected_rates_apply(s):
             hz_ra, hz_dec = self._corrected_hz(s)
@@ -1106,90 +923,16 @@ class MountModel:
             self.dec_rate = arcsec_s
             self._apply_rates()
 
-    def set_guide_rate(self, axis: int, deg_s: float) -> None:
-        lo, hi = 0.1 * SIDEREAL_ARCSEC_S / 3600, SIDEREAL_ARCSEC_S / 3600
-        if not lo <= deg_s <= hi:
-            raise E.InvalidValue(f"guide rate {deg_s:.7f} deg/s out of range {lo:.7f}..{hi:.7f} deg/s "
-                                 "(0.1x to 1x sidereal)")
-        with self.lock:
-            b = self._need()
-            s = self.fresh()
-            st = s.ra if axis == 0 else s.dec
-            if self.altaz:                 # sky rates: each pulse is projected onto both axes
-                if axis == 0:
-                    self.guide_rate_ra_deg_s = deg_s
-                else:
-                    self.guide_rate_dec_deg_s = deg_s
-                return
-            if axis == 0:
-                hz = self._sidereal_hz(s) * Fraction(deg_s) * 3600 / Fraction(SIDEREAL_ARCSEC_S)
-            else:
-                hz = Fraction(deg_s) * self._pulses_per_deg(st)
-            self._cmd(b.set_guide_rate, axis, hz)
-            if axis == 0:
-                self.guide_rate_ra_deg_s = deg_s
-            else:
-                self.guide_rate_dec_deg_s = deg_s
+    # ---- guiding (host/mount/guiding.py) ----
 
-    # ---- guiding ----
+    def set_guide_rate(self, axis: int, deg_s: float) -> None:
+        guiding.set_guide_rate(self, axis, deg_s)
 
     def pulse_guide(self, direction: int, duration_ms: int) -> None:
-        check_pulse(direction, duration_ms)
-        with self.lock:
-            b = self._need()
-            s = self.fresh()
-            self._check_not_parked(s)
-            busy = (C.MODE_SLEWING, C.MODE_STOPPING)
-            if s.ra.mode in busy or s.dec.mode in busy:
-                s = self.refresh()         # refuse only on the board's present state, not a cached one
-            if s.ra.mode in busy or s.dec.mode in busy or any(self.moving):
-                raise E.InvalidOperation(pulse_refusal(s) or "PulseGuide refused: the mount is slewing "
-                                                              "(a MoveAxis is running)")
-            if duration_ms == 0:
-                return
-            if self.altaz:
-                altaz_stream.pulse_guide(self, b, s, direction, duration_ms)
-                self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
-                self._pulse_sent(duration_ms)
-                return
-            d = direction
-            if d in (0, 1) and self.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
-                d = 1 - d                  # flipped: sky north is Dec-axis minus
-            self._cmd(b.pulse_guide, d, duration_ms)
-            self.guide_log.append((self.clock.utc().timestamp(), direction, duration_ms))
-            self.pec.on_pulse(self.clock.utc().timestamp(), d, duration_ms)
-            self._pulse_sent(duration_ms)
-
-    def _pulse_sent(self, duration_ms: int) -> None:
-        """The board acknowledged a pulse: its guide engine runs it for exactly duration_ms from
-        its execution, which came before this acknowledgement - so it ends by now + duration."""
-        now = self.clock.monotonic()
-        self.guide_confirm_after = now
-        self.pulse_end_s = max(self.pulse_end_s, now + duration_ms / 1000 / self.speed)
+        guiding.pulse_guide(self, direction, duration_ms)
 
     def is_pulse_guiding(self) -> bool:
-        """True while the board's guide engine still runs a pulse.
-
-        Until the acknowledged pulses' end the answer is True without asking the board (it runs
-        the pulse for exactly its duration); after it, a one-register read of the guide flags
-        (~1.3 ms of wire at 115200 baud) gives the board's own word, so a guider sees
-        False within a few ms of the pulse's end.  Without a pulse of ours: the last status."""
-        now = self.clock.monotonic()
-        if now < self.pulse_end_s:
-            return True
-        s = self.status
-        counters_s = -1e9 if s is None else s.rx_s - s.wire_reply_s - s.tick_age_us / 1e6
-        if counters_s <= self.pulse_end_s or self.status_time <= self.guide_confirm_after:
-            with self.lock:
-                try:
-                    ra, dec = self._need().read_guiding()
-                except LinkError as e:
-                    raise E.DriverError(f"board not answering: {e}") from None
-            if not (ra or dec):
-                self.guide_confirm_after = self.pulse_end_s = min(self.pulse_end_s, now)
-            return ra or dec
-        s = self.fresh(0.25)
-        return s.ra.guiding or s.dec.guiding
+        return guiding.is_pulse_guiding(self)
 
     # ---- move, park, home ----
 
@@ -1209,10 +952,7 @@ class MountModel:
             st = s.ra if axis == 0 else s.dec
             base = Fraction(0)
             if st.tracking:               # MoveAxis adds to the tracking motion
-                if self.altaz:
-                    base = self.rates_hz[axis] if self.rates_hz else Fraction(0)
-                else:
-                    base = self._ra_track_hz(s) if axis == 0 else self._dec_track_hz(s)
+                base = self.axes.move_base_hz(self, s, axis)
             hz = base + Fraction(rate_deg_s) * self._pulses_per_deg(st)
             hz = Fraction(hz).limit_denominator(65536)
             whole = hz.numerator // hz.denominator
@@ -1227,57 +967,25 @@ class MountModel:
             self.at_home = False
             self.refresh()
 
+    # park and home: host/mount/park.py
+
     def park(self) -> None:
-        with self.lock:
-            b = self._need()
-            self.moving = [0.0, 0.0]
-            self.goto_pending = None
-            self._cmd(b.park)
-            self.refresh()              # AtPark/Slewing answer from the board's new state
+        parking.park(self)
 
     def unpark(self) -> None:
-        with self.lock:
-            self._cmd(self._need().unpark)
-            self.refresh()
+        parking.unpark(self)
 
     def set_park(self) -> None:
-        with self.lock:
-            s = self.refresh()
-            self.state.park_ha_axis_mas = int(s.ra.angle_mas())
-            self.state.park_dec_axis_mas = int(s.dec.angle_mas())
-            self.state.save(self.state_path)
-            self._send_park()
+        parking.set_park(self)
 
     def _send_park(self) -> None:
-        s = self.refresh()
-        xr = self._x_of(s.ra, self.state.park_ha_axis_mas)
-        xd = self._x_of(s.dec, self.state.park_dec_axis_mas)
-        self._cmd(self._need().command, R.CMD_SET_PARK, xr, xd)
+        parking.send_park(self)
 
     def find_home(self) -> None:
-        """Home = the absolute position found by the encoder calibration (seed 000 P0-2).
-
-        ITelescopeV4: returns at once; Slewing is true while it runs, AtHome after.
-        """
-        with self.lock:
-            b = self._need()
-            s = self.fresh()
-            self._check_not_parked(s)
-            self.goto_pending = None
-            self._cmd(b.calibrate)
-            self.homing = True
-            self.refresh()
+        parking.find_home(self)
 
     def is_at_home(self) -> bool:
-        if self.homing:
-            s = self.fresh()
-            if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
-                self.homing = False
-            elif s.ra.calibrated and s.dec.calibrated and s.ra.mode == C.MODE_IDLE \
-                    and s.dec.mode == C.MODE_IDLE:
-                self.homing = False
-                self.at_home = True
-        return self.at_home
+        return parking.is_at_home(self)
 
     # ---- site ----
 

@@ -27,9 +27,8 @@ AS2R = math.pi / 648000
 
 
 def _check(m, s) -> None:
-    if m.altaz:
-        raise E.InvalidOperation("offset moves are for an equatorial mount: an alt-az mount's tracking "
-                                 "stream re-seats both axes every segment (slew to the new place instead)")
+    if m.axes.offsets_refusal:
+        raise E.InvalidOperation(m.axes.offsets_refusal)
     m._check_not_parked(s)
     if m.goto_pending is not None or C.MODE_SLEWING in (s.ra.mode, s.dec.mode) or any(m.moving):
         raise E.InvalidOperation("an offset is taken while the mount stands or tracks, not during a slew "

@@ -28,7 +28,7 @@ after a command the board took):
     PREFIX B:TRACK                 write 0 | 1
     PREFIX B:PULSE_N|S|E|W         int, ms         a guide pulse (0..65535; refused while slewing)
 
-The checks and messages are the Alpaca face's (host/mount/model.py check_pulse,
+The checks and messages are the Alpaca face's (host/mount/guiding.py check_pulse,
 pulse_refusal; Declination range; "parked: Unpark first").
 """
 

@@ -127,3 +127,25 @@ def test_faces_never_import_each_other():
 
 def test_the_domain_imports_no_face():
     assert cross_imports(DOMAIN, FACES) == {}
+
+
+def kind_branches(path):
+    """Lines of the mount domain that branch on the mount's kind (``if ... altaz``, ``... if
+    self.altaz else ...``) instead of asking its axes strategy (host/mount/axes.py)."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.If, ast.IfExp, ast.While)):
+            for n in ast.walk(node.test):
+                if isinstance(n, ast.Attribute) and n.attr == "altaz":
+                    out.append(node.lineno)
+    return out
+
+
+def test_the_mount_domain_asks_its_axes_strategy_instead_of_branching_on_the_kind(tmp_path):
+    mount = os.path.join(HOST, "mount")
+    found = {f: kind_branches(os.path.join(mount, f)) for f in os.listdir(mount) if f.endswith(".py")}
+    assert {f: v for f, v in found.items() if v} == {}
+    bad = tmp_path / "model.py"
+    bad.write_text("def f(self):\n    if self.altaz:\n        pass\n    return 1 if m.altaz else 2\n")
+    assert kind_branches(str(bad)) == [2, 4]

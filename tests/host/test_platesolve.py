@@ -21,7 +21,7 @@ from host.platesolve.astrometry_net import AstrometryNet
 from host.platesolve.frames import expose, solve_camera, write_fits
 from host.platesolve.workflows import center, separation_arcsec, solve_and_sync
 from host.platesolve.solver import Hint, NotSolved
-from sim.sky import MountErrors, Sky, board_axes
+from sim.sky import MountErrors, Sky
 
 UTC0 = dt.datetime(2026, 12, 13, 22, 0, tzinfo=dt.timezone.utc)
 FINDER_MM = 55.0
