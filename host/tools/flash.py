@@ -33,7 +33,7 @@ ENTRY = "main.py"
 # the control tick's hot path, compiled to ARMv6-M machine code (mpy-cross -X emit=native) for the
 # RP2040's Cortex-M0+: the same source, the bytecode interpreter's dispatch gone (docs/rp2.md:
 # tracking both axes 4.4 ms in bytecode, 1.9 ms with this set; native code is loaded into RAM,
-# 77 KB of heap stay free)
+# 74 KB of heap stay free)
 NATIVE = ("axis/axis.py", "axis/nco.py", "axis/brake.py", "axis/follow.py", "axis/lash.py", "axis/pec.py",
           "axis/sine.py", "axis/sidereal.py", "guide/pulse.py", "mount.py", "runloop.py", "hal_rp2_axis.py")
 NATIVE_ARCH = "armv6m"
