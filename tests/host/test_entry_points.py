@@ -53,10 +53,15 @@ def test_ctrl_c_stops_the_bridge_before_the_board_and_says_nothing_after_stopped
             s.bind(("127.0.0.1", 0))
             return s.getsockname()[1]
     port, lx = free_port(), free_port()
-    env = dict(os.environ, PYTHONPATH=ROOT, HOME=str(tmp_path))        # the sim's state files go there
+    # the sim's state files go to HOME; faulthandler: a SIGABRT dumps every thread's stack (below)
+    env = dict(os.environ, PYTHONPATH=ROOT, HOME=str(tmp_path), PYTHONFAULTHANDLER="1")
+    # Ctrl-C as a terminal's foreground job gets it: a test run started in the background by a
+    # non-interactive shell (make test & in a script) hands its children SIGINT ignored, and a
+    # Python started so installs no KeyboardInterrupt handler (found by the load runs: the sim then
+    # never saw the Ctrl-C - its main thread still waiting on the board thread 30 s later)
     p = subprocess.Popen([sys.executable, "-m", "sim", "--alpaca-port", str(port), "--lx200-port", str(lx),
                           "--every", "0"], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         text=True)
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         t_end = time.monotonic() + 60
         up = False
@@ -70,7 +75,12 @@ def test_ctrl_c_stops_the_bridge_before_the_board_and_says_nothing_after_stopped
         assert up, "the bridge did not come up"
         time.sleep(2.0)                                  # the poller runs
         p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=30)
+        try:
+            out, _ = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.send_signal(signal.SIGABRT)            # where each thread is: the failure says why
+            out, _ = p.communicate(timeout=30)
+            raise AssertionError("no exit 30 s after Ctrl-C; the threads then:\n" + out[-8000:]) from None
     finally:
         if p.poll() is None:
             p.kill()
