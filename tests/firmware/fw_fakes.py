@@ -13,6 +13,17 @@ MASK = (1 << 30) - 1
 HALF = 1 << 29
 
 
+class Lcg:
+    """Tiny deterministic generator (MicroPython has no full `random`)."""
+
+    def __init__(self, seed):
+        self.s = seed
+
+    def below(self, n):
+        self.s = (self.s * 1103515245 + 12345) & 0x7FFFFFFF
+        return (self.s >> 8) % n
+
+
 def ticks_diff(a, b):
     d = (a - b) & MASK
     if d >= HALF:

@@ -2,18 +2,7 @@
 (seed 000 §4.3, P0-2): the first reading past each boundary and the last one before it, with
 the code flickering near the boundaries, both directions (both lanes)."""
 
-from fw_fakes import make_mount
-
-
-class Lcg:
-    """A small deterministic generator (the MicroPython lane has no random.gauss)."""
-
-    def __init__(self, seed):
-        self.s = seed
-
-    def below(self, n):
-        self.s = (self.s * 1103515245 + 12345) & 0x7FFFFFFF
-        return (self.s >> 8) % n
+from fw_fakes import Lcg, make_mount
 
 
 def _passes(cal, rng, direction, noise_pulses, x0):

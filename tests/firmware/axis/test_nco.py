@@ -4,17 +4,7 @@ Runs under CPython (pytest) and MicroPython (tests/mpy/run.mjs).
 """
 
 from axis.nco import Nco
-
-
-class Lcg:
-    """Tiny deterministic generator (MicroPython has no full `random`)."""
-
-    def __init__(self, seed):
-        self.s = seed
-
-    def below(self, n):
-        self.s = (self.s * 1103515245 + 12345) & 0x7FFFFFFF
-        return (self.s >> 8) % n
+from fw_fakes import Lcg
 
 
 def test_count_is_exact_floor_of_integral():
