@@ -172,6 +172,11 @@ class PioStepAxis:
         self.torque_full_mnm = torque_full_mnm
         self.index_sensor = index
 
+    def release(self):
+        """Stop the step generator and the counter (maintenance stop, the axis at rest)."""
+        self.gen.active(0)
+        self.cnt.active(0)
+
     # ---- pulses ----
 
     def set_rate(self, hz, frac, den):

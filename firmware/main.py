@@ -60,7 +60,7 @@ def main(loops=-1):
         for _ in range(loops):
             loop.poll()
     except KeyboardInterrupt:            # Ctrl-C at the USB REPL: mpremote, `make flash`, `make repl`
-        maintenance_stop(mount, loop, services)
+        maintenance_stop(mount, loop, services, (ra_hal, dec_hal))
     return loop
 
 
@@ -69,7 +69,7 @@ def _moving(ax):
     return m == C.MODE_SLEWING or m == C.MODE_STOPPING or m == C.MODE_TRACKING or m == C.MODE_CALIBRATING
 
 
-def maintenance_stop(mount, loop, services, brake_ms=15000):
+def maintenance_stop(mount, loop, services, hals=(), brake_ms=15000):
     """Leave the control loop for the REPL without a runaway, a reset or a hard stop.
 
     mpremote sends Ctrl-C more than once: the first ends the loop, a later one must not end
@@ -79,7 +79,10 @@ def maintenance_stop(mount, loop, services, brake_ms=15000):
     - and for mpremote copying a new firmware - starts first.  Then both axes brake to rest
     with their normal deceleration (the loop keeps ticking until they stand or brake_ms has
     passed), tracking stops (the Step pins fall silent: the PIO emits only the bursts the
-    loop hands it) and the RS-485 driver is released."""
+    loop hands it) and the RS-485 driver is released.  Axes that came to rest have their PIO
+    state machines stopped as well: nothing more is emitted or counted until the reset (on the
+    emulated RP2040 a running counter at 125 MHz made every emulated second of the REPL cost
+    four times the wall time)."""
     try:
         micropython.kbd_intr(-1)
     except KeyboardInterrupt:          # the next Ctrl-C came before the line above ran
@@ -96,6 +99,9 @@ def maintenance_stop(mount, loop, services, brake_ms=15000):
     for s in services:
         if hasattr(s, "release"):
             s.release()
+    if not _moving(mount.ra) and not _moving(mount.dec):
+        for h in hals:
+            h.release()
     print("skyaxis stopped for maintenance: axes at rest, watchdog fed by a timer; machine.reset() restarts")
     micropython.kbd_intr(3)            # Ctrl-C works again at the REPL
 

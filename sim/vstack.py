@@ -167,8 +167,32 @@ class VAlpaca:
     def SlewToCoordinatesAsync(self, ra_h: float, dec_deg: float) -> None:
         self.call("PUT", "slewtocoordinatesasync", RightAscension=ra_h, Declination=dec_deg)
 
+    def SlewToTargetAsync(self) -> None:
+        self.call("PUT", "slewtotargetasync")
+
     def SyncToCoordinates(self, ra_h: float, dec_deg: float) -> None:
         self.call("PUT", "synctocoordinates", RightAscension=ra_h, Declination=dec_deg)
+
+    def SlewToAltAzAsync(self, az_deg: float, alt_deg: float) -> None:
+        self.call("PUT", "slewtoaltazasync", Azimuth=az_deg, Altitude=alt_deg)
+
+    def DestinationSideOfPier(self, ra_h: float, dec_deg: float) -> int:
+        return self.call("GET", "destinationsideofpier", RightAscension=ra_h, Declination=dec_deg)
+
+    def Park(self) -> None:
+        self.call("PUT", "park")
+
+    def Unpark(self) -> None:
+        self.call("PUT", "unpark")
+
+    def SetPark(self) -> None:
+        self.call("PUT", "setpark")
+
+    def AbortSlew(self) -> None:
+        self.call("PUT", "abortslew")
+
+    def FindHome(self) -> None:
+        self.call("PUT", "findhome")
 
     def PulseGuide(self, direction: int, duration_ms: int) -> None:
         self.call("PUT", "pulseguide", Direction=int(direction), Duration=duration_ms)

@@ -50,6 +50,24 @@ def _plane(frames: list[FrameSources], ra0: float, dec0: float):
     return out
 
 
+def _candidates(pts: list, reference: list, n: int, static_arcsec: float) -> list[np.ndarray]:
+    """Per frame, the detections that are neither reference stars nor fixed: a star is near a
+    detection of (nearly) every other frame, a slow mover only near its neighbours'."""
+    out = []
+    for k in range(n):
+        seen = np.zeros(len(pts[k]), dtype=int)
+        for m in range(n):
+            if m == k or not len(pts[m]) or not len(pts[k]):
+                continue
+            d = np.hypot(pts[m][None, :, 0] - pts[k][:, None, 0], pts[m][None, :, 1] - pts[k][:, None, 1])
+            seen += d.min(axis=1) <= static_arcsec
+        out.append(np.flatnonzero(~np.asarray(reference[k], dtype=bool) & (seen < max(1, n - 2))))
+    return out
+
+
+_BLOCK = 4096          # motions judged at once: bounds the distance matrix to BLOCK x candidates
+
+
 def find_mover(frames: list[FrameSources], static_arcsec: float = 1.5, tol_arcsec: float = 1.5,
                max_rate_arcsec_h: float = 3600.0, min_motion_arcsec: float = 4.0) -> Track | None:
     n = len(frames)
@@ -57,47 +75,34 @@ def find_mover(frames: list[FrameSources], static_arcsec: float = 1.5, tol_arcse
         raise ValueError("a moving object needs at least 2 frames (seed 002: a series of 2 to 10)")
     ra0, dec0 = float(frames[0].ra[0]) if len(frames[0].ra) else 0.0, float(frames[0].dec[0]) if len(frames[0].dec) else 0.0
     pts = _plane(frames, ra0, dec0)
-    cands = []
-    for k, f in enumerate(frames):
-        ok = []
-        for i in range(len(f.ra)):
-            if f.is_reference[i]:
-                continue
-            seen = sum(1 for m in range(n) if m != k and len(pts[m]) and
-                       np.min(np.hypot(*(pts[m] - pts[k][i]).T)) <= static_arcsec)
-            if seen < max(1, n - 2):       # a star is in (nearly) every frame; a slow mover only near its neighbours
-                ok.append(i)
-        cands.append(ok)
+    cands = _candidates(pts, [f.is_reference for f in frames], n, static_arcsec)
     t = np.array([f.t_s for f in frames])
     span = float(t.max() - t.min())
     need = 2 if n == 2 else 3
     best, best_key = None, None
+    # every motion through a candidate of frame a and one of a later frame b, in that order (the
+    # first of equally good motions wins), judged as whole arrays
     for a in range(n):
         for b in range(a + 1, n):
             dt = t[b] - t[a]
-            if dt <= 0:
+            if dt <= 0 or not len(cands[a]) or not len(cands[b]):
                 continue
-            for i in cands[a]:
-                for j in cands[b]:
-                    v = (pts[b][j] - pts[a][i]) / dt                  # arcsec/s
-                    speed = float(np.hypot(*v))
-                    if speed * 3600 > max_rate_arcsec_h or speed * span < min_motion_arcsec:
-                        continue
-                    hits_f, hits_d, res = [], [], []
-                    for k in range(n):
-                        if not cands[k]:
-                            continue
-                        p = pts[a][i] + v * (t[k] - t[a])
-                        c = np.array(cands[k])
-                        d = np.hypot(*(pts[k][c] - p).T)
-                        m = int(np.argmin(d))
-                        if d[m] <= tol_arcsec:
-                            hits_f.append(k)
-                            hits_d.append(int(c[m]))
-                            res.append(float(d[m]))
-                    key = (len(hits_f), -float(np.sqrt(np.mean(np.square(res)))) if res else 0.0)
-                    if len(hits_f) >= need and (best_key is None or key > best_key):
-                        best, best_key = (hits_f, hits_d), key
+            v = (pts[b][cands[b]][None, :, :] - pts[a][cands[a]][:, None, :]) / dt      # arcsec/s
+            speed = np.hypot(v[..., 0], v[..., 1])
+            ii, jj = np.nonzero(~((speed * 3600 > max_rate_arcsec_h) | (speed * span < min_motion_arcsec)))
+            for s in range(0, len(ii), _BLOCK):
+                i, j = ii[s:s + _BLOCK], jj[s:s + _BLOCK]
+                det, nhits, rms = _hits(pts, cands, t, a, pts[a][cands[a][i]], v[i, j], tol_arcsec)
+                ok = nhits >= need
+                if not ok.any():
+                    continue
+                top = nhits[ok].max()
+                low = rms[ok & (nhits == top)].min()
+                p = int(np.flatnonzero(ok & (nhits == top) & (rms == low))[0])
+                key = (int(top), -float(low))
+                if best_key is None or key > best_key:
+                    ks = [k for k in range(n) if det[k, p] >= 0]
+                    best, best_key = (ks, [int(det[k, p]) for k in ks]), key
     if best is None:
         return None
     hits_f, hits_d = best
@@ -110,3 +115,27 @@ def find_mover(frames: list[FrameSources], static_arcsec: float = 1.5, tol_arcse
     rate = math.hypot(cx[1], cy[1]) * 3600
     pa = math.degrees(math.atan2(cx[1], cy[1])) % 360          # xi east, eta north
     return Track(hits_f, hits_d, rate, pa, [float(r) for r in res])
+
+
+def _hits(pts, cands, t, a, p0, v, tol_arcsec):
+    """For motions p0 + v (t - t[a]): per frame the nearest candidate to the predicted place if within
+    tol (det[k] its index, else -1), the number of such frames and their RMS distance (0 if none)."""
+    n = len(pts)
+    det = np.full((n, len(p0)), -1)
+    nhits = np.zeros(len(p0), dtype=int)
+    ss = np.zeros(len(p0))
+    for k in range(n):
+        c = cands[k]
+        if not len(c):
+            continue
+        p = p0 + v * (t[k] - t[a])
+        q = pts[k][c]
+        d = np.hypot(q[None, :, 0] - p[:, None, 0], q[None, :, 1] - p[:, None, 1])
+        m = d.argmin(axis=1)
+        dm = d[np.arange(len(p)), m]
+        hit = dm <= tol_arcsec
+        det[k] = np.where(hit, c[m], -1)
+        nhits += hit
+        ss += np.where(hit, dm * dm, 0.0)
+    rms = np.sqrt(ss / np.maximum(nhits, 1))
+    return det, nhits, rms

@@ -1,7 +1,8 @@
 """The Alpaca bridge driven by alpyca (the ASCOM Initiative's client) over the real Modbus link.
 
 The virtual board runs in real time in this process, its link on a
-pseudo-terminal; the bridge talks Modbus RTU to it exactly as to a board.
+pseudo-terminal; the bridge talks Modbus RTU to it exactly as to a board.  The slews and Sync
+run the same telescope device in virtual time (sim/vstack.py's VAlpaca), member by member.
 """
 
 import datetime as dt
@@ -16,7 +17,8 @@ from alpaca import exceptions as AE
 from alpaca.management import apiversions, configureddevices, description
 from alpaca.telescope import DriveRates, GuideDirections, TelescopeAxes
 
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, vobservatory, wait
+from sim.board import Board
 
 
 @pytest.fixture
@@ -97,8 +99,9 @@ def test_every_member_answers(stack):
     assert abs(off["offset_ms"]) <= 1.0
 
 
-def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
-    b, srv, mount, server, T = stack
+def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(tmp_path):
+    vs, T, _, _ = vobservatory(tmp_path, Board(link=True, seed=11))
+    b, mount = vs.board, vs.mount
     T.Connected = True
     T.Tracking = True
     targets = [((T.SiderealTime - 0.4) % 24, 41.0), ((T.SiderealTime - 0.2) % 24, 48.5)]
@@ -106,14 +109,13 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     for ra, dec in targets:
         T.SlewToCoordinatesAsync(ra, dec)
         assert T.Slewing
-        assert wait(lambda: not T.Slewing, 60), "slew did not finish"
+        assert vs.until(lambda: not T.Slewing, 60), "slew did not finish"
         sep = sky_sep_arcsec(T.RightAscension, T.Declination, ra, dec)
         assert sep <= 1.0, f"landed {sep:.2f} arcsec from the target"
         assert T.SideOfPier == 0           # west of the meridian: normal pointing state
         if dec_x_first is None:
-            with srv.lock:
-                dec_x_first = b.dec.x
-            t_first = dt.datetime.now(dt.timezone.utc)
+            dec_x_first = b.dec.x
+            t_first = vs.clock.utc()
     # Sync: the telescope "really" points 20" north of what it reports
     ra0, dec0 = T.RightAscension, T.Declination
     T.SyncToCoordinates(ra0, dec0 + 20 / 3600)
@@ -121,12 +123,11 @@ def test_slews_land_within_1_arcsec_and_sync_shifts_later_gotos(stack):
     # SlewToTarget goes back to the first target, through the synced frame
     T.TargetRightAscension, T.TargetDeclination = targets[0]
     T.SlewToTargetAsync()
-    assert wait(lambda: not T.Slewing, 60)
+    assert vs.until(lambda: not T.Slewing, 60)
     assert sky_sep_arcsec(T.RightAscension, T.Declination, *targets[0]) <= 1.0
-    with srv.lock:
-        ppd = b.dec.cfg.ppr_num / b.dec.cfg.ppr_den / 1_296_000
-        shift_arcsec = (b.dec.x - dec_x_first) / ppd
-    t_second = dt.datetime.now(dt.timezone.utc)
+    ppd = b.dec.cfg.ppr_num / b.dec.cfg.ppr_den / 1_296_000
+    shift_arcsec = (b.dec.x - dec_x_first) / ppd
+    t_second = vs.clock.utc()
     # the target's observed (refracted) Dec moved a little between the two landings
     ra_t, dec_t = (math.radians(targets[0][0] * 15), math.radians(targets[0][1]))
     d1 = mount.astro.apparent_to_observed(ra_t, dec_t, t_first)[3]

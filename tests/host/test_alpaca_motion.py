@@ -1,17 +1,21 @@
 """Pier side across a meridian flip, Park kept across a bridge restart, MoveAxis, SlewToAltAz, FindHome.
 
-The virtual board runs ten times faster than real time; positions that do
-not move with the sky (Dec, Alt/Az with tracking off, axis angles) are checked.
+Over HTTP with alpyca, the virtual board ten times faster than real time; the flip and the
+restart in virtual time (sim/vstack.py: the same Alpaca device driven member by member).
+Positions that do not move with the sky (Dec, Alt/Az with tracking off, axis angles) are checked.
 """
 
 import time
 
 import pytest
-from alpaca.telescope import PierSide, Telescope, TelescopeAxes
+from alpaca.telescope import PierSide, TelescopeAxes
 
-from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, fast_board, pty_mount, wait
+from host.link.client import BoardClient
+from host.mount import errors as E
+from host.mount.model import MountModel
+from hostutil import alpaca_stack, fast_board, vobservatory, wait
+from sim.vstack import VAlpaca
 
 SPEED = 10
 
@@ -24,8 +28,19 @@ def fast(tmp_path):
         yield st
 
 
-def test_side_of_pier_before_and_after_a_meridian_flip(fast):
-    b, srv, mount, server, T = fast
+@pytest.fixture
+def vfast(tmp_path):
+    vs, T, _, _ = vobservatory(tmp_path, fast_board(seed=41, clean_mechanics=False), seed=41)
+    T.Connected = True
+    return vs, T
+
+
+def test_side_of_pier_before_and_after_a_meridian_flip(vfast):
+    vs, T = vfast
+    b = vs.board
+
+    def wait(cond, s):
+        return vs.until(cond, 10 * s)
     T.Tracking = True
     east = ((T.SiderealTime + 1.0) % 24, 35.0)      # HA -1 h: east of the meridian
     west = ((T.SiderealTime - 1.0) % 24, 35.0)      # HA +1 h: west of it
@@ -35,51 +50,45 @@ def test_side_of_pier_before_and_after_a_meridian_flip(fast):
     assert wait(lambda: not T.Slewing, 60)
     assert T.SideOfPier == PierSide.pierWest
     assert abs(T.Declination - 35.0) * 3600 < 1.0
-    with srv.lock:
-        assert b.true_angle_arcsec("dec") / 3600 - 100 > 90      # Dec axis past the pole
+    assert b.true_angle_arcsec("dec") / 3600 - 100 > 90      # Dec axis past the pole
     T.SlewToCoordinatesAsync(*west)                 # the flip
     assert wait(lambda: not T.Slewing, 60)
     assert T.SideOfPier == PierSide.pierEast
     assert abs(T.Declination - 35.0) * 3600 < 1.0
-    with srv.lock:
-        assert b.true_angle_arcsec("dec") / 3600 - 100 < 90
+    assert b.true_angle_arcsec("dec") / 3600 - 100 < 90
     # writing SideOfPier flips at once and keeps pointing at the same declination
     T.SideOfPier = PierSide.pierWest
     assert wait(lambda: not T.Slewing, 60)
     assert T.SideOfPier == PierSide.pierWest and abs(T.Declination - 35.0) * 3600 < 1.5
 
 
-def test_park_position_survives_a_bridge_restart(fast, tmp_path):
-    b, srv, mount, server, T = fast
+def test_park_position_survives_a_bridge_restart(vfast, tmp_path):
+    vs, T = vfast
+    b = vs.board
     T.Tracking = False
     T.SlewToAltAzAsync(120.0, 40.0)
-    assert wait(lambda: not T.Slewing, 60)
+    assert vs.until(lambda: not T.Slewing, 600)
     T.SetPark()
-    with srv.lock:
-        park = (b.ra.x, b.dec.x)
+    park = (b.ra.x, b.dec.x)
     T.SlewToAltAzAsync(200.0, 60.0)
-    assert wait(lambda: not T.Slewing, 60)
+    assert vs.until(lambda: not T.Slewing, 600)
     T.Connected = False
-    server.stop()
-    # a new bridge process: same state file
-    m2 = pty_mount(srv.pty_path, state_path=str(tmp_path / "bridge.json"))
-    s2 = AlpacaServer({("telescope", 0): TelescopeDevice(m2)}, port=0, discovery_port=0).start()
-    try:
-        T2 = Telescope(f"127.0.0.1:{s2.port}", 0)
-        T2.Connected = True
-        T2.Park()                                   # V4: returns at once
-        assert wait(lambda: T2.AtPark, 60)
-        assert not T2.Slewing
-        with srv.lock:
-            assert abs(b.ra.x - park[0]) <= 1 and abs(b.dec.x - park[1]) <= 1
-        from alpaca import exceptions as AE
-        with pytest.raises(AE.ParkedException):
-            T2.SlewToAltAzAsync(100.0, 30.0)
-        T2.Unpark()
-        assert not T2.AtPark
-    finally:
-        s2.stop()
-        m2.disconnect()
+    vs.mount.disconnect()
+    # a new bridge process: its own link on the same line, the same state file
+    link2 = BoardClient(vs.line, vs.clock, timeout_s=0.25, retries=2, reconnect_s=0.5)
+    m2 = MountModel(link2, vs.clock, state_path=str(tmp_path / "bridge.json"),
+                    pointing_path=str(tmp_path / "pointing.json"), pec_path=str(tmp_path / "pec.json"))
+    vs.mount = m2
+    T2 = VAlpaca(TelescopeDevice(m2))
+    T2.Connected = True
+    T2.Park()                                   # V4: returns at once
+    assert vs.until(lambda: T2.AtPark, 600)
+    assert not T2.Slewing
+    assert abs(b.ra.x - park[0]) <= 1 and abs(b.dec.x - park[1]) <= 1
+    with pytest.raises(E.Parked):
+        T2.SlewToAltAzAsync(100.0, 30.0)
+    T2.Unpark()
+    assert not T2.AtPark
 
 
 def test_slew_to_altaz_with_tracking_off(fast):

@@ -1,59 +1,59 @@
 """Fault injection with the bridge on the virtual board (issue 9): the board's power cut
-at a random moment, and the host (bridge) restarted in the middle of a guide pulse."""
+at a random moment (in virtual time: sim/vstack.py), and the host (bridge) restarted in the middle
+of a guide pulse (over HTTP with alpyca, in real time)."""
 
 import random
 import time
 
 import pytest
-from alpaca import exceptions as AE
 from alpaca.telescope import Telescope, GuideDirections
 
 from axis import codes as C
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, pty_mount, wait
+from host.mount import errors as E
+from hostutil import alpaca_stack, pty_mount, vobservatory, wait
+from sim.board import Board
 
 SPEED = 10
 
 
-@pytest.mark.parametrize("seed", [1])
+@pytest.mark.parametrize("seed", [1, 2, 3])
 def test_power_cut_at_a_random_moment(tmp_path, seed):
     rng = random.Random(seed)
-    with alpaca_stack(tmp_path, seed=70 + seed, speed=SPEED) as (b, srv, mount, server, T):
-        T.Connected = True
-        # a committed configuration (slower slews) and a park position: both must survive
-        ra_p, dec_p = mount.board.read_config()
-        ra_p = dict(ra_p, slew_mdeg_s=800)
-        mount.board.write_config(ra_p, dec_p)
-        T.Tracking = False
-        T.SlewToAltAzAsync(150.0, 45.0)
-        assert wait(lambda: not T.Slewing, 60)
-        T.SetPark()
-        with srv.lock:
-            park = (b.ra.x, b.dec.x)
-            park_true = (b.true_angle_arcsec("ra"), b.true_angle_arcsec("dec"))
-        T.Tracking = True
-        T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 20.0)
-        time.sleep(rng.uniform(0.05, 1.5))          # cut somewhere in the slew
-        b = srv.power_cycle()
-        with srv.lock:
-            assert b.ra.cfg.profile["slew_mdeg_s"] == 800        # the committed profile is in force
-            assert b.mount.goto_axes(park[0], park[1], False) == C.ERR_NOT_CALIBRATED
-        # the bridge notices, sets the clock, calibrates and sends the park position by itself
-        assert wait(lambda: mount.board_restarts == 1, 10)
-        with pytest.raises(AE.InvalidOperationException, match="not calibrated|busy"):
-            T.SlewToAltAzAsync(100.0, 30.0)                       # no goto before calibration
-        assert wait(lambda: mount.recovering is None, 120), "the bridge did not recover"
-        s = mount.refresh()
-        assert s.time_set and s.ra.calibrated and s.dec.calibrated
-        assert mount.time_offset_ms is not None          # set again (its 1 ms is tested at real-time speed)
-        T.Park()
-        assert wait(lambda: T.AtPark, 120)
-        with srv.lock:
-            # the same physical park position, within the new calibration's error (~30")
-            assert abs(b.true_angle_arcsec("ra") - park_true[0]) < 120
-            assert abs(b.true_angle_arcsec("dec") - park_true[1]) < 120
-        T.Unpark()
+    vs, T, _, _ = vobservatory(tmp_path, Board(link=True, seed=70 + seed), seed=70 + seed)
+    mount, b = vs.mount, vs.board
+    T.Connected = True
+    # a committed configuration (slower slews) and a park position: both must survive
+    ra_p, dec_p = mount.board.read_config()
+    ra_p = dict(ra_p, slew_mdeg_s=800)
+    mount.board.write_config(ra_p, dec_p)
+    T.Tracking = False
+    T.SlewToAltAzAsync(150.0, 45.0)
+    assert vs.until(lambda: not T.Slewing, 600)
+    T.SetPark()
+    park = (b.ra.x, b.dec.x)
+    park_true = (b.true_angle_arcsec("ra"), b.true_angle_arcsec("dec"))
+    T.Tracking = True
+    T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 20.0)
+    vs.poll(rng.uniform(0.5, 15.0))                # cut somewhere in the slew
+    b = vs.power_cycle()
+    assert b.ra.cfg.profile["slew_mdeg_s"] == 800        # the committed profile is in force
+    assert b.mount.goto_axes(park[0], park[1], False) == C.ERR_NOT_CALIBRATED
+    # the bridge notices, sets the clock, calibrates and sends the park position by itself
+    assert vs.until(lambda: mount.board_restarts == 1, 100)
+    with pytest.raises(E.InvalidOperation, match="not calibrated|busy"):
+        T.SlewToAltAzAsync(100.0, 30.0)                       # no goto before calibration
+    assert vs.until(lambda: mount.recovering is None, 1200), "the bridge did not recover"
+    s = mount.refresh()
+    assert s.time_set and s.ra.calibrated and s.dec.calibrated
+    assert mount.time_offset_ms is not None          # set again (its 1 ms is tested at real-time speed)
+    T.Park()
+    assert vs.until(lambda: T.AtPark, 1200)
+    # the same physical park position, within the new calibration's error (~30")
+    assert abs(b.true_angle_arcsec("ra") - park_true[0]) < 120
+    assert abs(b.true_angle_arcsec("dec") - park_true[1]) < 120
+    T.Unpark()
 
 
 def test_host_restarted_mid_guiding(tmp_path):

@@ -129,3 +129,80 @@ def test_no_mover_without_one_and_too_little_motion_is_not_motion():
     assert two is not None and len(two.frames) == 2
     with pytest.raises(ValueError, match="at least 2 frames"):
         find_mover(_frames(n=1))
+
+
+def _mover_by_loops(frames, static_arcsec=1.5, tol_arcsec=1.5, max_rate_arcsec_h=3600.0, min_motion_arcsec=4.0):
+    """The search written as the module's docstring says it, one detection and one motion at a
+    time: the reference the array search must agree with.  Returns (frames, detections) or None."""
+    from host.stare.movers import _plane
+    n = len(frames)
+    pts = _plane(frames, float(frames[0].ra[0]), float(frames[0].dec[0]))
+    cands = []
+    for k, f in enumerate(frames):
+        ok = []
+        for i in range(len(f.ra)):
+            if f.is_reference[i]:
+                continue
+            seen = sum(1 for m in range(n) if m != k and len(pts[m]) and
+                       np.min(np.hypot(*(pts[m] - pts[k][i]).T)) <= static_arcsec)
+            if seen < max(1, n - 2):
+                ok.append(i)
+        cands.append(ok)
+    t = np.array([f.t_s for f in frames])
+    span = float(t.max() - t.min())
+    need = 2 if n == 2 else 3
+    best, best_key = None, None
+    for a in range(n):
+        for b in range(a + 1, n):
+            dt = t[b] - t[a]
+            for i in cands[a]:
+                for j in cands[b]:
+                    v = (pts[b][j] - pts[a][i]) / dt
+                    speed = float(np.hypot(*v))
+                    if speed * 3600 > max_rate_arcsec_h or speed * span < min_motion_arcsec:
+                        continue
+                    hits_f, hits_d, res = [], [], []
+                    for k in range(n):
+                        if not cands[k]:
+                            continue
+                        p = pts[a][i] + v * (t[k] - t[a])
+                        c = np.array(cands[k])
+                        d = np.hypot(*(pts[k][c] - p).T)
+                        m = int(np.argmin(d))
+                        if d[m] <= tol_arcsec:
+                            hits_f.append(k)
+                            hits_d.append(int(c[m]))
+                            res.append(float(d[m]))
+                    key = (len(hits_f), -float(np.sqrt(np.mean(np.square(res)))) if res else 0.0)
+                    if len(hits_f) >= need and (best_key is None or key > best_key):
+                        best, best_key = (hits_f, hits_d), key
+    return cands, best
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13, 14, 15, 16])
+def test_the_array_search_picks_the_motion_the_loops_pick(seed):
+    """Crowded fields: uncatalogued stars, noise detections that come and go, two movers and
+    frames with a dropped detection; the array search must choose what the plain loops choose."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 6))
+    ra0, dec0 = 3.5, -0.19
+    fixed = rng.uniform(-100, 100, (25, 2))                     # stars, arcsec
+    movers = [(rng.uniform(-60, 60, 2), rng.uniform(-0.02, 0.02, 2)) for _ in range(2)]
+    frames = []
+    for k in range(n):
+        t = k * float(rng.uniform(200, 400))
+        pos = [fixed, *[(p + v * t)[None, :] for p, v in movers], rng.uniform(-80, 80, (40, 2))]
+        xy = np.concatenate(pos) + rng.normal(0, 0.3, (sum(len(p) for p in pos), 2))     # 40 noise detections
+        keep = rng.random(len(xy)) > 0.05
+        xy = xy[keep]
+        r, d = deproject(xy[:, 0] * ARCSEC, xy[:, 1] * ARCSEC, ra0, dec0)
+        isref = np.zeros(len(xy), bool)
+        isref[: int(keep[:8].sum())] = True                    # the first catalogued
+        frames.append(FrameSources(t, r, d, np.full(len(xy), 14.0), isref))
+    cands, want = _mover_by_loops(frames)
+    from host.stare.movers import _candidates, _plane
+    pts = _plane(frames, float(frames[0].ra[0]), float(frames[0].dec[0]))
+    assert [list(c) for c in _candidates(pts, [f.is_reference for f in frames], n, 1.5)] == cands
+    got = find_mover(frames)
+    assert want is not None
+    assert (got.frames, got.det) == tuple(want)

@@ -1,4 +1,5 @@
-"""make flash: every firmware module compiled by mpy-cross (main.py as source), one mpremote command."""
+"""make flash: every firmware module compiled by mpy-cross (main.py as source), copied over mpremote's
+transport into a staging directory, verified, swapped in."""
 
 import os
 
@@ -20,10 +21,8 @@ def test_dry_run_builds_every_module(tmp_path, capsys):
         if board.endswith(".mpy"):
             assert local.read_bytes()[:1] == b"M"            # a MicroPython .mpy header
         assert f":{flash.STAGE}/{board.replace(os.sep, '/')}" in text     # staged, not over the running one
-    # resume: no soft reset first (it would delete the timer that feeds the watchdog)
-    assert "mpremote connect /dev/ttyACM9 resume exec" in text and text.rstrip().endswith("+ reset")
-    assert f":{flash.STAGE}/axis" in text and "fs mkdir" in text
-    assert text.index("fs cp") < text.rindex("exec")     # the swap runs after every copy
+    assert "/dev/ttyACM9" in text and "without a soft reset" in text and "sha256" in text
+    assert text.index("sha256") > text.rindex(f":{flash.STAGE}/")     # verified and swapped after every copy
 
 
 def test_source_mode_copies_py(tmp_path):
@@ -119,3 +118,92 @@ def test_native_chooses_the_machine_code_modules_and_names_a_wrong_one(tmp_path,
         flash.main(["--native", "mount.py", "--no-native", "--dry-run", "--build-dir", str(tmp_path / "b")])
     assert flash.main(["--native", "mount.py,axis/nco.py", "--dry-run", "--build-dir", str(tmp_path / "b")]) == 0
     assert _arch(tmp_path / "b" / "axis" / "nco.mpy") == 4 and _arch(tmp_path / "b" / "axis" / "axis.mpy") == 0
+
+
+class _FakeBoard:
+    """mpremote's transport to a board whose flash is a directory: each raw-REPL block runs in one
+    namespace (as the board's REPL keeps its globals), with MicroPython's os.ilistdir.  corrupt: a
+    file whose first write lands with one byte changed; fail_at: the exec number that raises
+    mpremote's TransportError."""
+
+    def __init__(self, fake_os, corrupt=None, fail_at=None):
+        self.ns = {"os": fake_os, "print": self._print}
+        self.fake_os = fake_os
+        self.corrupt, self.fail_at = corrupt, fail_at
+        self.execs, self.printed, self.closed, self.reset = 0, [], False, False
+
+    def _print(self, *a):
+        self.printed.append(" ".join(str(x) for x in a))
+
+    def _run(self, code):
+        from mpremote.transport import TransportError
+        self.execs += 1
+        if self.fail_at == self.execs:
+            raise TransportError("timeout waiting for first EOF reception")
+        code = code.replace("import os\n", "")
+        if self.corrupt and f"open('{flash.STAGE}/{self.corrupt}','wb')" in code:
+            code = code.replace("_f.write(_a(", "_f.write(b'X'+_a(", 1)
+        exec(code, self.ns)
+
+    def exec(self, code):
+        self._run(code)
+        return b""
+
+    def eval(self, expr):
+        return eval(expr, self.ns)
+
+    def exec_raw(self, code, timeout=10):
+        self._run(code)
+        return "\n".join(self.printed).encode(), b""
+
+    def exec_raw_no_follow(self, code):
+        assert "machine.reset()" in code
+        self.reset = True
+
+    def close(self):
+        self.closed = True
+
+
+def _old_firmware(root):
+    for name in ("main.py", "mount.mpy", "cfg_a.bin"):
+        (root / name).write_bytes(b"old")
+
+
+def test_the_copy_stages_verifies_swaps_and_resets(tmp_path, monkeypatch):
+    pairs = flash.build(str(tmp_path / "build"), source=False)
+    board = tmp_path / "board"
+    board.mkdir()
+    _old_firmware(board)
+    fake_os, _ = _board_fs(board, monkeypatch)
+    fb = _FakeBoard(fake_os)
+    lines = []
+    flash.flash_board(fb, pairs, deadline_s=10.0, now=lambda: 0.0, out=lambda *a, **k: lines.append(a[0]))
+    for local, name in pairs:
+        assert (board / name).read_bytes() == open(local, "rb").read(), name
+    assert (board / "cfg_a.bin").read_bytes() == b"old" and not (board / flash.STAGE).exists()
+    assert fb.reset and fb.closed
+    # CHUNK_BYTES per step: at most a step per file and per CHUNK_BYTES, far fewer than 256 bytes per step
+    size_b = sum(os.path.getsize(p) for p, _ in pairs)
+    assert fb.execs <= len(pairs) + size_b // flash.CHUNK_BYTES + 4 < size_b // 256
+    assert lines[-2] == f"  copied {len(pairs)}/{len(pairs)} files" and "swapped in" in lines[-1]
+
+
+@pytest.mark.parametrize("fault", ["corrupt", "cut", "late"])
+def test_a_bad_copy_never_swaps_and_says_why(tmp_path, monkeypatch, fault):
+    pairs = flash.build(str(tmp_path / "build"), source=False)
+    board = tmp_path / "board"
+    board.mkdir()
+    _old_firmware(board)
+    fake_os, _ = _board_fs(board, monkeypatch)
+    fb = _FakeBoard(fake_os, corrupt="axis/axis.mpy" if fault == "corrupt" else None,
+                    fail_at=9 if fault == "cut" else None)
+    t = iter(range(10 ** 6))
+    with pytest.raises(flash.FlashError) as e:
+        flash.flash_board(fb, pairs, deadline_s=5 if fault == "late" else 10 ** 9, now=lambda: next(t),
+                          out=lambda *a, **k: None)
+    want = {"corrupt": "axis/axis.mpy differs from the build", "cut": "stopped answering mid-copy",
+            "late": "not finished in time"}[fault]
+    assert want in str(e.value)
+    assert sorted(p.name for p in board.iterdir() if p.is_file()) == ["cfg_a.bin", "main.py", "mount.mpy"]
+    assert all((board / n).read_bytes() == b"old" for n in ("main.py", "mount.mpy"))
+    assert not fb.reset and fb.closed
