@@ -147,7 +147,7 @@ class Board:
         if link is not None:
             sub = self.link_poll_us
             done = 0
-            while done + sub < dt:
+            while done + sub < dt and not self.link_quiet():
                 self.clock.advance(sub)
                 done += sub
                 link.poll()
@@ -167,18 +167,30 @@ class Board:
         for cb in self.observers:
             cb(self)
 
+    def link_quiet(self) -> bool:
+        """Nothing for the firmware's link to do until the host sends: no byte on its way in, no
+        frame half read, no reply on the wire, and no slew for the host-silence watchdog to
+        guard.  A poll then changes nothing (link.py), so the loop's polls between ticks are
+        skipped - only feeding the UART ends quiet, and that happens between advances - and a
+        run is the same to the microsecond, only faster."""
+        u = self.uart
+        m = self.mount
+        return (not u._queue and not u._outbox and self.link.slave.n == 0
+                and m.ra.mode != C.MODE_SLEWING and m.dec.mode != C.MODE_SLEWING)
+
     def advance_to(self, t_us: int) -> None:
         """Real-time pacing: run every tick due by t_us, and poll the link up to t_us."""
         while self.clock.t_us < t_us:
             due = self._last_tick_us + self.tick_us
             if due <= t_us:
                 self._tick_after(due - self.clock.t_us)
+            elif self.link is None or self.link_quiet():
+                self.clock.advance(t_us - self.clock.t_us)
             else:
                 step = min(self.link_poll_us, t_us - self.clock.t_us)
                 self.clock.advance(step)
-                if self.link is not None:
-                    self.link.poll()
-                    self.uart.flush_due()
+                self.link.poll()
+                self.uart.flush_due()
 
     def run(self, seconds: float, tick_us: Optional[int] = None) -> None:
         dt = tick_us or self.tick_us

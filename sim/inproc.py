@@ -104,7 +104,16 @@ class InProcessPort:
         w = self.world
         end = w.t_us + _wait_us(timeout_s)
         while not self._rx and w.t_us < end:
-            w.advance_to(min(end, w.t_us + self.step_us))
+            # the host looks every step_us (a serial port's read returning what has come);
+            # a quiet board sends nothing before the next scheduled event (a relay releasing
+            # a frame): until then the steps are one jump, the same instants as stepping
+            nxt = min(end, w.t_us + self.step_us)
+            if self.board.link_quiet():
+                ev = w.next_event_us()
+                far = end if ev is None else min(end, max(ev, w.t_us + 1))
+                n = max(1, (far - w.t_us) // self.step_us)
+                nxt = min(end, w.t_us + n * self.step_us)
+            w.advance_to(nxt)
         out = bytes(self._rx[:max_bytes])
         del self._rx[:max_bytes]
         return out

@@ -68,6 +68,10 @@ class SimUart:
         self.flush_due()
         return len(data)
 
+    def next_tx_due_us(self):
+        """When the first transmission still on the wire will have left it (us), or None."""
+        return self._outbox[0][0] if self._outbox else None
+
     def flush_due(self) -> None:
         """Hand the host every transmission whose last byte has left the wire by now."""
         now = self.clock.t_us

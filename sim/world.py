@@ -35,6 +35,10 @@ class World:
     def after(self, dt_us: int, fn: Callable[[], None]) -> None:
         self.at(self.t_us + int(dt_us), fn)
 
+    def next_event_us(self):
+        """The time of the next scheduled event (us), or None."""
+        return self._events[0][0] if self._events else None
+
     def advance_to(self, t_us: int) -> None:
         ev = self._events
         while ev and ev[0][0] <= t_us:
