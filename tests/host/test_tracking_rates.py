@@ -4,7 +4,8 @@ A star low in the west: its refraction grows as it sets, so an axis tracking at
 the sidereal rate drifts off it by a few hundredths of an arcsecond per second.
 With the corrected rates (host/mount/tracking.py) the drift must vanish.
 The drift is measured from the board's true axis angles at the simulated
-instant (sim/sky.py), so the bridge's clock and the link's latency play no part.
+instant (sim/sky.py), so the bridge's clock and the link's latency play no part; the bridge and
+the board run in virtual time (sim/vstack.py).
 """
 
 import datetime as dt
@@ -13,8 +14,8 @@ import math
 import erfa
 import pytest
 
-from hostutil import fast_board, pty_mount, wait
-from sim.serve import SimUtcClock, VirtualBoardServer
+from hostutil import fast_board
+from sim.vstack import vstack
 from sim.sky import AS2R, MountErrors, Sky, board_axes
 from host.astro.astrometry import Site
 from host.mount import tracking
@@ -25,52 +26,44 @@ UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 
 
 def test_tracking_follows_the_refracted_path(tmp_path):
-    b = fast_board(seed=6)
-    b.calibrate()
-    srv = VirtualBoardServer(b, pty=True, speed=12.0).start()
+    vs = vstack(tmp_path, board=fast_board(seed=6), utc0=UTC0, site=Site(), time_check_s=0,
+                track_correction="off")
+    m = vs.mount
     site = Site()
     sky = Sky(site, MountErrors.none())
-    m = pty_mount(srv.pty_path, clock=SimUtcClock(srv, UTC0), site=Site(), time_check_s=0,
-                   state_path=str(tmp_path / "b.json"), track_correction="off")
-    try:
-        m.connect()
-        m.set_tracking(True)
-        lat = math.radians(site.latitude_deg)
-        ha, dec = erfa.ae2hd(math.radians(250), math.radians(18), lat)
-        ra, de = m.astro.observed_hd_to_apparent(float(ha), float(dec), m.clock.now())
-        m.slew_to_apparent(math.degrees(ra) / 15, math.degrees(de))
-        assert wait(lambda: m.goto_pending is None and m.fresh(0).ra.mode == C.MODE_TRACKING, 60)
+    m.set_tracking(True)
+    lat = math.radians(site.latitude_deg)
+    ha, dec = erfa.ae2hd(math.radians(250), math.radians(18), lat)
+    ra, de = m.astro.observed_hd_to_apparent(float(ha), float(dec), m.clock.now())
+    m.slew_to_apparent(math.degrees(ra) / 15, math.degrees(de))
+    assert vs.until(lambda: m.goto_pending is None and m.fresh(0).ra.mode == C.MODE_TRACKING, 720)
 
-        def error_vec():
-            with srv.lock:
-                a, t_s = board_axes(srv.board), srv.board.clock.t_us / 1e6
-            tr, td = sky.tube_apparent(*a, m.clock.now())
-            return ((tr - ra) * math.cos(de) / AS2R, (td - de) / AS2R), t_s
+    def error_vec():
+        a, t_s = board_axes(vs.board), vs.sim_s()
+        tr, td = sky.tube_apparent(*a, m.clock.now())
+        return ((tr - ra) * math.cos(de) / AS2R, (td - de) / AS2R), t_s
 
-        def drift(seconds):
-            (x0, y0), t0 = error_vec()
-            assert wait(lambda: srv.board.clock.t_us / 1e6 - t0 >= seconds, seconds / 12 * 4 + 30)
-            (x1, y1), t1 = error_vec()
-            return math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
+    def drift(seconds):
+        (x0, y0), t0 = error_vec()
+        assert vs.until(lambda: vs.sim_s() - t0 >= seconds, seconds + 30)
+        (x1, y1), t1 = error_vec()
+        return math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
 
-        off = drift(80)
-        with m.lock:
-            m.track_correction = "refraction"
-            m._apply_rates()
-        assert m.track_rates_rad_s is not None
-        on = drift(80)
-        import json
-        import os
-        out = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                           "build", "artifacts")
-        os.makedirs(out, exist_ok=True)
-        with open(os.path.join(out, "tracking_rates.json"), "w") as f:
-            json.dump({"star_alt_deg": 18, "drift_sidereal_arcsec_s": off, "drift_corrected_arcsec_s": on}, f)
-        assert off > 0.01, off                  # arcsec/s: sidereal tracking leaves the setting star
-        assert on < 0.1 * off, (on, off)
-    finally:
-        m.disconnect()
-        srv.stop()
+    off = drift(80)
+    with m.lock:
+        m.track_correction = "refraction"
+        m._apply_rates()
+    assert m.track_rates_rad_s is not None
+    on = drift(80)
+    import json
+    import os
+    out = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                       "build", "artifacts")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "tracking_rates.json"), "w") as f:
+        json.dump({"star_alt_deg": 18, "drift_sidereal_arcsec_s": off, "drift_corrected_arcsec_s": on}, f)
+    assert off > 0.01, off                  # arcsec/s: sidereal tracking leaves the setting star
+    assert on < 0.1 * off, (on, off)
 
 
 def test_corrected_rates_reproduce_king_high_up_and_depart_from_it_low_down():
