@@ -23,7 +23,10 @@ from sim.board import Board
 
 
 class VirtualBus:
-    def __init__(self, boards: dict[int, Board], speed: float = 1.0, name: str = "bus"):
+    def __init__(self, boards: dict[int, Board], speed: float = 1.0, name: str = "bus", link=None):
+        """link: a path made a symlink to the bus's pty and removed when the bus stops, as udev's
+        /dev/serial/by-id name of a USB adapter vanishes when it is pulled (a bare /dev/pts/N is
+        handed to the next process that opens a pty: reopening it would find another line)."""
         if not boards:
             raise ValueError("a bus needs at least one board")
         for unit, b in boards.items():
@@ -38,6 +41,10 @@ class VirtualBus:
         tty.setraw(self.master_fd)
         os.set_blocking(self.master_fd, False)
         self.pty_path = os.ttyname(self.slave_fd)
+        self.link = None if link is None else str(link)
+        if self.link is not None:
+            os.symlink(self.pty_path, self.link)
+        self.path = self.link or self.pty_path          # the name a host opens
         self.lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
@@ -96,5 +103,10 @@ class VirtualBus:
         if self._thread is not None:
             self._thread.join(timeout=5)
         from sim.serve import close_fds
+        if self.link is not None:
+            try:
+                os.unlink(self.link)
+            except FileNotFoundError:
+                pass
         close_fds(self.master_fd, self.slave_fd)
         self.master_fd = self.slave_fd = None

@@ -56,7 +56,7 @@ def _board(unit, slew_mdeg_s=None):
 
 
 def _plant(*buses):
-    return parse_plant({"buses": [{"name": n, "port": bus.pty_path,
+    return parse_plant({"buses": [{"name": n, "port": bus.path,
                                    "boards": [{"unit": u, "name": f"T{u}"} for u in bus.boards]}
                                   for n, bus in buses]})
 
@@ -79,9 +79,10 @@ def test_a_bad_plant_says_what_is_wrong(plant, message):
 
 
 @pytest.mark.serial
-def test_many_boards_on_two_buses_concurrently_and_a_failure_stays_where_it_is():
-    a = VirtualBus({1: _board(1), 2: _board(2, slew_mdeg_s=600), 3: _board(3)}, name="A").start()
-    b = VirtualBus({5: _board(5), 7: _board(7)}, name="B").start()
+def test_many_boards_on_two_buses_concurrently_and_a_failure_stays_where_it_is(tmp_path):
+    # the buses by stable names, as udev's by-id links: bus B's vanishes when its adapter is pulled
+    a = VirtualBus({1: _board(1), 2: _board(2, slew_mdeg_s=600), 3: _board(3)}, name="A", link=tmp_path / "A").start()
+    b = VirtualBus({5: _board(5), 7: _board(7)}, name="B", link=tmp_path / "B").start()
     host = ObservatoryHost(_plant(("A", a), ("B", b)), period_s=0.2, clock=WallClock()).start()
     try:
         st = {n: s for n, (_, s) in host.by_name.items()}
