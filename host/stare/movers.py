@@ -129,13 +129,32 @@ def _hits(pts, cands, t, a, p0, v, tol_arcsec):
         if not len(c):
             continue
         p = p0 + v * (t[k] - t[a])
-        q = pts[k][c]
-        d = np.hypot(q[None, :, 0] - p[:, None, 0], q[None, :, 1] - p[:, None, 1])
-        m = d.argmin(axis=1)
-        dm = d[np.arange(len(p)), m]
-        hit = dm <= tol_arcsec
-        det[k] = np.where(hit, c[m], -1)
+        d, m = _nearest(pts[k][c], c, p, tol_arcsec)
+        hit = d <= tol_arcsec
+        det[k] = np.where(hit, m, -1)
         nhits += hit
-        ss += np.where(hit, dm * dm, 0.0)
+        ss += np.where(hit, d * d, 0.0)
     rms = np.sqrt(ss / np.maximum(nhits, 1))
     return det, nhits, rms
+
+
+def _nearest(q: np.ndarray, c: np.ndarray, p: np.ndarray, tol: float):
+    """Per place p, the nearest of the places q (their indices c, ascending) if one lies within tol:
+    (distance, index), else (inf, -1).  Only the q within tol in x can be within tol: q sorted by x,
+    each p looks at its window of them (a few), not at all; equal distances go to the lower index,
+    as an argmin over all would."""
+    order = np.argsort(q[:, 0], kind="stable")
+    qs, cs = q[order], c[order]
+    lo = np.searchsorted(qs[:, 0], p[:, 0] - tol, "left")
+    hi = np.searchsorted(qs[:, 0], p[:, 0] + tol, "right")
+    best_d = np.full(len(p), np.inf)
+    best_c = np.full(len(p), -1)
+    for o in range(int((hi - lo).max()) if len(p) else 0):
+        j = lo + o
+        ok = j < hi
+        j = np.minimum(j, len(qs) - 1)
+        d = np.hypot(qs[j, 0] - p[:, 0], qs[j, 1] - p[:, 1])
+        better = ok & ((d < best_d) | ((d == best_d) & (cs[j] < best_c)))
+        best_d = np.where(better, d, best_d)
+        best_c = np.where(better, cs[j], best_c)
+    return best_d, best_c
