@@ -61,9 +61,11 @@ def firmware_files() -> list[str]:
     return sorted(out)
 
 
-def _tool(name: str) -> str:
-    here = os.path.join(os.path.dirname(sys.executable), name)
-    return here if os.path.exists(here) else (shutil.which(name) or name)
+def _mpy_cross() -> list[str]:
+    """The mpy-cross binary the mpy-cross package of this interpreter's environment ships (no console
+    script on PATH needed, as in a pipx install, whose dependencies' scripts stay inside its venv)."""
+    import mpy_cross
+    return [mpy_cross.mpy_cross]
 
 
 def build(out_dir: str, source: bool, native=True) -> list[tuple[str, str]]:
@@ -83,7 +85,7 @@ def build(out_dir: str, source: bool, native=True) -> list[tuple[str, str]]:
             dst = os.path.join(out_dir, dst_rel)
             os.makedirs(os.path.dirname(dst), exist_ok=True)
             extra = ["-march=" + NATIVE_ARCH, "-X", "emit=native"] if rel.replace(os.sep, "/") in native else []
-            r = subprocess.run([_tool("mpy-cross"), *extra, "-o", dst, rel], cwd=FIRMWARE, capture_output=True,
+            r = subprocess.run([*_mpy_cross(), *extra, "-o", dst, rel], cwd=FIRMWARE, capture_output=True,
                                text=True)
             if r.returncode != 0:
                 raise SystemExit(f"mpy-cross failed on firmware/{rel}:\n{r.stderr}")
