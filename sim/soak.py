@@ -62,14 +62,21 @@ def _poll_process(port: int, poll_hz: float, k: int, stop, out) -> None:
     t.Connected                                 # the first request: imports and connection done
     out.put("ready")
     t_start = time.monotonic()
+    t_next = t_start
     while not stop.is_set():
-        t_next = time.monotonic() + period
+        # a 10 Hz timer, as a client UI's: a wake-up late by the machine's load is made up on the
+        # next period; more than a period behind, the missed ticks are skipped, never fired in a burst
+        t_next += period
         try:
             getattr(t, MEMBERS[(n + k) % len(MEMBERS)])
             n += 1
         except Exception as e:                  # every error counts; the soak must have none
             errors.append(f"client {k}: {type(e).__name__}: {e}")
-        time.sleep(max(0.0, t_next - time.monotonic()))
+        now = time.monotonic()
+        if now < t_next:
+            time.sleep(t_next - now)
+        elif now - t_next > period:
+            t_next = now
     out.put((n, errors[:20], len(errors), time.monotonic() - t_start))
 
 
