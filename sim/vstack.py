@@ -194,6 +194,18 @@ class VAlpaca:
     def FindHome(self) -> None:
         self.call("PUT", "findhome")
 
+    def SlewToAzimuth(self, az_deg: float) -> None:
+        self.call("PUT", "slewtoazimuth", Azimuth=az_deg)
+
+    def SyncToAzimuth(self, az_deg: float) -> None:
+        self.call("PUT", "synctoazimuth", Azimuth=az_deg)
+
+    def OpenShutter(self) -> None:
+        self.call("PUT", "openshutter")
+
+    def CloseShutter(self) -> None:
+        self.call("PUT", "closeshutter")
+
     def PulseGuide(self, direction: int, duration_ms: int) -> None:
         self.call("PUT", "pulseguide", Direction=int(direction), Duration=duration_ms)
 

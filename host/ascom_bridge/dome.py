@@ -33,9 +33,10 @@ STATIC = {"connected", "connect", "disconnect", "connecting", "description", "dr
 
 class DomeModel:
     def __init__(self, mount, driver, geometry: Optional[DomeGeometry] = None,
-                 home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2):
+                 home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2, thread: bool = True):
         """driver: the dome's motor and shutter (the simulated one, sim/dome.py, handed in by the
-        wiring; a real dome's driver has the same methods)."""
+        wiring; a real dome's driver has the same methods).  thread: connecting starts the control
+        thread ticking every tick_s; False leaves tick() to the caller (a run in virtual time)."""
         self.m = mount
         self.geometry = geometry or DomeGeometry(latitude_deg=mount.astro.site.latitude_deg,
                                                  dec_offset_m=0.0 if mount.altaz else 0.6)
@@ -51,6 +52,7 @@ class DomeModel:
         self.at_park = False
         self.homing = False
         self.tick_s = tick_s
+        self.thread = thread
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._last: Optional[dt.datetime] = None
@@ -66,8 +68,9 @@ class DomeModel:
             self.connected = True
             self._last = self.m.clock.now()
             self._stop.clear()
-            self._thread = threading.Thread(target=self._loop, name="dome", daemon=True)
-            self._thread.start()
+            if self.thread:
+                self._thread = threading.Thread(target=self._loop, name="dome", daemon=True)
+                self._thread.start()
 
     def disconnect(self) -> None:
         self._stop.set()

@@ -1,9 +1,10 @@
-"""The Alpaca Dome device through alpyca: capabilities, shutter states, azimuth slews and sync,
-park and home, refusals, and slaving to the telescope on the virtual board."""
+"""The Alpaca Dome device: its members and refusals through alpyca over HTTP; shutter states,
+azimuth slews and sync, park and home, and slaving to the telescope on the virtual board in
+virtual time (sim/vstack.py: the same Dome device driven member by member, the dome's control
+tick run beside the bridge's poller)."""
 
 import datetime as dt
 import json
-import time
 
 import pytest
 from alpaca.dome import Dome
@@ -12,15 +13,16 @@ from alpaca.exceptions import InvalidOperationException, InvalidValueException, 
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.dome import DomeDevice, DomeModel
 from host.ascom_bridge.telescope import TelescopeDevice
-from hostutil import alpaca_stack, fast_board, wait
+from host.mount import errors as E
+from hostutil import alpaca_stack, fast_board, vobservatory
+from sim.dome import SimDome
+from sim.vstack import VAlpaca
 
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
-SPEED = 20
 
 
-def test_dome_members_and_slaving(tmp_path):
-    with alpaca_stack(tmp_path, speed=SPEED, board=fast_board(seed=8), utc0=UTC0) as (b, srv, mount, server, T):
-        from sim.dome import SimDome
+def test_dome_members_and_refusals_over_http(tmp_path):
+    with alpaca_stack(tmp_path, speed=20, board=fast_board(seed=8), utc0=UTC0) as (b, srv, mount, server, T):
         dm = DomeModel(mount, SimDome())
         dsrv = AlpacaServer({("telescope", 0): TelescopeDevice(mount), ("dome", 0): DomeDevice(dm)},
                             port=0, discovery_port=0).start()
@@ -33,55 +35,82 @@ def test_dome_members_and_slaving(tmp_path):
                 D.Altitude
             with pytest.raises(NotImplementedException):
                 D.SlewToAltitude(30)
-            # the shutter: closed -> opening -> open
-            assert D.ShutterStatus.value == 1
-            D.OpenShutter()
-            assert D.ShutterStatus.value == 2
-            assert wait(lambda: D.ShutterStatus.value == 0, 30 / SPEED + 3)
-            # azimuth slews, the short way round, and their refusals
-            D.SlewToAzimuth(90.0)
-            assert D.Slewing
-            assert wait(lambda: not D.Slewing, 100 / SPEED + 3) and abs(D.Azimuth - 90.0) < 0.1
+            assert D.ShutterStatus.value == 1                  # closed
             with pytest.raises(InvalidValueException, match="0 <= Azimuth < 360"):
                 D.SlewToAzimuth(400.0)
-            D.SyncToAzimuth(100.0)
-            assert abs(D.Azimuth - 100.0) < 1e-6
-            D.Park()
-            assert wait(lambda: D.AtPark, 100 / SPEED + 3) and abs(D.Azimuth - 180.0) < 0.1
-            D.FindHome()
-            assert wait(lambda: D.AtHome, 100 / SPEED + 3)
-            # slaved: the telescope slews, the dome follows to the slit the mount geometry needs
+            with pytest.raises(InvalidOperationException, match="telescope connected"):
+                D.Slaved = True                                # nothing to follow yet
             T.Connected = True
-            T.Tracking = True
             D.Slaved = True
             with pytest.raises(InvalidOperationException, match="slaved"):
                 D.SlewToAzimuth(10.0)
-            T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 30.0)     # east, HA -2 h
-            assert wait(lambda: not T.Slewing, 60)
-
-            def aligned():
-                r = json.loads(D.Action("skyaxis:dome", ""))
-                return abs(r["error_deg"]) < r["clearance_deg"] and not D.Slewing
-            assert wait(aligned, 200 / SPEED + 5), json.loads(D.Action("skyaxis:dome", ""))
-            r = json.loads(D.Action("skyaxis:dome", ""))
-            star_az = T.Azimuth
-            assert 60 < star_az < 140                          # the target is in the east...
-            # ...and the slit near it, off by the 0.6 m Dec-axis offset seen from the 3.5 m dome
-            assert 2 < abs(r["slit_azimuth_deg"] - star_az) < 20
-            # tracking on for a while: the light path stays clear
-            worst = 0.0
-            t_end = time.monotonic() + 120 / SPEED                # 2 simulated minutes
-            while time.monotonic() < t_end:
-                r = json.loads(D.Action("skyaxis:dome", ""))
-                worst = max(worst, abs(r["error_deg"]) / r["clearance_deg"])
-                time.sleep(0.05)
-            assert worst < 1.0
+            D.Slaved = False
             states = {s["Name"]: s["Value"] for s in D.DeviceState}
             assert set(states) >= {"Azimuth", "ShutterStatus", "Slewing", "AtPark", "AtHome"}
-            D.Slaved = False
-            D.CloseShutter()
-            assert wait(lambda: D.ShutterStatus.value == 1, 30 / SPEED + 3)
             D.Connected = False
         finally:
             dsrv.stop()
             dm.disconnect()
+
+
+def test_dome_motion_and_slaving(tmp_path):
+    vs, T, _, clock = vobservatory(tmp_path, fast_board(seed=8), utc0=UTC0)
+    dm = DomeModel(vs.mount, SimDome(), thread=False)
+    D = VAlpaca(DomeDevice(dm))
+
+    def wait(cond, timeout_s):
+        """The bridge's poller and the dome's control tick, every 0.1 s of virtual time."""
+        end = vs.clock.monotonic() + timeout_s
+        while not cond():
+            if vs.clock.monotonic() >= end:
+                return False
+            dm.tick()
+            clock.sleep(0.1)
+        return True
+
+    D.Connected = True
+    # the shutter: closed -> opening -> open
+    assert D.ShutterStatus == 1
+    D.OpenShutter()
+    assert D.ShutterStatus == 2
+    assert wait(lambda: D.ShutterStatus == 0, 60)
+    # azimuth slews, the short way round
+    D.SlewToAzimuth(90.0)
+    assert D.Slewing
+    assert wait(lambda: not D.Slewing, 200) and abs(D.Azimuth - 90.0) < 0.1
+    D.SyncToAzimuth(100.0)
+    assert abs(D.Azimuth - 100.0) < 1e-6
+    D.Park()
+    assert wait(lambda: D.AtPark, 200) and abs(D.Azimuth - 180.0) < 0.1
+    D.FindHome()
+    assert wait(lambda: D.AtHome, 200)
+    # slaved: the telescope slews, the dome follows to the slit the mount geometry needs
+    T.Connected = True
+    T.Tracking = True
+    D.Slaved = True
+    with pytest.raises(E.InvalidOperation, match="slaved"):
+        D.SlewToAzimuth(10.0)
+    T.SlewToCoordinatesAsync((T.SiderealTime + 2.0) % 24, 30.0)     # east, HA -2 h
+    assert wait(lambda: not T.Slewing, 600)
+
+    def aligned():
+        r = json.loads(D.Action("skyaxis:dome", ""))
+        return abs(r["error_deg"]) < r["clearance_deg"] and not D.Slewing
+    assert wait(aligned, 300), json.loads(D.Action("skyaxis:dome", ""))
+    r = json.loads(D.Action("skyaxis:dome", ""))
+    star_az = T.Azimuth
+    assert 60 < star_az < 140                          # the target is in the east...
+    # ...and the slit near it, off by the 0.6 m Dec-axis offset seen from the 3.5 m dome
+    assert 2 < abs(r["slit_azimuth_deg"] - star_az) < 20
+    # tracking on for a while: the light path stays clear
+    worst = 0.0
+    t_end = vs.clock.monotonic() + 120                 # 2 minutes
+    while vs.clock.monotonic() < t_end:
+        r = json.loads(D.Action("skyaxis:dome", ""))
+        worst = max(worst, abs(r["error_deg"]) / r["clearance_deg"])
+        wait(lambda: False, 1.0)
+    assert worst < 1.0
+    D.Slaved = False
+    D.CloseShutter()
+    assert wait(lambda: D.ShutterStatus == 1, 60)
+    D.Connected = False
