@@ -105,6 +105,8 @@ class Board:
         self.link = None
         self.uart: Optional[SimUart] = None
         self.link_poll_us = 500          # the board's main loop polls the UART this often
+        from regmap import HR_WATCHDOG_MS
+        self._hr_watchdog = HR_WATCHDOG_MS
         if link:
             self._build_link(unit_id, baud)
         self.mount.tick(self.clock.ticks_us())
@@ -147,7 +149,8 @@ class Board:
         if link is not None:
             sub = self.link_poll_us
             done = 0
-            while done + sub < dt and not self.link_quiet():
+            end = self.clock.t_us + dt
+            while done + sub < dt and not self.link_quiet(end):
                 self.clock.advance(sub)
                 done += sub
                 link.poll()
@@ -167,16 +170,26 @@ class Board:
         for cb in self.observers:
             cb(self)
 
-    def link_quiet(self) -> bool:
-        """Nothing for the firmware's link to do until the host sends: no byte on its way in, no
-        frame half read, no reply on the wire, and no slew for the host-silence watchdog to
-        guard.  A poll then changes nothing (link.py), so the loop's polls between ticks are
-        skipped - only feeding the UART ends quiet, and that happens between advances - and a
+    def link_quiet(self, until_us: Optional[int] = None) -> bool:
+        """Nothing for the firmware's link to do until the host sends, up to until_us (default
+        now): no byte on its way in, no frame half read, no reply on the wire, and the
+        host-silence watchdog (a slew stopped after HR_WATCHDOG_MS of silence) unable to trip
+        before until_us.  A poll then changes nothing (link.py), so the loop's polls between ticks
+        are skipped - only feeding the UART ends quiet, and that happens between advances - and a
         run is the same to the microsecond, only faster."""
         u = self.uart
+        slave = self.link.slave
+        if u._queue or u._outbox or slave.n:
+            return False
         m = self.mount
-        return (not u._queue and not u._outbox and self.link.slave.n == 0
-                and m.ra.mode != C.MODE_SLEWING and m.dec.mode != C.MODE_SLEWING)
+        if m.ra.mode != C.MODE_SLEWING and m.dec.mode != C.MODE_SLEWING:
+            return True
+        timeout_ms = self.link.bank.hold[self._hr_watchdog]
+        if timeout_ms == 0 or not slave.valid_seen:
+            return True
+        end = self.clock.t_us if until_us is None else until_us
+        silent_us = VirtualClock.ticks_diff(end % TICKS_PERIOD, slave.last_valid_us)
+        return silent_us <= timeout_ms * 1000
 
     def advance_to(self, t_us: int) -> None:
         """Real-time pacing: run every tick due by t_us, and poll the link up to t_us."""
@@ -184,7 +197,7 @@ class Board:
             due = self._last_tick_us + self.tick_us
             if due <= t_us:
                 self._tick_after(due - self.clock.t_us)
-            elif self.link is None or self.link_quiet():
+            elif self.link is None or self.link_quiet(t_us):
                 self.clock.advance(t_us - self.clock.t_us)
             else:
                 step = min(self.link_poll_us, t_us - self.clock.t_us)
