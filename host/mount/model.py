@@ -444,25 +444,34 @@ class MountModel:
         if s.time_set:
             off, unc = self._measure_time_offset(9)
         if off is None or abs(off) > SHIFT_CLOCK_MAX_MS:
-            # set it: the set_utc request is executed after its wire time and the silence, and
-            # the board takes whole milliseconds - so send when the instant it will run at is one,
-            # not truncate a random 0-1 ms off it. What the host's own send path adds (a stall
-            # before the bytes leave) this cannot know: the shifts below take it out.
-            delay = self._wire_s(13 + 2 * (2 + 7)) + b.t.t35_s * self.speed    # FC23, 7 words
-            target = self.clock.utc() + dt.timedelta(seconds=delay)
-            when = target + dt.timedelta(microseconds=(1000 - target.microsecond % 1000) % 1000)
-            self.clock.sleep((when - target).total_seconds() / self.speed)
-            self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
-            off, unc = self._remeasure_time_offset()
+            off, unc = self._set_clock(b)
         tries = 0
         while abs(off) > 0.5 and tries < 6:
-            # a relative correction by the offset measured from dated reads: right however late
-            # the request leaves the host (CMD_SHIFT_CLOCK), unlike a second absolute setting
-            self._cmd(b.shift_clock, -int(round(off * 1000)))
-            off, unc = self._remeasure_time_offset()
+            if abs(off) > SHIFT_CLOCK_MAX_MS:
+                # too far for a shift: the setting left after a host stall of seconds (or the
+                # clock jumped) - set it again
+                off, unc = self._set_clock(b)
+            else:
+                # a relative correction by the offset measured from dated reads: right however
+                # late the request leaves the host (CMD_SHIFT_CLOCK), unlike a second absolute setting
+                self._cmd(b.shift_clock, -int(round(off * 1000)))
+                off, unc = self._remeasure_time_offset()
             tries += 1
         self.time_offset_ms, self.time_uncertainty_ms = off, unc
         log.info("board clock offset %.3f ms (+- %.3f ms)", off, unc)
+
+    def _set_clock(self, b) -> tuple[float, float]:
+        """Set the board's clock absolutely; returns the offset then measured (ms, +- ms).  The
+        set_utc request is executed after its wire time and the silence, and the board takes whole
+        milliseconds - so send when the instant it will run at is one, not truncate a random 0-1 ms
+        off it.  What the host's own send path adds (a stall before the bytes leave) this cannot
+        know: the shifts after it take it out."""
+        delay = self._wire_s(13 + 2 * (2 + 7)) + b.t.t35_s * self.speed    # FC23, 7 words
+        target = self.clock.utc() + dt.timedelta(seconds=delay)
+        when = target + dt.timedelta(microseconds=(1000 - target.microsecond % 1000) % 1000)
+        self.clock.sleep((when - target).total_seconds() / self.speed)
+        self._cmd(b.set_utc, when, self.astro.site.dut1_s, self.astro.site.longitude_deg)
+        return self._remeasure_time_offset()
 
     def _remeasure_time_offset(self) -> tuple[float, float]:
         self.timefilter.clear()                # the old samples describe the old clock

@@ -1,11 +1,10 @@
 """Pier side across a meridian flip, Park kept across a bridge restart, MoveAxis, SlewToAltAz, FindHome.
 
-Over HTTP with alpyca, the virtual board ten times faster than real time; the flip and the
-restart in virtual time (sim/vstack.py: the same Alpaca device driven member by member).
+Over HTTP with alpyca, the virtual board ten times faster than real time; the flip, the
+restart and MoveAxis (whose distance a late request under load would change) in virtual time (sim/vstack.py: the same Alpaca device driven member by member).
 Positions that do not move with the sky (Dec, Alt/Az with tracking off, axis angles) are checked.
 """
 
-import time
 
 import pytest
 from alpaca.telescope import PierSide, TelescopeAxes
@@ -104,21 +103,20 @@ def test_slew_to_altaz_with_tracking_off(fast):
         T.SlewToAltAzAsync(250.0, 40.0)             # ASCOM: alt/az slews need tracking off
 
 
-def test_move_axis_and_resume_tracking(fast):
-    b, srv, mount, server, T = fast
+def test_move_axis_and_resume_tracking(vfast):
+    vs, T = vfast
+    b = vs.board
     T.Tracking = True
-    time.sleep(0.2)
-    with srv.lock:
-        x0, t0 = b.ra.x, b.clock.t_us
+    vs.poll(2.0)
+    x0, t0 = b.ra.x, b.clock.t_us
     T.MoveAxis(TelescopeAxes.axisPrimary, 0.5)
     assert T.Slewing
-    time.sleep(1.0)                                 # 10 s simulated
+    vs.poll(10.0)
     T.MoveAxis(TelescopeAxes.axisPrimary, 0.0)
-    time.sleep(0.5)
-    with srv.lock:
-        x1, t1 = b.ra.x, b.clock.t_us
-        rate = b.ra.obj.hz
-        ppd = b.ra.cfg.ppr_num / b.ra.cfg.ppr_den / 360
+    vs.poll(5.0)
+    x1, t1 = b.ra.x, b.clock.t_us
+    rate = b.ra.obj.hz
+    ppd = b.ra.cfg.ppr_num / b.ra.cfg.ppr_den / 360
     moved_deg = (x1 - x0 - 100 * (t1 - t0) / 1e6) / ppd
     assert 4.0 < moved_deg < 6.0                    # about 0.5 deg/s for ~10 s, with ramps
     assert rate == 100 and not T.Slewing and T.Tracking

@@ -37,3 +37,24 @@ def test_a_host_stalling_300_ms_sets_the_board_clock_within_half_a_millisecond(t
     vs.board.mount.clock.time_set = False
     vs.mount.sync_time()
     assert abs(_true_offset_ms(vs)) < 0.5
+
+
+def test_a_setting_seconds_late_is_set_again_not_shifted_out_of_range(tmp_path):
+    """The host stalls 12 s once, after choosing the instant and before set_utc leaves: the board is
+    12 s behind, beyond a shift's +-10 s, so the clock is set again (it used to fail the connect with
+    'd_us out of range', found with a 10x simulated board under load)."""
+    vs = vstack(tmp_path, seed=4)
+    b = vs.link
+    real = b.set_utc
+    stalls = []
+
+    def late_set_utc(*a, **k):
+        if not stalls:
+            stalls.append(12.0)
+            vs.clock.sleep(12.0)
+        return real(*a, **k)
+    b.set_utc = late_set_utc
+    vs.board.mount.clock.time_set = False            # a restarted board: set absolutely
+    vs.mount.sync_time()
+    assert stalls == [12.0]
+    assert abs(_true_offset_ms(vs)) < 0.5 and abs(vs.mount.time_offset_ms) <= 0.5
