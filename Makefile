@@ -24,8 +24,9 @@ node_modules/.installed: package.json package-lock.json
 
 venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
 
-test: $(BIN)/.installed node_modules/.installed  ## run every test lane at once: CPython (pytest, in virtual time), the real-time end-to-end tests (pty, HTTP, browser) in their own process, MicroPython (WebAssembly port) and the emulated RP2040
-	@$(MAKE) --no-print-directory -j4 test-par test-serial test-mpy test-rp2
+test: $(BIN)/.installed node_modules/.installed  ## run every test lane: CPython (pytest), MicroPython (WebAssembly port) and the emulated RP2040 at once, then the wall-clock-paced tests (pty, browser, soak) in one process
+	@$(MAKE) --no-print-directory -j3 test-par test-mpy test-rp2
+	@$(MAKE) --no-print-directory test-serial
 
 test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest (one worker per CPU, then the real-time ones in one process)
 	@$(MAKE) --no-print-directory test-par
