@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-py test-par test-serial test-mpy test-rp2 sim bench soak mpy flash repl wheel clean
+.PHONY: help venv test lane-py lane-board test-py test-par test-serial test-soak test-mpy test-rp2 sim bench soak mpy flash repl wheel clean
 
 PORT ?= auto
 
@@ -24,24 +24,33 @@ node_modules/.installed: package.json package-lock.json
 
 venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
 
-test: $(BIN)/.installed node_modules/.installed  ## run every test lane: CPython (pytest), MicroPython (WebAssembly port) and the emulated RP2040 at once, then the wall-clock-paced tests (pty, browser, soak) in one process
-	@$(MAKE) --no-print-directory -j3 test-par test-mpy test-rp2
+test: $(BIN)/.installed node_modules/.installed  ## run every test lane at once: CPython (pytest) then the soak; the emulated RP2040 then the other real-time tests (pty, HTTP, browser); MicroPython (WebAssembly port)
+	@$(MAKE) --no-print-directory -j3 lane-py lane-board test-mpy
+
+lane-py: test-par
+	@$(MAKE) --no-print-directory test-soak
+
+lane-board: test-rp2
 	@$(MAKE) --no-print-directory test-serial
 
-test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest (one worker per CPU, then the real-time ones in one process)
+test-py: $(BIN)/.installed  ## CPython lane: firmware, simulator and host tests with pytest (one worker per CPU, then the real-time ones and the soak in one process each)
 	@$(MAKE) --no-print-directory test-par
 	@$(MAKE) --no-print-directory test-serial
+	@$(MAKE) --no-print-directory test-soak
 
 test-par: $(BIN)/.installed
 	$(PY) -m pytest tests -n auto --dist worksteal -m "not serial and not rp2" --durations=25
 
 test-serial: $(BIN)/.installed
-	$(PY) -m pytest tests -m serial --durations=5
+	$(PY) -m pytest tests -m "serial and not soak" --durations=5
+
+test-soak: $(BIN)/.installed
+	$(PY) -m pytest tests -m soak --durations=1
 
 test-mpy: node_modules/.installed  ## MicroPython lane: the firmware's own tests under MicroPython 1.27
 	node tests/mpy/run.mjs
 
-test-rp2: $(BIN)/.installed node_modules/.installed  ## emulated-RP2040 lane: the firmware flashed onto MicroPython's real rp2 port in rp2040js, driven through its pins (~5 min)
+test-rp2: $(BIN)/.installed node_modules/.installed  ## emulated-RP2040 lane: the firmware flashed onto MicroPython's real rp2 port in rp2040js, driven through its pins (~1.5 min)
 	$(PY) -m pytest tests/rp2 -m rp2 -p no:xdist --durations=5
 
 sim: $(BIN)/.installed node_modules/.installed  ## run the simulated board in real time with the bridge and its web console (Ctrl-C stops)

@@ -36,6 +36,10 @@ STEP_TIMING = {"min_pulse_us": 3, "dir_setup_us": 5}
 LIMIT_ASSERT_MS = 2            # a limit becomes active after 2 ms stable (stop fast)
 LIMIT_RELEASE_MS = 50          # and releases only after 50 ms stable (no chatter)
 WATCHDOG_MS = 2000             # machine.WDT: a hung main loop resets the board
+# the main loop's wait between passes (runloop.py): on rp2 a WFE until an interrupt - a UART
+# byte, the RS-485 release timer, USB - or at most 1 ms
+idle = machine.idle
+
 TORQUE_FULL_MNM = 3820         # drive torque-monitor full scale, mN*m (HANPOSE 60SS40: 3x rated 1.27 N*m)
 
 

@@ -50,7 +50,7 @@ def main(loops=-1):
     link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff,
                 hal_rp2.boot_id())
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
-                   (link,) + tuple(services))
+                   (link,) + tuple(services), hal_rp2.idle, uart.any)
     link.bank.runloop = loop            # its overrun count and lateness go into the status
     print("  running: Modbus RTU unit %d at %d baud" % (UNIT_ID, BAUD))
     try:

@@ -57,7 +57,7 @@ class Lx200Server:
         self.max_clients = max_clients
         self.idle_timeout_s = idle_timeout_s
         self.evict_idle_s = evict_idle_s
-        self.refused = self.evicted = self.timed_out = 0
+        self.accepted = self.refused = self.evicted = self.timed_out = 0
         self._active: dict = {}              # connection -> monotonic time of its last byte
         self._stop = threading.Event()
         self._count_lock = threading.Lock()
@@ -88,6 +88,7 @@ class Lx200Server:
             except OSError:
                 return
             with self._count_lock:
+                self.accepted += 1
                 if len(self._active) >= self.max_clients:
                     now = self._now()
                     oldest = min(self._active, key=self._active.get)

@@ -248,24 +248,50 @@ def test_strict_fields_other_scripts_digits_and_separators_are_refused():
 
 def test_idle_connections_never_lock_a_working_client_out():
     """40 idle connections against a limit of 8: each newcomer closes the one idle longest; an idle
-    connection is closed after the idle timeout; a full house of active clients refuses."""
+    connection is closed after the idle timeout; a full house of active clients refuses.
+
+    Idle time is the mount clock's (here one the test moves, 30 ms a connection, once the server
+    has accepted it), so which connection goes is exact however late a loaded machine accepts
+    them; only the idle timeout is the socket's own, in real time."""
     from types import SimpleNamespace as NS
     from host import wiring
     from host.mount.model import MountModel  # noqa: F401  (the sessions' mount type)
-    mount = NS(connected=True, clock=wiring.WallClock(), altaz=False)
-    srv = Lx200Server(mount, port=0, max_clients=8, idle_timeout_s=1.5, evict_idle_s=0.2).start()
+    now = [1000.0]
+
+    class Clock(wiring.WallClock):
+        monotonic = staticmethod(lambda: now[0])
+    mount = NS(connected=True, clock=Clock(), altaz=False)
+    srv = Lx200Server(mount, port=0, max_clients=8, idle_timeout_s=3.0, evict_idle_s=0.2).start()
     try:
         idle = []
-        for _ in range(40):
+        for i in range(40):
             idle.append(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
-            time.sleep(0.03)
-        time.sleep(0.3)
-        assert srv.clients <= 8 and srv.evicted >= 30
+            assert wait(lambda: srv.accepted == i + 1, 5)
+            now[0] += 0.03
+        # from the 9th on, the oldest had been idle 8 x 30 ms >= 0.2 s: every newcomer evicted it
+        assert (srv.clients, srv.evicted, srv.refused, srv.timed_out) == (8, 32, 0, 0)
+        for k, sock in enumerate(idle):                                 # the first 32 went, the last 8 stay
+            sock.settimeout(0.05)
+            try:
+                hung_up = sock.recv(1) == b""
+            except socket.timeout:
+                hung_up = False
+            except OSError:
+                hung_up = True
+            assert hung_up == (k < 32), k
         c = Client(srv.port)
         assert c.ask(b"\x06", reply="1") in ("P", "A", "G", "L")     # the ACK query: a working client
+        assert srv.evicted == 33
         t0 = time.monotonic()
-        assert wait(lambda: srv.clients <= 1, 4) and time.monotonic() - t0 < 3   # idle ones time out
-        assert srv.timed_out >= 1
+        assert wait(lambda: srv.clients <= 1, 8)                       # idle ones time out
+        assert srv.timed_out >= 7 and time.monotonic() - t0 >= 1.0     # after their timeout, not at once
+        # a full house none of whom has been idle evict_idle_s: the newcomer is refused
+        room = 8 - srv.clients
+        for _ in range(room + 1):
+            n = srv.accepted
+            idle.append(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
+            assert wait(lambda: srv.accepted == n + 1, 5)
+        assert (srv.refused, srv.clients, srv.evicted) == (1, 8, 33)
         for s in idle:
             s.close()
     finally:

@@ -8,6 +8,7 @@ from sim import soak
 
 
 @pytest.mark.serial
+@pytest.mark.soak
 def test_short_soak(tmp_path):
     r = soak.run(sim_hours=4 / 60, speed=8, clients=20, poll_hz=10, tmp_state=str(tmp_path / "b.json"))
     print(f"\nsoak: {r.sim_s:.0f} s simulated in {r.wall_s:.0f} s; {r.alpaca_requests} Alpaca reads, "

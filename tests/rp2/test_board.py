@@ -136,6 +136,7 @@ def test_calibration_finds_the_encoder_zero_and_x_is_the_pin_count(b):
     assert st["ra"]["rises"] > 0 and st["dec"]["rises"] > 0      # both axes turned across encoder edges
     # a noise-free encoder sampled every 10 ms tick at 500 mdeg/s (120 pulses a tick): each
     # edge is placed within half a tick's travel, 60 pulses (9")
+    print("calibration: X - true zero", {a: getattr(s, a).x - _true_x(b, a) for a in ("ra", "dec")}, "pulses")
     for axis in ("ra", "dec"):
         x = getattr(s, axis).x
         assert abs(x - _true_x(b, axis)) <= 60, (axis, x, _true_x(b, axis))
@@ -165,7 +166,9 @@ def test_tracking_steps_at_the_sidereal_rate_for_5_s(b):
     b.run_for(0.5)                                   # past the start
     n0 = len(b.steps(times=True)["ra"]["times"])
     dec0 = b.steps()["dec"]["rises"]
+    core0 = b.ctl("core_stats")
     b.run_for(5.2)
+    core1 = b.ctl("core_stats")
     st = b.steps(times=True)
     times = st["ra"]["times"][n0:]
     span_s = (times[-1] - times[0]) / 1e9
@@ -177,6 +180,12 @@ def test_tracking_steps_at_the_sidereal_rate_for_5_s(b):
     # whole-window count: within one pulse of rate x time
     assert abs((len(times) - 1) - float(want_hz) * span_s) <= 1.0
     assert st["dec"]["rises"] == dec0                # Dec holds still
+    # between ticks the loop sleeps (machine.idle, runloop.py) instead of spinning: measured
+    # 65 % of the emulated time (tick ~19 %, the busy last 1.5 ms before each tick ~15 %)
+    asleep = core1["wait_ns"] - core0["wait_ns"]
+    awake = core1["run_ns"] - core0["run_ns"]
+    print(f"core asleep {100 * asleep / (asleep + awake):.0f} % of the emulated time while tracking")
+    assert asleep >= 0.5 * (asleep + awake)
     _x_is_pins(b, _at_rest(b))
 
 

@@ -28,10 +28,21 @@ def reset():
     WDT.instances = []
     Timer.instances = []
     mem32.writes = []
+    idle.calls = 0
 
 
 def freq(hz=None):
     return SYS_HZ
+
+
+def idle():
+    """machine.idle() on rp2: WFE until an interrupt or at most 1 ms (MICROPY_INTERNAL_WFE(1));
+    here always the whole 1 ms, the longest a wait can take."""
+    pio_emu.current().run_us(1000)
+    idle.calls += 1
+
+
+idle.calls = 0
 
 
 class Pin:

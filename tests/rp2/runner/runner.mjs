@@ -1,7 +1,10 @@
 // rp2040js runner for a MicroPython RPI_PICO build (skyaxis firmware check).
 // Carried from ../shared/rp2040/runner (the emulator gaps it fixes are listed there and below);
 // changed here: the 'uart' op also returns the emulated time (ns) at its end; the runner exits
-// when its stdin closes (the harness gone).
+// when its stdin closes (the harness gone); an empty host side NAKs a USB OUT transfer instead
+// of completing it with zero bytes (the interrupt storm that kept the core from sleeping); the
+// PIO state machines advance together in 1 us steps while the core sleeps; 'core_stats' says
+// how much of the emulated time the core slept.
 //
 //   node runner.mjs --uf2 firmware.uf2 [--fs littlefs.img] [--flash-out flash.bin]
 //                   [--ctl-port 7777] [--log events.log]
@@ -42,6 +45,7 @@ for (let i = 2; i < process.argv.length; i++) {
 const FLASH_START = 0x10000000;
 const FS_OFFSET = 0xa0000; // RPI_PICO: 2 MiB flash, 1408 KiB littlefs at the end
 const CYCLE_NS = 8; // 125 MHz
+const PIO_STEP_NS = 1000; // while the core sleeps: a counter SM sees each level of a >= 2 us pulse
 const cdcLog = args['cdc-log'] ? fs.createWriteStream(args['cdc-log'], { flags: 'a' }) : null;
 const logStream = args.log ? fs.createWriteStream(args.log, { flags: 'a' }) : null;
 function log(...a) {
@@ -71,6 +75,7 @@ if (args.fs) {
 
 // ---------------- the board ----------------
 let sim, mcu, clock, cdc;
+let cdcPendingRead = null;     // an armed OUT buffer waiting for the host's next bytes
 let timeBase = 0; // emulated ns of earlier boots
 let boots = 0;
 let rebootPending = false;
@@ -205,6 +210,20 @@ function boot() {
   };
   // USB CDC
   cdc = new USBCDC(mcu.usbCtrl);
+  // A bulk OUT transfer completes only when the host has data for it: a real host NAKs an armed
+  // OUT buffer while it has nothing to send.  Stock rp2040js completes every armed buffer 10 us
+  // later, with zero bytes if need be, and tinyusb re-arms it at once: a USB interrupt every
+  // ~30 us, for ever, so the core never slept (a WFE returned at once) and a third of its time
+  // went to the USB handler.  Here an empty host side leaves the buffer armed until a byte comes.
+  const cdcRead = cdc.usb.onEndpointRead;
+  cdcPendingRead = null;
+  cdc.usb.onEndpointRead = (endpoint, size) => {
+    if (endpoint === cdc.outEndpoint && cdc.txFIFO.itemCount === 0) {
+      cdcPendingRead = () => cdcRead(endpoint, size);
+      return;
+    }
+    cdcRead(endpoint, size);
+  };
   cdcConnected = false;
   cdc.onDeviceConnected = () => {
     cdcConnected = true;
@@ -347,6 +366,7 @@ function romCall() {
   return false;
 }
 const romOps = { erase: 0, program: 0 };
+const coreStats = { wait_ns: 0, run_ns: 0 };   // emulated time the core slept (WFI/WFE) and ran
 
 let waiters = []; // {ns, resolve}
 let paused = false;
@@ -369,21 +389,43 @@ function slice() {
       let dt = clock.nanosToNextAlarm;
       if (dt <= 0) dt = CYCLE_NS;
       if (!mcu.pio[0].stopped || !mcu.pio[1].stopped) {
+        // The state machines advance together, PIO_STEP_NS at a time, the clock with them.
+        // Stepped one after the other over a whole chunk (as this runner did, 80 us), a
+        // generator's pulse could rise and fall before its counter ran at all: the counter,
+        // woken by the rising edge, then found the pin low again and two pulses in a chunk
+        // counted as one (found once the firmware idled between ticks: calibration 156 pulses
+        // off) - and every edge carried the chunk's start time.
         dt = Math.min(dt, 80000);
-        stepPIO(Math.max(1, Math.round(dt / CYCLE_NS)));
+        let done = 0;
+        while (done < dt) {
+          const ns = Math.min(PIO_STEP_NS, dt - done);
+          stepPIO(Math.max(1, Math.round(ns / CYCLE_NS)));
+          clock.tick(ns);
+          done += ns;
+          if (!core.waiting) break;          // a PIO or GPIO interrupt woke the core
+        }
+        dt = done;
+      } else {
+        clock.tick(dt);
       }
-      clock.tick(dt);
+      coreStats.wait_ns += dt;
     } else {
       if ((core.PC === romErase || core.PC === romProgram) && romCall()) continue;
       const cycles = core.executeInstruction();
       if (!mcu.pio[0].stopped || !mcu.pio[1].stopped) stepPIO(cycles);
       clock.tick(cycles * CYCLE_NS);
+      coreStats.run_ns += cycles * CYCLE_NS;
     }
     if (rebootPending) break;
   }
   // feed USB CDC from the stdin queue
   if (cdcConnected) {
     while (cdcQueue.length && cdc.txFIFO.itemCount < 500) cdc.sendSerialByte(cdcQueue.shift());
+    if (cdcPendingRead && cdc.txFIFO.itemCount) {
+      const read = cdcPendingRead;
+      cdcPendingRead = null;
+      read();
+    }
   }
   const now = emuNanos();
   if (waiters.length) {
@@ -499,6 +541,8 @@ async function handle(req) {
       const core = mcu.core;
       return { pc: core.PC >>> 0, lr: core.LR >>> 0, sp: core.SP >>> 0, regs: Array.from(core.registers), waiting: core.waiting, ipsr: core.IPSR };
     }
+    case 'core_stats':
+      return coreStats;
     case 'save_flash':
       fs.writeFileSync(req.path, flash);
       return { ok: true };
