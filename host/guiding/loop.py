@@ -131,9 +131,11 @@ class AlpacaGuider:
 
     def select(self, img: np.ndarray) -> Star:
         """Auto-select as PHD2 does: the brightest isolated, unsaturated star that PHD2's own star
-        rules accept (host/guiding/phd2_rules.py: HFD >= 1.5 px, SNR, no hot pixel)."""
+        rules accept (host/guiding/phd2_rules.py: HFD >= 1.5 px, SNR, no hot pixel), its peak
+        found in the frame's 3x3 median (two hot pixels 6 px apart had passed for a wide star:
+        calibration then 'moved' a star fixed on the chip)."""
         from host.guiding import phd2_rules
-        stars = detect(img, edge=3 * self.s.search_px, saturation=self.saturation)
+        stars = detect(img, edge=3 * self.s.search_px, saturation=self.saturation, median3=True)
         rejected = 0
         for st in stars:
             if st.saturated or st.snr < 20:

@@ -6,6 +6,9 @@ stars themselves); a star is a local maximum more than ``sigma`` noise levels ab
 background; its centroid is the intensity-weighted mean of the background-subtracted
 pixels above half that threshold within ``radius`` pixels, re-centred twice.  Saturated
 stars (any pixel at or above ``saturation``) are flagged, as a guider must not use them.
+``detect(..., median3=True)`` looks for the peaks in the frame's 3x3 median, as PHD2's
+auto-select does, so that hot pixels - alone, or two a few pixels apart, which a centroid
+window takes for one wide "star" - are never candidates; centroids still come from the frame.
 """
 
 from __future__ import annotations
@@ -61,11 +64,20 @@ def centroid(img: np.ndarray, x0: float, y0: float, radius: int = 6, bg: Optiona
     return star
 
 
+def median_3x3(img: np.ndarray) -> np.ndarray:
+    """The 3x3 median of a frame (edge pixels repeated): a pixel brighter than five of its eight
+    neighbours is a star's core, one brighter than all of them alone a hot pixel."""
+    p = np.pad(img, 1, mode="edge")
+    w, h = img.shape
+    stack = np.stack([p[dx:dx + w, dy:dy + h] for dx in range(3) for dy in range(3)])
+    return np.partition(stack, 4, axis=0)[4]
+
+
 def detect(img: np.ndarray, sigma: float = 8.0, radius: int = 6, saturation: float = 65000,
-           edge: int = 8, max_stars: int = 200) -> list[Star]:
-    """Stars of a frame, brightest first."""
+           edge: int = 8, max_stars: int = 200, median3: bool = False) -> list[Star]:
+    """Stars of a frame, brightest first (median3: peaks looked for in the 3x3 median)."""
     level, noise = background(img)
-    a = img.astype(np.float64)
+    a = (median_3x3(img) if median3 else img).astype(np.float64)
     thr = level + sigma * noise
     core = a[1:-1, 1:-1]
     peak = (core > thr)

@@ -25,7 +25,6 @@ k_A = 0.75 /s, k_Z = 0.5 /s).
 
 from __future__ import annotations
 
-import datetime as dt
 import math
 from fractions import Fraction
 
@@ -42,8 +41,10 @@ ZENITH_GUARD_DEG = 88.0
 def send_segments(m, s) -> tuple[Fraction, Fraction]:
     """One segment per axis from status s (read just now); returns the rates sent (pulses/s)."""
     b = m._need()
-    # X_t (and the guide counts) are the last control tick's, tick_age_us before the read
-    when = m.status_utc - dt.timedelta(microseconds=s.tick_age_us)
+    # X_t (and the guide counts) are the last control tick's, tick_age_us before the read: the
+    # instant the status is dated by (MountModel._date) - subtracting the age again put the sky
+    # place up to a tick early
+    when = m.status_utc
     a1 = float(s.ra.angle_mas(s.ra.xt_exact)) / MAS_PER_RAD
     a2 = float(s.dec.angle_mas(s.dec.xt_exact)) / MAS_PER_RAD
     ha, dec, _ = m._sky_of_axes(a1, a2)

@@ -17,7 +17,9 @@ from host.tools import guidelog, phd2log
 from sim.sky import MountErrors, Sky
 from sim.vstack import VAlpaca, vstack
 
-UTC0 = dt.datetime(2026, 12, 13, 21, 0, tzinfo=dt.timezone.utc)
+# 20:00: the field where two hot pixels 6 px apart passed for a star until auto-select looked for
+# peaks in the 3x3 median, as PHD2 does (tests/host/test_guide_star_select.py)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 
 
 def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
