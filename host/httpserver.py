@@ -208,6 +208,11 @@ class HttpServer:
 
     async def _handle(self, request: web.BaseRequest) -> web.StreamResponse:
         lim = self.limits
+        if request.version < (1, 0):
+            # a request line without "HTTP/1.x" (HTTP/0.9): no headers, no Host, no length - a
+            # probe or a mangled client; nothing so vague may move a telescope
+            return _plain(400, "HTTP/1.0 or HTTP/1.1 required: the request line has no protocol version; "
+                               "not executed")
         n = request.content_length
         if n is not None and n > lim.max_body_bytes:
             return _plain(413, f"request body of {n} bytes: at most {lim.max_body_bytes} bytes")

@@ -92,6 +92,10 @@ class ImageValue:
 
 _FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 _INT = re.compile(r"[+-]?[0-9]+\Z")
+# digits an integer parameter can need: every Alpaca integer fits in 32 bits (10 digits), so 18
+# leaves room for leading zeros; a longer one is out of range, refused before Python's int()
+# (whose 4300-digit limit would otherwise raise, and answer 0x500 with a traceback)
+INT_DIGITS_MAX = 18
 
 
 class Params:
@@ -133,6 +137,8 @@ class Params:
         v = self.raw(name)
         if not _INT.match(v):
             raise E.BadRequest(f"parameter {name} = {v!r} is not an integer (ASCII digits)")
+        if len(v.lstrip("+-")) > INT_DIGITS_MAX:
+            raise E.InvalidValue(f"{name} = {v[:12]}... ({len(v)} characters) is out of range")
         return int(v)
 
     def bool_(self, name: str) -> bool:
@@ -144,7 +150,7 @@ class Params:
     def uint32(self, name: str) -> int:
         """ClientID, ClientTransactionID: a uint32, else 0 (the API says such a value is ignored)."""
         v = self._d.get(name.lower(), "0")
-        if not _INT.match(v) or v.startswith(("+", "-")):
+        if not _INT.match(v) or v.startswith(("+", "-")) or len(v) > INT_DIGITS_MAX:
             return 0
         v = int(v)
         return v if 0 <= v <= 0xFFFFFFFF else 0
@@ -222,8 +228,9 @@ class AlpacaServer:
                 value = self._management(parts, req.method)
             elif len(parts) == 5 and parts[0] == "api" and parts[1] == "v1":
                 dev_type, num, member = parts[2], parts[3], parts[4]
-                if not (num.isascii() and num.isdigit()) or (dev_type, int(num)) not in self.devices:
-                    raise E.BadRequest(f"no {dev_type} device number {num} on this server "
+                if not (num.isascii() and num.isdigit() and len(num) <= INT_DIGITS_MAX) \
+                        or (dev_type, int(num)) not in self.devices:
+                    raise E.BadRequest(f"no {dev_type} device number {num[:12]} on this server "
                                        f"(configured: {', '.join(f'{t} {n}' for t, n in self.devices)})")
                 if member != member.lower():
                     raise E.BadRequest(f"member names are lower case: {member!r}")

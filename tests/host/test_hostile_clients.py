@@ -40,6 +40,9 @@ class Recorder(DeviceCommon):
     def put_declination(self, p):          # a stand-in for a member taking a number
         self.calls.append(("PUT", "declination", p.float_("Declination")))
 
+    def put_pulseguide(self, p):           # integer parameters
+        self.calls.append(("PUT", "pulseguide", p.int_("Direction"), p.int_("Duration")))
+
     def put_slow(self, p):
         self.gate.wait(10)
         self.calls.append(("PUT", "slow"))
@@ -152,6 +155,44 @@ def test_strict_numbers_and_encodings(server):
         assert server.dev.calls[-1] == ("PUT", "declination", v)
     out = raw(server, put(base, b"Declination=1e400"))
     assert json.loads(out.partition(b"\r\n\r\n")[2])["ErrorNumber"] == 0x401      # a number, not finite
+
+
+def test_a_request_line_without_a_version_is_refused_and_never_executed(server):
+    """HTTP/0.9-style lines (no version, no headers) are refused with 400, whatever follows."""
+    for line in (b"PUT /api/v1/telescope/0/tracking?Tracking=false\r\n\r\n",
+                 b"PUT /api/v1/abortslew\r\n\r\n", b"GET /api/v1/telescope/0/rightascension\r\n\r\n"):
+        out = raw(server, line)
+        assert out.split(b"\r\n")[0].endswith(b" 400 Bad Request"), (line, out[:120])
+        assert b"not executed" in out
+        raw(server, line, half_close=True)         # the client gone at once: nothing either
+    # a line never ended by the blank one: closed at the head timeout, nothing answered or run
+    out = raw(server, b"PUT /api/v1/telescope/0/tracking?Tracking=false\r\n", wait_s=2.0)
+    assert out == b"" or b" 400 " in out.split(b"\r\n")[0]
+    time.sleep(0.2)
+    assert server.dev.calls == []
+
+
+def test_an_over_long_number_is_an_invalid_value_never_a_500(server):
+    """Digits beyond what any parameter's range can need (Python's int() refuses 4300+ of them)."""
+    long = b"1" * 5000
+    base = b"/api/v1/telescope/0/pulseguide"
+    for body in (b"Direction=" + long + b"&Duration=100", b"Direction=1&Duration=" + long,
+                 b"Direction=1&Duration=-" + long):
+        out = raw(server, put(base, body))
+        assert out.startswith(b"HTTP/1.1 200"), out[:80]
+        reply = json.loads(out.partition(b"\r\n\r\n")[2])
+        assert reply["ErrorNumber"] == 0x401 and "out of range" in reply["ErrorMessage"], reply
+    # the device number: no such device (HTTP 400), not an internal error
+    out = raw(server, b"GET /api/v1/telescope/" + long + b"/rightascension HTTP/1.1\r\nHost: x\r\n\r\n")
+    assert out.startswith(b"HTTP/1.1 400"), out[:80]
+    # an over-long ClientTransactionID is ignored as the Alpaca API says of an invalid one (0)
+    out = raw(server, put(base, b"Direction=1&Duration=100&ClientTransactionID=" + long))
+    reply = json.loads(out.partition(b"\r\n\r\n")[2])
+    assert reply["ErrorNumber"] == 0 and reply["ClientTransactionID"] == 0
+    assert server.dev.calls == [("PUT", "pulseguide", 1, 100)]
+    # a number with leading zeros is still read (the digits cap is not the range)
+    raw(server, put(base, b"Direction=0000000000000003&Duration=100"))
+    assert server.dev.calls[-1] == ("PUT", "pulseguide", 3, 100)
 
 
 def test_a_request_whose_client_left_before_its_turn_is_not_executed(server):
