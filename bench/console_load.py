@@ -59,12 +59,12 @@ def put(port: int, member: str, **params) -> float:
 
 def run(mount, server, pages: int) -> dict:
     reads = [0]
-    real = mount.board.read_status
+    real = mount.link.read_status
 
     def counting():
         reads[0] += 1
         return real()
-    mount.board.read_status = counting
+    mount.link.read_status = counting
     stop = threading.Event()
     counts: list = []
     threads = [threading.Thread(target=page, args=(server.port, stop, counts), daemon=True) for _ in range(pages)]
@@ -84,7 +84,7 @@ def run(mount, server, pages: int) -> dict:
     stop.set()
     for t in threads:
         t.join(3)
-    mount.board.read_status = real
+    mount.link.read_status = real
     rtt_ms = sorted(x * 1000 for x in rtt)
     return {"pages": pages, "polls_hz": polls, "rtt_med_ms": statistics.median(rtt_ms),
             "rtt_p95_ms": rtt_ms[int(0.95 * (len(rtt_ms) - 1))],

@@ -9,6 +9,7 @@ as main.py expects.  Only this file, hal_rp2_axis.py and hal_rp2_pio.py import
 import machine
 from time import ticks_diff, ticks_ms
 
+from bootcount import BOOT_COUNT_FILE  # noqa: F401  (the counter's file, for tests and tools)
 from hal_rp2_axis import Debounced, IndexSensor, PioStepAxis, SsiEncoder
 
 # GPIO numbers (docs/wiring.md).  State machines 0..3 are PIO0's.
@@ -141,32 +142,15 @@ def _axis(prefix, profile, sm_step, sm_count, pins):
                        lim_pos, lim_neg, alarm, enc, adc, TORQUE_FULL_MNM, index)
 
 
-BOOT_COUNT_FILE = "boots.bin"      # power-ups so far, 4 bytes little-endian, in the flash root
-
-
 def boot_id(fs=None):
-    """A number that changes at every power-up: the host tells a restarted board from a
-    running one by it (docs/link.md).  The ring oscillator's noise (os.urandom) alone is not
-    enough: where it repeats from boot to boot (an emulated RP2040 does exactly that; a ROSC
-    that locks would too) a watchdog reset would go unseen.  So a power-up counter, kept in a
-    file of the flash filesystem (littlefs: a cut power leaves the old or the new value), is
-    mixed in: two boots within 65 536 of each other never share an id, whatever the noise."""
+    """A number that changes at every power-up (bootcount.py): the ring oscillator's noise
+    (os.urandom) mixed with a power-up counter kept in the flash filesystem."""
     import os
+    from bootcount import next_boot_id
     if fs is None:
         from config_store import FileFs
         fs = FileFs()
-    raw = fs.read(BOOT_COUNT_FILE)
-    n = 0
-    if raw is not None and len(raw) == 4:
-        n = raw[0] | (raw[1] << 8) | (raw[2] << 16) | ((raw[3] & 0x3F) << 24)
-    n = (n + 1) & 0x3FFFFFFF
-    try:
-        fs.write(BOOT_COUNT_FILE, bytes((n & 0xFF, (n >> 8) & 0xFF, (n >> 16) & 0xFF, n >> 24)))
-    except OSError:
-        pass                            # a full or read-only filesystem: the noise alone then
-    b = os.urandom(4)
-    noise = ((b[0] & 0x3F) << 24) | (b[1] << 16) | (b[2] << 8) | b[3]
-    return noise ^ ((n & 0xFFFF) << 14)
+    return next_boot_id(fs, os.urandom(4))
 
 
 def build(ra_profile, dec_profile, baud, pins=PINS):

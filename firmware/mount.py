@@ -32,7 +32,7 @@ class Mount:
         # HA of X = 0 and Dec-axis angle of X = 0, from the reference points
         self.ha_zero_mas = self._wrap(ra_profile["ref_angle_mdeg"] * _MAS_PER_MDEG)
         self.dec_zero_mas = dec_profile["ref_angle_mdeg"] * _MAS_PER_MDEG
-        self.ticks = 0                   # control ticks run, mod 65536
+        self.ticks = 0                   # control ticks run since power-up, mod 2**30 (a small int)
         # Dec guide rate: the same angular rate as RA's default (0.5x sidereal)
         ra_c, dec_c = self.ra.cfg, self.dec.cfg
         num = ra_c.track_hz * dec_c.ppr_num * ra_c.ppr_den
@@ -322,7 +322,7 @@ class Mount:
         dt = self.ticks_diff(now_us, last)
         if dt <= 0:
             return
-        self.ticks = (self.ticks + 1) & 0xFFFF
+        self.ticks = (self.ticks + 1) & 0x3FFFFFFF
         self.clock.tick(dt)
         self.ra.tick(dt)
         self.dec.tick(dt)

@@ -93,6 +93,7 @@ _IN_TICK_AGE_US = const(86)
 _IN_TICK_LATE_MAX_US = const(93)
 _IN_TICK_OVERRUNS = const(92)
 _IN_TICK_SEQ = const(2)
+_IN_UPTIME_TICKS = const(95)
 _IN_UT1_DAY = const(6)
 _IN_UT1_MS = const(8)
 _IN_UT1_US = const(10)
@@ -247,7 +248,7 @@ class RegisterBank:
         clock = m.clock
         s[_IN_PROTOCOL] = _PROTOCOL_VERSION
         s[_IN_FIRMWARE] = self.firmware_code
-        s[_IN_TICK_SEQ] = m.ticks
+        s[_IN_TICK_SEQ] = m.ticks & 0xFFFF
         f = 0
         if clock.time_set:
             f |= _FLAG_TIME_SET
@@ -289,6 +290,7 @@ class RegisterBank:
         s[_IN_FRAMES_OK] = self.frames_ok & 0xFFFF
         s[_IN_LAST_CMD_ID] = self.last_cmd_id
         self._put32(_IN_BOOT_ID, self.boot_id)
+        self._put32(_IN_UPTIME_TICKS, m.ticks)
         s[_IN_WATCHDOG_TRIPS] = self.watchdog_trips & 0xFFFF
         s[_IN_DUP_CMDS] = self.dup_cmds & 0xFFFF
         loop = self.runloop

@@ -46,10 +46,11 @@ IN_DUP_CMDS = const(91)       # u16 repeated commands answered without running t
 IN_TICK_OVERRUNS = const(92)  # u16 control ticks that started a whole period late, wraps
 IN_TICK_LATE_MAX_US = const(93)  # u16 the latest a control tick has started, us (65535: or later)
 IN_GUIDING = const(94)        # u16 bit 0: the RA guide engine runs a pulse, bit 1: Dec (a 1-register read)
+IN_UPTIME_TICKS = const(95)   # u32 control ticks since power-up, wraps at 2**30 (124 days at 100 Hz)
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
-STATUS_COUNT = const(95)      # registers 0..94: the whole status in one read
+STATUS_COUNT = const(97)      # registers 0..96: the whole status in one read
 
 # offsets inside an axis block
 AX_MODE = const(0)            # u16 codes.MODE_*
@@ -249,6 +250,8 @@ AFTER_AXES = (
     ("tick_overruns", IN_TICK_OVERRUNS, "u16", "ticks", "control ticks that started a whole period late, wraps"),
     ("tick_late_max_us", IN_TICK_LATE_MAX_US, "u16", "us", "the latest a control tick started since power-up (65535: or later)"),
     ("guiding", IN_GUIDING, "u16", "bits", "1 RA guide pulse running, 2 Dec: IsPulseGuiding in a 1-register read"),
+    ("uptime_ticks", IN_UPTIME_TICKS, "u32", "ticks", "control ticks since power-up, wraps at 2^30: a host sees a "
+     "restart by it going back, even where the boot id repeats"),
 )
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),

@@ -31,10 +31,10 @@ def apply(ap: argparse.ArgumentParser, path: str) -> None:
         a = actions.get(key)
         if a is None:
             ap.error(f"--config {path}: unknown key {where}{key!r}; allowed: {', '.join(sorted(actions))}")
-        if isinstance(a, (argparse._StoreTrueAction, argparse._StoreFalseAction)):
+        if a.nargs == 0 and isinstance(a.const, bool):          # store_true / store_false
             if not isinstance(value, bool):
                 ap.error(f"--config {path}: {where}{key} must be true or false, got {value!r}")
-            defaults[a.dest] = value if isinstance(a, argparse._StoreTrueAction) else not value
+            defaults[a.dest] = value if a.const else not value
             return
         if a.nargs not in (None, "?"):
             values = value if isinstance(value, list) else [value]

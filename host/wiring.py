@@ -85,7 +85,7 @@ def build_bridge(args, link: BoardClient, clock, devices=None):
                     meridian_before_deg=args.meridian_before)
     limits.validate()
     mount = MountModel(link, clock, site=site, state_path=args.state,
-                       auto_calibrate=not getattr(args, "no_auto_calibrate", False), min_altitude_deg=args.min_alt,
+                       auto_calibrate=getattr(args, "auto_calibrate", False), min_altitude_deg=args.min_alt,
                        pointing_path=args.pointing_model,
                        track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
                                          else args.track_correction), mount_type=args.mount_type,

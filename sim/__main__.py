@@ -249,6 +249,8 @@ def start_bridge(srv, args):
               flush=True)
     from host.lx200.server import start_lx200
     lx = start_lx200(mount, args, host)
+    from host.observatory.mount_epics import start_mount_epics
+    lx += start_mount_epics(mount, args, host)
     return mount, server, lx
 
 

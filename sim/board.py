@@ -69,10 +69,14 @@ class SimAxisParts:
 
 class Board:
     def __init__(self, ra: Optional[AxisSim] = None, dec: Optional[AxisSim] = None,
-                 seed: int = 1, start_us: int = TICKS_PERIOD - 30_000_000,
+                 seed: Optional[int] = None, start_us: int = TICKS_PERIOD - 30_000_000,
                  link: bool = False, unit_id: int = 1, baud: int = 115200,
                  config_dir: Optional[str] = None, flash=None):
-        self._seed = seed
+        # seed: the simulated hardware's noise (encoder edges) and the boot id's; without one the
+        # hardware is seed 1's and the boot id's noise fresh in every process, as a board's ROSC
+        self._seed = 1 if seed is None else seed
+        self._seeded = seed is not None
+        seed = self._seed
         self.unit_id, self.baud = unit_id, baud
         self.ra_sim = ra or default_ra()
         self.dec_sim = dec or default_dec()
@@ -129,9 +133,14 @@ class Board:
     def _build_link(self, unit_id: int, baud: int) -> None:
         from link import Link
         self.uart = SimUart(self.clock, baud)
+        import os
         import random
-        # a fresh number at every power-up, as the board's ring oscillator gives (hal_rp2.boot_id)
-        boot_id = random.Random(self._seed * 1_000_003 + self.clock.t_us).getrandbits(30)
+        from bootcount import next_boot_id
+        # as the board does (hal_rp2.boot_id): a power-up counter in its flash mixed with noise -
+        # fresh from os.urandom in every process, or drawn from the seed where a test asked for one
+        noise = (random.Random(self._seed * 1_000_003 + self.clock.t_us).randbytes(4) if self._seeded
+                 else os.urandom(4))
+        boot_id = next_boot_id(self.flash, noise)
         self.link = Link(self.mount, self.uart, self.store, self.ra_sim.profile, self.dec_sim.profile,
                          unit_id, baud, self.clock.ticks_us, VirtualClock.ticks_diff, boot_id)
 
@@ -258,7 +267,7 @@ class Board:
         for name, a in (("ra", self.ra_sim), ("dec", self.dec_sim)):
             mech = dataclasses.replace(a.mech, start_arcsec=self.parts[name].servo.axis_arcsec)
             axes.append(dataclasses.replace(a, mech=mech, profile=dict(a.profile)))
-        return Board(axes[0], axes[1], seed=self._seed + 1, start_us=self.clock.t_us,
+        return Board(axes[0], axes[1], seed=self._seed + 1 if self._seeded else None, start_us=self.clock.t_us,
                      link=self.link is not None, unit_id=self.unit_id, baud=self.baud, flash=self.flash)
 
     def true_angle_arcsec(self, axis: str) -> float:

@@ -74,6 +74,7 @@ class InProcessPort:
         self.step_us = step_us
         self._rx = bytearray()
         self.is_open = False
+        self.powered = True              # False while the board is off: bytes to and from it are lost
         self.attach(board)
 
     @property
@@ -85,7 +86,8 @@ class InProcessPort:
         board.uart.on_tx = self._on_tx
 
     def _on_tx(self, data: bytes) -> None:
-        self._rx += data
+        if self.powered:
+            self._rx += data
 
     def open(self) -> None:
         self.is_open = True
@@ -96,7 +98,8 @@ class InProcessPort:
     def write(self, data: bytes) -> None:
         if not self.is_open:
             raise OSError(f"{self.where} is not open")
-        self.board.uart.feed(bytes(data))
+        if self.powered:
+            self.board.uart.feed(bytes(data))
 
     def read(self, max_bytes: int, timeout_s: float) -> bytes:
         if not self.is_open:

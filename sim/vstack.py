@@ -62,8 +62,14 @@ class VStack:
         server = SimpleNamespace(board=self.board, lock=threading.RLock())
         return sim_camera_devices(server, sky, self.clock.now, st4=st4)
 
-    def power_cycle(self) -> Board:
-        """The board's power cut and restored: a fresh firmware instance on the same flash, time line and line."""
+    def power_cycle(self, off_s: float = 0.0) -> Board:
+        """The board's power cut and restored: a fresh firmware instance on the same flash, time line and
+        line. off_s: how long it is off first (its link dead: every frame to or from it lost, as a
+        board that takes longer to boot than any frame can sit on a line)."""
+        if off_s > 0:
+            self.port.powered = False
+            self.world.advance_to(self.world.t_us + int(off_s * 1e6))
+            self.port.powered = True
         nb = self.board.power_cycled()
         self.world.replace_board(nb)
         self.port.attach(nb)

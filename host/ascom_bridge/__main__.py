@@ -50,8 +50,11 @@ def add_link_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--port", help="serial device of the board (e.g. /dev/ttyUSB0 or the virtual board's pty)")
     g.add_argument("--tcp", metavar="HOST:PORT", help="the virtual board's RTU-over-TCP port instead")
     g.add_argument("--unit", type=int, default=1, help="Modbus unit id, 1..247 (default 1)")
-    g.add_argument("--no-auto-calibrate", action="store_true",
-                   help="do not run the power-on calibration when the board reports it uncalibrated")
+    g.add_argument("--auto-calibrate", action="store_true",
+                   help="run the power-on calibration by itself when the board reports it uncalibrated (at "
+                        "connect and after a power cut: the axes move with no client asking); default: it waits "
+                        "for a client's FindHome or Unpark (IEC 60204-1 7.5, no unexpected start-up)")
+    g.add_argument("--no-auto-calibrate", action="store_true", help=argparse.SUPPRESS)   # the default now
 
 
 def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
@@ -121,6 +124,8 @@ def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--backlash-rate", type=float, default=150.0,
                    help="backlash take-up speed, arcsec of axis per second (default 150)")
     add_lx200_arguments(ap)
+    from host.observatory.mount_epics import add_epics_arguments
+    add_epics_arguments(ap)
 
 
 def main(argv=None) -> int:
@@ -146,6 +151,8 @@ def main(argv=None) -> int:
         print(f"web console at {console_url(server)}", flush=True)
     from host.wiring import listen_host
     lx = start_lx200(mount, args, listen_host(args))
+    from host.observatory.mount_epics import start_mount_epics
+    lx += start_mount_epics(mount, args, listen_host(args))
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())

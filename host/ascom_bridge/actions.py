@@ -47,8 +47,10 @@ class SkyaxisActions:
 
     def put_action(self, p):
         a = p.raw("Action").lower()
+        owner = "alpaca:" + p.opt("ClientID", "?")
         if a == "skyaxis:timeoffset":
-            return {"offset_ms": self.m.time_offset_ms, "uncertainty_ms": self.m.time_uncertainty_ms}
+            st = self.m.state()
+            return {"offset_ms": st.time_offset_ms, "uncertainty_ms": st.time_uncertainty_ms}
         if a == "skyaxis:link":
             return self.m.link_health()
         if a == "skyaxis:sync.rezero":
@@ -60,7 +62,7 @@ class SkyaxisActions:
             dec = check_value("Declination", float(args[1]), -90, 90, "degrees")
             self.m.sync_to_apparent(ra, dec, rezero=True)
             self.target_ra, self.target_dec = ra, dec
-            return _json(self.m.pstate.report())
+            return _json(self.m.call(self.m.pstate.report))
         if a in ("skyaxis:offset.pulses", "skyaxis:offset.sky"):
             # seed 000 P0-5 / P0-7 / §5.4: move by pulses ("dX_ra dX_dec") or by a sky offset
             # ("dRA_arcsec dDec_arcsec", RA in arcseconds of RA), tracking kept, 0 = that axis clamped
@@ -68,12 +70,12 @@ class SkyaxisActions:
             if a == "skyaxis:offset.pulses":
                 if len(args) != 2 or not all(re.fullmatch(r"[+-]?[0-9]+", x) for x in args):
                     raise E.InvalidValue("skyaxis:offset.pulses takes 'dX_ra dX_dec' (whole pulses, machine sense)")
-                return self.m.offset_pulses(int(args[0]), int(args[1]))
+                return self.m.offset_pulses(int(args[0]), int(args[1]), owner=owner)
             if len(args) != 2 or not all(_NUM.match(x) for x in args):
                 raise E.InvalidValue("skyaxis:offset.sky takes 'dRA_arcsec dDec_arcsec' (RA in arcseconds of RA)")
-            return self.m.offset_sky(float(args[0]), float(args[1]))
+            return self.m.offset_sky(float(args[0]), float(args[1]), owner=owner)
         if a == "skyaxis:status":
-            s = self.m.refresh()
+            s = self.m.state().status
             return {"ra_mode": s.ra.mode_name, "ra_reason": s.ra.reason_name,
                     "dec_mode": s.dec.mode_name, "dec_reason": s.dec.reason_name,
                     "ra_x": s.ra.x, "dec_x": s.dec.x,                 # machine coordinates, pulses
@@ -85,7 +87,7 @@ class SkyaxisActions:
         if a.startswith("skyaxis:pec") or a == "skyaxis:backlash":
             return self._pec_action(a, p.opt("Parameters").strip())
         if a == "skyaxis:fieldrotation":
-            pt = self.m.pointing()
+            pt = self.m.state().pointing
             q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
             q1 = self.m.astro.parallactic_angle(pt.ha + 2 * math.pi / 86164.0905, pt.dec)   # one second on
             rate = math.degrees(((q1 - q0 + math.pi) % (2 * math.pi)) - math.pi)
@@ -97,101 +99,106 @@ class SkyaxisActions:
                 self.m.stop_ephemeris()
                 return _json({"following": None})
             try:
-                return _json(self.m.follow_ephemeris(path))
+                return _json(self.m.follow_ephemeris(path, owner=owner))
             except (OSError, ValueError) as e:
                 raise E.InvalidValue(f"ephemeris {path!r}: {e}") from None
         raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
 
     def _pointing_action(self, a, arg):
-        """The pointing model (docs/pointing.md): report, choose terms, clear, sync mode, import, plot."""
+        """The pointing model (docs/pointing.md): report, choose terms, clear, sync mode, import, plot
+        (one domain operation: host/mount/model.py's call)."""
+        return self.m.call(self._pointing_op, a, arg)
+
+    def _pointing_op(self, a, arg):
         ps = self.m.pstate
-        with self.m.lock:
-            if a == "skyaxis:pointing.terms":
-                try:
-                    ps.set_terms(arg.replace(",", " ").split() or ps.model.requested)
-                except ValueError as e:
-                    raise E.InvalidValue(str(e)) from None
-            elif a == "skyaxis:pointing.clear":
-                ps.clear()
-            elif a == "skyaxis:pointing.remove":
-                if not re.fullmatch(r"[0-9]+", arg):
-                    raise E.InvalidValue(f"skyaxis:pointing.remove needs a point's index (0, 1, ...), got {arg!r}")
-                try:
-                    ps.remove(int(arg))
-                except ValueError as e:
-                    raise E.InvalidValue(str(e)) from None
-            elif a == "skyaxis:pointing.syncmode":
-                if arg not in ("model", "zero"):
-                    raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
-                                         "(Syncs re-zero the board)")
-                ps.sync_mode = arg
-                ps.save()
-            elif a == "skyaxis:pointing.import":
-                try:
-                    ps.import_points(arg)
-                except (OSError, ValueError) as e:
-                    raise E.InvalidValue(f"cannot import points from {arg!r}: {e}") from None
-            elif a == "skyaxis:pointing.plot":
-                if not ps.model.fit_result:
-                    raise E.InvalidOperation("no pointing model to plot: Sync on some stars first")
-                from host.pointing.plot import plot_residuals
-                try:
-                    plot_residuals(ps.model, ps.points, arg)
-                except OSError as e:
-                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
-            elif a != "skyaxis:pointing":
-                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return _json(ps.report())
+        if a == "skyaxis:pointing.terms":
+            try:
+                ps.set_terms(arg.replace(",", " ").split() or ps.model.requested)
+            except ValueError as e:
+                raise E.InvalidValue(str(e)) from None
+        elif a == "skyaxis:pointing.clear":
+            ps.clear()
+        elif a == "skyaxis:pointing.remove":
+            if not re.fullmatch(r"[0-9]+", arg):
+                raise E.InvalidValue(f"skyaxis:pointing.remove needs a point's index (0, 1, ...), got {arg!r}")
+            try:
+                ps.remove(int(arg))
+            except ValueError as e:
+                raise E.InvalidValue(str(e)) from None
+        elif a == "skyaxis:pointing.syncmode":
+            if arg not in ("model", "zero"):
+                raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
+                                     "(Syncs re-zero the board)")
+            ps.sync_mode = arg
+            ps.save()
+        elif a == "skyaxis:pointing.import":
+            try:
+                ps.import_points(arg)
+            except (OSError, ValueError) as e:
+                raise E.InvalidValue(f"cannot import points from {arg!r}: {e}") from None
+        elif a == "skyaxis:pointing.plot":
+            if not ps.model.fit_result:
+                raise E.InvalidOperation("no pointing model to plot: Sync on some stars first")
+            from host.pointing.plot import plot_residuals
+            try:
+                plot_residuals(ps.model, ps.points, arg)
+            except OSError as e:
+                raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
+        elif a != "skyaxis:pointing":
+            raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+        return _json(ps.report())
 
     def _pec_action(self, a, arg):
         """Periodic-error correction and backlash (docs/pec.md): report, record start|stop, learn,
         play on|off, clear, save/load PATH, plot PATH; backlash 'ra|dec ARCSEC [RATE_ARCSEC_S]'."""
+        return self.m.call(self._pec_op, a, arg)
+
+    def _pec_op(self, a, arg):
         pec = self.m.pec
-        with self.m.lock:
-            if a == "skyaxis:pec":
-                r = pec.report()
-            elif a == "skyaxis:pec.record":
-                if arg.startswith("save "):
-                    r = pec.save_record(arg[5:].strip())
-                elif arg in ("", "start", "stop"):
-                    r = pec.record(arg != "stop")
-                else:
-                    raise E.InvalidValue(f"PEC record {arg!r}: 'start' (default), 'stop' or 'save PATH'")
-            elif a == "skyaxis:pec.learn":
-                r = pec.learn()
-            elif a == "skyaxis:pec.play":
-                if arg not in ("on", "off"):
-                    raise E.InvalidValue(f"PEC play {arg!r}: 'on' or 'off'")
-                r = pec.set_play(arg == "on")
-            elif a == "skyaxis:pec.clear":
-                r = pec.clear()
-            elif a == "skyaxis:pec.save":
-                r = pec.save(arg)
-            elif a == "skyaxis:pec.load":
-                if not arg:
-                    raise E.InvalidValue("PEC load needs the model file's path as Parameters")
-                r = pec.load(arg)
-            elif a == "skyaxis:pec.plot":
-                if not arg:
-                    raise E.InvalidValue("PEC plot needs a PNG path as Parameters")
-                from host.pec.plot import plot_record
-                t, mm, y = pec.recorder.series()
-                if len(t) < 2 or pec.model is None:
-                    raise E.InvalidOperation("nothing to plot: record while guiding and learn first")
-                try:
-                    plot_record(t, mm, y, pec.model, arg)
-                except OSError as e:
-                    raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
-                r = pec.report()
-            elif a == "skyaxis:backlash":
-                parts = arg.replace(",", " ").split()
-                try:
-                    axis = ("ra", "dec").index(parts[0].lower())
-                    val = float(parts[1])
-                    rate = float(parts[2]) if len(parts) > 2 else None
-                except (IndexError, ValueError):
-                    raise E.InvalidValue(f"backlash {arg!r}: 'ra|dec ARCSEC [TAKE_UP_ARCSEC_S]'") from None
-                r = pec.set_backlash(axis, val, rate)
+        if a == "skyaxis:pec":
+            r = pec.report()
+        elif a == "skyaxis:pec.record":
+            if arg.startswith("save "):
+                r = pec.save_record(arg[5:].strip())
+            elif arg in ("", "start", "stop"):
+                r = pec.record(arg != "stop")
             else:
-                raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
-            return _json(r)
+                raise E.InvalidValue(f"PEC record {arg!r}: 'start' (default), 'stop' or 'save PATH'")
+        elif a == "skyaxis:pec.learn":
+            r = pec.learn()
+        elif a == "skyaxis:pec.play":
+            if arg not in ("on", "off"):
+                raise E.InvalidValue(f"PEC play {arg!r}: 'on' or 'off'")
+            r = pec.set_play(arg == "on")
+        elif a == "skyaxis:pec.clear":
+            r = pec.clear()
+        elif a == "skyaxis:pec.save":
+            r = pec.save(arg)
+        elif a == "skyaxis:pec.load":
+            if not arg:
+                raise E.InvalidValue("PEC load needs the model file's path as Parameters")
+            r = pec.load(arg)
+        elif a == "skyaxis:pec.plot":
+            if not arg:
+                raise E.InvalidValue("PEC plot needs a PNG path as Parameters")
+            from host.pec.plot import plot_record
+            t, mm, y = pec.recorder.series()
+            if len(t) < 2 or pec.model is None:
+                raise E.InvalidOperation("nothing to plot: record while guiding and learn first")
+            try:
+                plot_record(t, mm, y, pec.model, arg)
+            except OSError as e:
+                raise E.InvalidValue(f"cannot write the plot to {arg!r}: {e}") from None
+            r = pec.report()
+        elif a == "skyaxis:backlash":
+            parts = arg.replace(",", " ").split()
+            try:
+                axis = ("ra", "dec").index(parts[0].lower())
+                val = float(parts[1])
+                rate = float(parts[2]) if len(parts) > 2 else None
+            except (IndexError, ValueError):
+                raise E.InvalidValue(f"backlash {arg!r}: 'ra|dec ARCSEC [TAKE_UP_ARCSEC_S]'") from None
+            r = pec.set_backlash(axis, val, rate)
+        else:
+            raise E.MountError(f"action {a!r} not supported: {', '.join(ACTIONS)}")
+        return _json(r)

@@ -57,7 +57,7 @@ class DomeModel:
         self._thread: Optional[threading.Thread] = None
         self._last: Optional[dt.datetime] = None
         self._next_plan: Optional[dt.datetime] = None
-        self._side = None
+        self.side = None
 
     # ---- the control thread ----
 
@@ -96,7 +96,7 @@ class DomeModel:
             if dt_s > 0:
                 self.d.step(min(dt_s, 5.0))
             if (self.parking or self.homing) and not self.d.slewing:
-                self.at_park = self.parking and abs(self._err(self.park_deg)) < 0.5
+                self.at_park = self.parking and abs(self.err_deg(self.park_deg)) < 0.5
                 self.parking = self.homing = False
             if self.slaved and self.m.connected and (self._next_plan is None or now >= self._next_plan):
                 self._next_plan = now + dt.timedelta(seconds=self.slaver.period_s)
@@ -104,7 +104,7 @@ class DomeModel:
 
     def _pointing_fn(self, now: dt.datetime):
         """Where the telescope points at a time t (s from now): its present apparent place, tracked."""
-        pt = self.m.pointing()
+        pt = self.m.state().pointing          # the mount's published state (no read of its own)
         astro = self.m.astro
 
         def f(t: float):
@@ -114,8 +114,8 @@ class DomeModel:
 
     def _plan(self, now: dt.datetime) -> None:
         f, side = self._pointing_fn(now)
-        if side != self._side:                 # a flip (or the first plan): a new track to follow
-            self._side = side
+        if side != self.side:                 # a flip (or the first plan): a new track to follow
+            self.side = side
             self.slaver.set_track(f, 0.0, 3600.0)
         self.slaver.step(f, 0.0, self.d)
 
@@ -124,7 +124,7 @@ class DomeModel:
     def azimuth_deg(self) -> float:
         return (self.d.az_unwrapped_deg + self.sync_offset_deg) % 360
 
-    def _err(self, target_deg: float) -> float:
+    def err_deg(self, target_deg: float) -> float:
         a = self.azimuth_deg()
         return _near(target_deg, a) - a
 
@@ -133,7 +133,7 @@ class DomeModel:
             raise E.InvalidValue(f"azimuth {az_deg} out of range 0 <= Azimuth < 360 deg")
         if self.slaved:
             raise E.InvalidOperation("the dome is slaved to the telescope: set Slaved = false first")
-        e = self._err(az_deg)
+        e = self.err_deg(az_deg)
         self.at_park = False
         self.d.run(1 if e > 0 else -1, abs(e) / self.d.speed_deg_s)
 
@@ -234,7 +234,7 @@ class DomeDevice(DeviceCommon):
         raise E.NotImplementedMember("SlewToAltitude: this dome's shutter has no altitude control")
 
     def get_athome(self, p):
-        return not self.dm.d.slewing and abs(self.dm._err(self.dm.home_deg)) < 0.5
+        return not self.dm.d.slewing and abs(self.dm.err_deg(self.dm.home_deg)) < 0.5
 
     def get_atpark(self, p):
         return self.dm.at_park
@@ -253,7 +253,7 @@ class DomeDevice(DeviceCommon):
         if on and not self.dm.m.connected:
             raise E.InvalidOperation("Slaved needs the telescope connected (its pointing drives the dome)")
         self.dm.slaved = on
-        self.dm._side = None
+        self.dm.side = None
         self.dm.at_park = False
         if not on:
             self.dm.d.run(0, 0)

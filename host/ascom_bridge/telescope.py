@@ -1,7 +1,8 @@
 """ASCOM ITelescopeV4 responder over the shared mount model: one method per Alpaca member.
 
 Each member follows one order: connected? -> parse -> range-check -> call the
-mount model -> value.  Members the mount cannot do are refused honestly:
+mount model -> value.  Every answer about the mount is read from its one published state
+(``MountModel.state()``: the same for every face, at once, never waiting for the link).  Members the mount cannot do are refused honestly:
 their Can... flag is false and the member answers NotImplemented (0x400).
 Units are ASCOM's: RA in hours, Dec/Alt/Az in degrees, rates in deg/s
 (guide, MoveAxis), RightAscensionRate in seconds of RA per sidereal second,
@@ -93,12 +94,13 @@ class TelescopeDevice(SkyaxisActions):
     put_commandbool = put_commandstring = put_commandblind
 
     def get_devicestate(self, p):
-        pt = self.m.pointing()
-        names = {"Altitude": math.degrees(pt.alt), "AtHome": self.m.is_at_home(), "AtPark": self._at_park(),
+        st = self.m.state()
+        pt = st.pointing
+        names = {"Altitude": math.degrees(pt.alt), "AtHome": st.at_home, "AtPark": st.at_park,
                  "Azimuth": math.degrees(pt.az) % 360, "Declination": math.degrees(pt.dec_app),
                  "IsPulseGuiding": self.m.is_pulse_guiding(), "RightAscension": math.degrees(pt.ra_app) / 15,
                  "SideOfPier": pt.side, "SiderealTime": math.degrees(self.m.astro.last_rad(pt.when)) / 15,
-                 "Slewing": self._slewing(), "Tracking": self.m.fresh().ra.tracking,
+                 "Slewing": st.slewing, "Tracking": st.tracking,
                  "UTCDate": _iso(self.m.clock.now()),
                  "TimeStamp": _iso(self.m.clock.now())}
         return [{"Name": k, "Value": v} for k, v in names.items()]
@@ -127,7 +129,7 @@ class TelescopeDevice(SkyaxisActions):
         return self.m.astro.refraction
 
     def put_doesrefraction(self, p):
-        self.m.astro.refraction = p.bool_("DoesRefraction")
+        self.m.set_refraction(p.bool_("DoesRefraction"))
 
     def get_canmoveaxis(self, p):
         return _axis(p) in (0, 1)
@@ -141,22 +143,22 @@ class TelescopeDevice(SkyaxisActions):
     # ---- position ----
 
     def get_rightascension(self, p):
-        return math.degrees(self.m.pointing().ra_app) / 15
+        return math.degrees(self.m.state().pointing.ra_app) / 15
 
     def get_declination(self, p):
-        return math.degrees(self.m.pointing().dec_app)
+        return math.degrees(self.m.state().pointing.dec_app)
 
     def get_altitude(self, p):
-        return math.degrees(self.m.pointing().alt)
+        return math.degrees(self.m.state().pointing.alt)
 
     def get_azimuth(self, p):
-        return math.degrees(self.m.pointing().az) % 360
+        return math.degrees(self.m.state().pointing.az) % 360
 
     def get_siderealtime(self, p):
         return math.degrees(self.m.astro.last_rad(self.m.clock.now())) / 15
 
     def get_sideofpier(self, p):
-        return self.m.pointing().side
+        return self.m.state().pier_side
 
     def put_sideofpier(self, p):
         """Flip to the given side, keeping the same sky position (a slew through the pole)."""
@@ -165,20 +167,17 @@ class TelescopeDevice(SkyaxisActions):
             raise E.NotImplementedMember("SideOfPier cannot be set on an alt-az mount")
         if side not in (0, 1):
             raise E.InvalidValue(f"SideOfPier {side} invalid: 0 pierEast, 1 pierWest")
-        pt = self.m.pointing()
-        if side == pt.side:
+        st = self.m.state()
+        if side == st.pier_side:
             return
-        if not self.m.fresh().ra.tracking:
+        if not st.tracking:
             raise E.InvalidOperation("SideOfPier can be set while tracking (it re-slews to the same RA/Dec)")
-        self.m.slew_to_apparent(math.degrees(pt.ra_app) / 15, math.degrees(pt.dec_app), side=side)
+        pt = st.pointing
+        self.m.slew_to_apparent(math.degrees(pt.ra_app) / 15, math.degrees(pt.dec_app), side=side, owner=_client(p))
 
     def get_destinationsideofpier(self, p):
         ra, dec = self._radec(p)
-        when = self.m.clock.now()
-        if self.m.altaz:
-            return -1                                   # pierUnknown: no pier side on an alt-az mount
-        _, _, ha, d = self.m.astro.apparent_to_observed(math.radians(ra * 15), math.radians(dec), when)
-        return self.m.destination_side(ha, d)
+        return self.m.destination_side_of(ra, dec)      # pierUnknown (-1) on an alt-az mount
 
     # ---- slewing ----
 
@@ -187,44 +186,24 @@ class TelescopeDevice(SkyaxisActions):
         dec = check_value("Declination", p.float_("Declination"), -90, 90, "degrees")
         return ra, dec
 
-    def _slewing(self):
-        from axis import codes as C
-        s = self.m.fresh()
-        modes = (C.MODE_SLEWING, C.MODE_STOPPING)
-        return (s.ra.mode in modes or s.dec.mode in modes or any(self.m.moving)
-                or self.m.goto_pending is not None or s.ra.mode == C.MODE_CALIBRATING
-                or s.dec.mode == C.MODE_CALIBRATING)
-
     def get_slewing(self, p):
         why = self.m.take_interrupted(_client(p))
         if why is not None:                # the slew this client asked for ended short: say so once
             raise E.DriverError(why)
-        return self._slewing()
+        return self.m.state().slewing
 
-    def _wait_slew(self, timeout_s=400):
-        clock = self.m.clock                  # the mount's (injected) clock, never the wall's
-        t_end = clock.monotonic() + timeout_s
-        clock.sleep(0.05)
-        while clock.monotonic() < t_end:
-            self.m.refresh()
-            why = self.m.take_interrupted(self.m.slew_owner)
-            if why is not None:
-                raise E.DriverError(why)
-            if not self._slewing():
-                clock.sleep(self.m.slew_settle_s)
-                return
-            clock.sleep(0.05)
-        raise E.DriverError("slew did not finish")
+    def _wait_slew(self, p):
+        """A synchronous slew: the mount waits for its motion to end (or raises its interruption)."""
+        self.m.wait_motion(_client(p))
 
     def put_slewtocoordinatesasync(self, p):
         ra, dec = self._radec(p)
-        self.m.slew_owner = _client(p)
-        self.m.slew_to_apparent(ra, dec)
+        self.m.slew_to_apparent(ra, dec, owner=_client(p))
         self.target_ra, self.target_dec = ra, dec
 
     def put_slewtocoordinates(self, p):
         self.put_slewtocoordinatesasync(p)
-        self._wait_slew()
+        self._wait_slew(p)
 
     def _target(self):
         if self.target_ra is None or self.target_dec is None:
@@ -232,12 +211,11 @@ class TelescopeDevice(SkyaxisActions):
         return self.target_ra, self.target_dec
 
     def put_slewtotargetasync(self, p):
-        self.m.slew_owner = _client(p)
-        self.m.slew_to_apparent(*self._target())
+        self.m.slew_to_apparent(*self._target(), owner=_client(p))
 
     def put_slewtotarget(self, p):
         self.put_slewtotargetasync(p)
-        self._wait_slew()
+        self._wait_slew(p)
 
     def _altaz(self, p):
         az = check_value("Azimuth", p.float_("Azimuth"), 0, 360, "degrees", hi_open=True)
@@ -245,12 +223,11 @@ class TelescopeDevice(SkyaxisActions):
         return az, alt
 
     def put_slewtoaltazasync(self, p):
-        self.m.slew_owner = _client(p)
-        self.m.slew_to_altaz(*self._altaz(p))
+        self.m.slew_to_altaz(*self._altaz(p), owner=_client(p))
 
     def put_slewtoaltaz(self, p):
         self.put_slewtoaltazasync(p)
-        self._wait_slew()
+        self._wait_slew(p)
 
     def put_abortslew(self, p):
         self.m.abort_slew()
@@ -281,45 +258,45 @@ class TelescopeDevice(SkyaxisActions):
         self.target_dec = check_value("TargetDeclination", p.float_("TargetDeclination"), -90, 90, "degrees")
 
     def get_slewsettletime(self, p):
-        return self.m.slew_settle_s
+        return self.m.state().settle_s
 
     def put_slewsettletime(self, p):
-        self.m.slew_settle_s = check_value("SlewSettleTime", p.int_("SlewSettleTime"), 0, 3600, "s")
+        self.m.set_slew_settle(check_value("SlewSettleTime", p.int_("SlewSettleTime"), 0, 3600, "s"))
 
     # ---- tracking and rates ----
 
     def get_tracking(self, p):
-        return self.m.fresh().ra.tracking
+        return self.m.state().tracking
 
     def put_tracking(self, p):
-        self.m.set_tracking(p.bool_("Tracking"))
+        self.m.set_tracking(p.bool_("Tracking"), owner=_client(p))
 
     def get_trackingrate(self, p):
-        return self.m.tracking_rate
+        return self.m.state().tracking_rate
 
     def put_trackingrate(self, p):
         self.m.set_tracking_rate(p.int_("TrackingRate"))
 
     def get_rightascensionrate(self, p):
-        return self.m.ra_rate
+        return self.m.state().ra_rate
 
     def put_rightascensionrate(self, p):
         self.m.set_ra_rate(p.float_("RightAscensionRate"))
 
     def get_declinationrate(self, p):
-        return self.m.dec_rate
+        return self.m.state().dec_rate
 
     def put_declinationrate(self, p):
         self.m.set_dec_rate(p.float_("DeclinationRate"))
 
     def get_guideraterightascension(self, p):
-        return self.m.guide_rate_ra_deg_s
+        return self.m.state().guide_rate_ra_deg_s
 
     def put_guideraterightascension(self, p):
         self.m.set_guide_rate(0, p.float_("GuideRateRightAscension"))
 
     def get_guideratedeclination(self, p):
-        return self.m.guide_rate_dec_deg_s
+        return self.m.state().guide_rate_dec_deg_s
 
     def put_guideratedeclination(self, p):
         self.m.set_guide_rate(1, p.float_("GuideRateDeclination"))
@@ -328,7 +305,7 @@ class TelescopeDevice(SkyaxisActions):
         a = _axis(p)
         if a == 2:
             raise E.InvalidValue("MoveAxis: this mount has no tertiary axis (CanMoveAxis(2) is false)")
-        self.m.move_axis(a, p.float_("Rate"))
+        self.m.move_axis(a, p.float_("Rate"), owner=_client(p))
 
     # ---- guiding ----
 
@@ -342,29 +319,25 @@ class TelescopeDevice(SkyaxisActions):
 
     # ---- park and home ----
 
-    def _at_park(self):
-        from axis import codes as C
-        s = self.m.fresh()
-        return s.ra.mode == C.MODE_PARKED and s.dec.mode == C.MODE_PARKED
-
     def get_atpark(self, p):
-        return self._at_park()
+        return self.m.state().at_park
 
     def put_park(self, p):
         """ITelescopeV4: returns at once; Slewing is true until AtPark."""
-        self.m.park()
+        self.m.park(owner=_client(p))
 
     def put_unpark(self, p):
-        self.m.unpark()
+        """On a board that lost its calibration (a power cut) Unpark runs it first: Slewing meanwhile."""
+        self.m.unpark(owner=_client(p))
 
     def put_setpark(self, p):
         self.m.set_park()
 
     def get_athome(self, p):
-        return self.m.is_at_home()
+        return self.m.state().at_home
 
     def put_findhome(self, p):
-        self.m.find_home()
+        self.m.find_home(owner=_client(p))
 
     # ---- site and time ----
 

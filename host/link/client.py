@@ -146,6 +146,7 @@ class Status:
     dup_cmds: int = 0          # repeated command ids answered without running again
     tick_overruns: int = 0     # control ticks a whole period late
     tick_late_max_us: int = 0
+    uptime_ticks: int = 0      # control ticks since power-up (wraps at 2**30): goes back at a restart
     tx_s: float = 0.0          # host clock (monotonic) when the request went out ...
     rx_s: float = 0.0          # ... and when the reply's last byte came in
     wire_reply_s: float = 0.0  # the reply's own wire time
@@ -182,7 +183,14 @@ class Status:
             last_cmd_id=w[R.IN_LAST_CMD_ID], boot_id=_u32(w, R.IN_BOOT_ID),
             watchdog_trips=w[R.IN_WATCHDOG_TRIPS], dup_cmds=w[R.IN_DUP_CMDS],
             tick_overruns=w[R.IN_TICK_OVERRUNS], tick_late_max_us=w[R.IN_TICK_LATE_MAX_US],
+            uptime_ticks=_u32(w, R.IN_UPTIME_TICKS),
         )
+
+
+UPTIME_WRAP = 1 << 30      # IN_UPTIME_TICKS wraps here
+STALE_TICKS = 300          # a late reply is at most this old (3 s: the retries' timeouts); a board
+                           # whose uptime went back further restarted
+TICK_S_MIN = 0.001         # the shortest control tick a profile allows (profiles.py tick_ms >= 1)
 
 
 def _check_range(name: str, value: int, lo: int, hi: int, unit: str) -> int:
@@ -255,11 +263,13 @@ class BoardClient:
         _check_range("unit_id", unit_id, 1, 247, "")
         self.port = port
         self.clock = clock
+        self.clock_speed = getattr(clock, "speed", 1.0)    # board seconds per clock second
         self.unit_id = unit_id
         self.t = RtuTransport(port, clock, unit_id, timeout_s, retries, reconnect_s)
         self._next_id = 1
         self._ids_seeded = False
-        self._last_seen: Optional[tuple[int, int, int]] = None   # (boot id, tick_seq, tick age) of the last status
+        # (boot id, uptime ticks, tick age, host arrival) of the last status taken
+        self._last_seen: Optional[tuple[int, int, int, float]] = None
         self.stale_statuses = 0          # status replies older than one already taken, dropped
         self.commands_sent = 0           # commands asked for (each once, whatever the retries)
 
@@ -307,19 +317,26 @@ class BoardClient:
 
     def read_status(self) -> Status:
         """The whole status in one read, dated by the board's clock; a reply older than one
-        already taken (a late answer to an earlier read) is dropped and the read repeated."""
+        already taken (a late answer to an earlier read: the same boot, at most STALE_TICKS
+        behind) is dropped and the read repeated. A board whose uptime went back further than a
+        late reply can be old restarted: its status is taken (the mount model sees the restart)."""
         for _ in range(self.t.retries + 1):
             w = self.read_input(0, R.STATUS_COUNT)
             s = Status.decode(w)
-            key = (s.boot_id, s.tick_seq, s.tick_age_us)
+            rx = self.t.last_rx_s
             last = self._last_seen
             if last is not None and last[0] == s.boot_id:
-                d = (s.tick_seq - last[1]) & 0xFFFF
-                if d >= 0x8000 or (d == 0 and s.tick_age_us < last[2]):
+                back = (last[1] - s.uptime_ticks) % UPTIME_WRAP
+                if 0 < back <= STALE_TICKS or (back == 0 and s.tick_age_us < last[2]):
                     self.stale_statuses += 1
                     continue
-            self._last_seen = key
-            if not self._ids_seeded or (last is not None and last[0] != s.boot_id):
+            elif last is not None and s.uptime_ticks * TICK_S_MIN > (rx - last[3]) * self.clock_speed + 1.0:
+                # another boot id, but up since before the last status taken: not a board that
+                # restarted since, a late reply of the one before it (a line's buffer releasing it)
+                self.stale_statuses += 1
+                continue
+            self._last_seen = (s.boot_id, s.uptime_ticks, s.tick_age_us, rx)
+            if not self._ids_seeded or (last is not None and (last[0] != s.boot_id or s.uptime_ticks < last[1])):
                 self._seed_ids(s.last_cmd_id)
             return replace(s, tx_s=self.t.last_tx_s, rx_s=self.t.last_rx_s,
                            wire_reply_s=self.t.wire_s(5 + 2 * R.STATUS_COUNT))

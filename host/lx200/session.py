@@ -42,6 +42,7 @@ from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S  # noqa: E402
 # display (INDI's default).  The other drive rates scale it by their speed ratio.
 SIDEREAL_FREQ_HZ = 60.1
 RATE_ARCSEC_S = DRIVE_RATES                     # ASCOM DriveRates (host/units.py)
+OWNER = "lx200"                   # the motion intents' owner for this face
 MAX_CMD = 40                      # longest command text accepted (Meade's longest is ~25)
 
 
@@ -171,13 +172,6 @@ def cmd(name: str, reply: str, doc: str, arg: bool = False, fail: Optional[str] 
     return deco
 
 
-def _moving(m: MountModel) -> bool:
-    from axis import codes as C
-    s = m.fresh()
-    busy = (C.MODE_SLEWING, C.MODE_STOPPING)
-    return s.ra.mode in busy or s.dec.mode in busy or m.goto_pending is not None
-
-
 class Lx200Session:
     def __init__(self, mount: MountModel, clock: Callable[[], dt.datetime] = None):
         self.m = mount
@@ -228,19 +222,19 @@ class Lx200Session:
 
     @cmd("GR", "HH:MM:SS# (high precision) or HH:MM.T# (low)", "telescope RA (topocentric apparent, JNow)")
     def _gr(self):
-        return hms(math.degrees(self.m.pointing().ra_app) / 15, self.high) + "#"
+        return hms(math.degrees(self.m.state().pointing.ra_app) / 15, self.high) + "#"
 
     @cmd("GD", "sDD*MM'SS# (high) or sDD*MM# (low)", "telescope Dec (topocentric apparent)")
     def _gd(self):
-        return dms(math.degrees(self.m.pointing().dec_app), self.high) + "#"
+        return dms(math.degrees(self.m.state().pointing.dec_app), self.high) + "#"
 
     @cmd("GA", "sDD*MM'SS# or sDD*MM#", "telescope altitude (refracted)")
     def _ga(self):
-        return dms(math.degrees(self.m.pointing().alt), self.high) + "#"
+        return dms(math.degrees(self.m.state().pointing.alt), self.high) + "#"
 
     @cmd("GZ", "DDD*MM'SS# or DDD*MM#", "telescope azimuth, north through east")
     def _gz(self):
-        return dms(math.degrees(self.m.pointing().az) % 360, self.high, sign=False, deg_digits=3) + "#"
+        return dms(math.degrees(self.m.state().pointing.az) % 360, self.high, sign=False, deg_digits=3) + "#"
 
     @cmd("GS", "HH:MM:SS#", "local apparent sidereal time")
     def _gs(self):
@@ -303,10 +297,9 @@ class Lx200Session:
             self.m.check_apparent_target(self.target_ra, self.target_dec)   # a refusal changes nothing
         except E.BelowHorizon as e:
             return f"1{e}#"
-        if not self.m.fresh().ra.tracking:
-            self.m.set_tracking(True)
-        self.m.slew_owner = "lx200"
-        self.m.slew_to_apparent(self.target_ra, self.target_dec)
+        if not self.m.state().tracking:
+            self.m.set_tracking(True, owner=OWNER)
+        self.m.slew_to_apparent(self.target_ra, self.target_dec, owner=OWNER)
         return "0"
 
     @cmd("MA", "0 slewing; 1<msg># refused", "slew to the target alt/az and stop tracking",
@@ -314,9 +307,9 @@ class Lx200Session:
     def _ma(self):
         if self.target_alt is None or self.target_az is None:
             return "1No target set#"
-        if self.m.fresh().ra.tracking:
-            self.m.set_tracking(False)
-        self.m.slew_to_altaz(self.target_az, self.target_alt)
+        if self.m.state().tracking:
+            self.m.set_tracking(False, owner=OWNER)
+        self.m.slew_to_altaz(self.target_az, self.target_alt, owner=OWNER)
         return "0"
 
     @cmd("CM", "Coordinates     matched.        # (or <msg># when refused)",
@@ -329,13 +322,13 @@ class Lx200Session:
 
     @cmd("D", "|# while slewing, # when done", "slew progress (distance bars)", fail="#")
     def _d(self):
-        return "|#" if _moving(self.m) else "#"
+        return "|#" if self.m.state().slewing else "#"
 
     @cmd("Q", "nothing", "stop: abort the slew and every :M move (tracking goes on)")
     def _q(self):
-        for axis in (0, 1):
-            if self.m.moving[axis]:
-                self.m.move_axis(axis, 0.0)
+        for axis, rate in enumerate(self.m.state().move_rates_deg_s):
+            if rate:
+                self.m.move_axis(axis, 0.0, owner=OWNER)
         self.m.abort_slew()
         return ""
 
@@ -344,7 +337,7 @@ class Lx200Session:
     def _rate_deg_s(self) -> float:
         m = self.m
         vmax = m.max_rate_deg_s()
-        return {"G": m.guide_rate_ra_deg_s, "C": 8 * SIDEREAL_ARCSEC_S / 3600,
+        return {"G": m.state().guide_rate_ra_deg_s, "C": 8 * SIDEREAL_ARCSEC_S / 3600,
                 "M": min(0.25, vmax), "S": vmax}[self.rate]
 
     def _move(self, direction: str, on: bool):
@@ -353,12 +346,12 @@ class Lx200Session:
         if direction in "ns":
             axis = 1
             sign = 1 if direction == "n" else -1
-            if m.pointing().side == PIER_WEST:
+            if m.state().pier_side == PIER_WEST:
                 sign = -sign                        # flipped: sky north is Dec-axis minus
         else:
             axis = 0
             sign = 1 if direction == "w" else -1    # west: hour angle (RA axis) increases
-        m.move_axis(axis, sign * self._rate_deg_s() if on else 0.0)
+        m.move_axis(axis, sign * self._rate_deg_s() if on else 0.0, owner=OWNER)
         return ""
 
     @cmd("Mn", "nothing", "move north at the selected rate until :Qn# or :Q#")
@@ -429,7 +422,7 @@ class Lx200Session:
 
     def _set_rate(self, rate: int):
         self.custom = False
-        if self.m.ra_rate:
+        if self.m.state().ra_rate:
             self.m.set_ra_rate(0.0)
         self.m.set_tracking_rate(rate)
         return ""
@@ -472,7 +465,7 @@ class Lx200Session:
 
     @cmd("GT", "TT.T#", "tracking frequency (60.1 sidereal, 58.7 lunar, 59.9 solar; custom as set)")
     def _gt(self):
-        f = self.custom_freq_hz if self.custom else self._freq_of(self.m.tracking_rate)
+        f = self.custom_freq_hz if self.custom else self._freq_of(self.m.state().tracking_rate)
         return f"{f:04.1f}#"
 
     @cmd("AP", "nothing", "polar (equatorial) alignment: accepted (the mount type is the bridge's "
@@ -484,61 +477,65 @@ class Lx200Session:
          "alignment and tracking status")
     def _gw(self):
         kind = "A" if getattr(self.m, "altaz", False) else "P"
-        return kind + ("T1#" if self.m.fresh().ra.tracking else "N1#")
+        return kind + ("T1#" if self.m.state().tracking else "N1#")
+
+    @cmd("GU", "flags then # (OnStep's letters): n not tracking, N not slewing, P parked / I parking / "
+               "p not parked, H at home, G pulse guiding", "mount status, as INDI's OnStep driver reads it")
+    def _gu(self):
+        st = self.m.state()
+        parking = st.intent is not None and st.intent["kind"] == "park"
+        return ("" if st.tracking else "n") + ("" if st.slewing else "N") + \
+            ("P" if st.at_park else "I" if parking else "p") + ("H" if st.at_home else "") + \
+            ("G" if self.m.is_pulse_guiding() else "") + "#"
+
+    @cmd("Gm", "E# / W# (pier side: the telescope east / west of the pier), N# none (alt-az)",
+         "side of pier (OnStep)")
+    def _gm(self):
+        return {0: "E#", 1: "W#"}.get(self.m.state().pier_side, "N#")
 
     # ---- periodic-error correction (OnStep's :$QZ commands, docs/pec.md) ----
 
     @cmd("$QZ+", "nothing", "PEC play: learn from the record first if one is running, then play the RA model")
     def _pec_play(self):
-        pec = self.m.pec
-        with self.m.lock:
-            if pec.recorder.active:
-                pec.learn()
-            else:
-                pec.set_play(True)
+        self.m.call(self.m.pec.play_or_learn)
         return ""
 
     @cmd("$QZ-", "nothing", "PEC stop playing (the model is kept)")
     def _pec_stop(self):
-        with self.m.lock:
-            self.m.pec.set_play(False)
+        self.m.call(self.m.pec.set_play, False)
         return ""
 
     @cmd("$QZ/", "nothing", "PEC record: start recording the guide corrections (guide for 5 worm periods)")
     def _pec_record(self):
-        with self.m.lock:
-            self.m.pec.record(True)
+        self.m.call(self.m.pec.record, True)
         return ""
 
     @cmd("$QZZ", "nothing", "PEC clear: forget the model and stop playing")
     def _pec_clear(self):
-        with self.m.lock:
-            self.m.pec.clear()
+        self.m.call(self.m.pec.clear)
         return ""
 
     @cmd("$QZ!", "nothing", "PEC save: write the model to the bridge's --pec-model file")
     def _pec_save(self):
-        with self.m.lock:
-            self.m.pec.save("")
+        self.m.call(self.m.pec.save, "")
         return ""
 
     @cmd("$QZ?", "I# idle, R# recording, P# playing", "PEC status (OnStep's letters)", fail="I#")
     def _pec_status(self):
-        pec = self.m.pec
-        if pec.recorder.active:
+        if self.m.pec.recorder.active:
             return "R#"
-        return "P#" if self.m.refresh().ra.pec_playing else "I#"
+        return "P#" if self.m.state().status.ra.pec_playing else "I#"
 
     # ---- park ----
 
     @cmd("hP", "nothing", "park at the park position")
     def _hp(self):
-        self.m.park()
+        self.m.park(owner=OWNER)
         return ""
 
     @cmd("hR", "nothing", "unpark")
     def _hr(self):
-        self.m.unpark()
+        self.m.unpark(owner=OWNER)
         return ""
 
     # ---- site and time ----

@@ -30,9 +30,10 @@ from fractions import Fraction
 
 from host.mount import errors as E
 from host.mount import tracking
+from host.mount.rates import pulses_per_deg
 from host.pointing.geometry import wrap_pi
+from host.units import AS_PER_RAD, MAS_PER_RAD, SIDEREAL_PER_SOLAR
 
-from host.units import MAS_PER_RAD  # noqa: E402
 CHANNEL_EW = 0          # guide channel of east/west (RA) pulses
 CHANNEL_NS = 1          # guide channel of north/south (Dec) pulses
 ZENITH_GUARD_DEG = 88.0
@@ -40,23 +41,23 @@ ZENITH_GUARD_DEG = 88.0
 
 def send_segments(m, s) -> tuple[Fraction, Fraction]:
     """One segment per axis from status s (read just now); returns the rates sent (pulses/s)."""
-    b = m._need()
+    b = m.board()
     # X_t (and the guide counts) are the last control tick's, tick_age_us before the read: the
-    # instant the status is dated by (MountModel._date) - subtracting the age again put the sky
+    # instant the status is dated by (board_clock.date) - subtracting the age again put the sky
     # place up to a tick early
     when = m.status_utc
     a1 = float(s.ra.angle_mas(s.ra.xt_exact)) / MAS_PER_RAD
     a2 = float(s.dec.angle_mas(s.dec.xt_exact)) / MAS_PER_RAD
-    ha, dec, _ = m._sky_of_axes(a1, a2)
+    ha, dec, _ = m.sky.sky_of_axes(a1, a2)
     ra_app, dec_app = m.astro.observed_hd_to_apparent(ha, dec, when)
-    seg = m.track_update_s
+    seg = m.rates.update_s
     t_ms = (s.ut1_ms + int(round(0.5 * seg * 1000))) % 86_400_000       # half a segment ahead
     # from the counters' instant to the segment's start, board time
     lead = 0.5 * seg - s.ut1_us / 1e6 + s.tick_age_us / 1e6
-    ra_dot = m.ra_rate * 15 * 1.00273790935 / 206264.806    # s of RA per sidereal s -> rad/s
-    dec_dot = m.dec_rate / 206264.806
+    ra_dot = m.rates.ra_rate * 15 * SIDEREAL_PER_SOLAR / AS_PER_RAD    # s of RA per sidereal s -> rad/s
+    dec_dot = m.rates.dec_rate / AS_PER_RAD
     path = tracking.axis_path(m.astro, m.pstate.model, ra_app, dec_app, ra_dot, dec_dot, when,
-                              (0.0, lead, lead + seg), 0, m.track_correction, lambda h, d: m.ideal_axes(h, d))
+                              (0.0, lead, lead + seg), 0, m.rates.correction, m.sky.ideal_axes)
     rates = []
     for axis, st, g, k in ((0, s.ra, s.guide_ra, 0), (1, s.dec, s.guide_dec, 1)):
         d_lead = path[1][k] - path[0][k]
@@ -65,11 +66,10 @@ def send_segments(m, s) -> tuple[Fraction, Fraction]:
             d_lead, d_seg = wrap_pi(d_lead), wrap_pi(d_seg)
         x = st.xt_exact + Fraction(d_lead / (2 * math.pi)) * st.ppr     # the sub-pulse phase kept
         hz = Fraction(d_seg / seg / (2 * math.pi)) * st.ppr
-        m._cmd(b.segment, axis, t_ms, x, hz, g)
+        m.command(b.segment, axis, t_ms, x, hz, g)
         rates.append(hz)
-    m.track_rates_rad_s = (wrap_pi(path[2][0] - path[1][0]) / seg, (path[2][1] - path[1][1]) / seg)
-    m.rates_hz = (rates[0], rates[1])
-    return m.rates_hz
+    m.rates.rates_hz = (rates[0], rates[1])
+    return m.rates.rates_hz
 
 
 def pulse_guide(m, b, s, direction: int, duration_ms: int) -> None:
@@ -88,11 +88,11 @@ def pulse_guide(m, b, s, direction: int, duration_ms: int) -> None:
     a0 = erfa.hd2ae(pt.ha, pt.dec, lat)
     a1 = erfa.hd2ae(pt.ha + sky_step[0], pt.dec + sky_step[1], lat)
     ns = direction in (0, 1)
-    rate_deg_s = m.guide_rate_dec_deg_s if ns else m.guide_rate_ra_deg_s
+    rate_deg_s = m.guiding.rate_dec_deg_s if ns else m.guiding.rate_ra_deg_s
     channel = CHANNEL_NS if ns else CHANNEL_EW
     for axis, st, d_ang in ((0, s.ra, wrap_pi(a1[0] - a0[0])), (1, s.dec, a1[1] - a0[1])):
-        hz = Fraction(abs(d_ang) / eps * rate_deg_s) * m._pulses_per_deg(st)
+        hz = Fraction(abs(d_ang) / eps * rate_deg_s) * pulses_per_deg(st)
         if hz < Fraction(1, 16):               # this axis hardly moves for this direction
             continue
-        m._cmd(b.set_guide_rate, axis, hz, channel)
-        m._cmd(b.pulse_axis, axis, channel, 1 if d_ang > 0 else -1, duration_ms)
+        m.command(b.set_guide_rate, axis, hz, channel)
+        m.command(b.pulse_axis, axis, channel, 1 if d_ang > 0 else -1, duration_ms)

@@ -23,16 +23,10 @@ import erfa
 
 from axis import codes as C
 from host.mount import altaz_stream
+from host.mount.rates import pulses_per_deg
+from host.mount.sky import PIER_EAST, PIER_UNKNOWN, PIER_WEST, axis_rad, board_mas
 from host.pointing import geometry as G
 from host.units import MAS_PER_RAD, REV_MAS, SIDEREAL_ARCSEC_S, SIDEREAL_PER_SOLAR
-
-PIER_EAST, PIER_WEST, PIER_UNKNOWN = G.PIER_EAST, G.PIER_WEST, G.PIER_UNKNOWN
-
-
-def _mas(axis_rad: float) -> int:
-    """An axis angle for the board: milliarcseconds in (-180, 180] deg (a flipped Dec axis at
-    180 deg - Dec exceeds 180 deg for southern targets; the board takes it modulo a turn)."""
-    return int(round(G.wrap_pi(axis_rad) * MAS_PER_RAD))
 
 
 class EquatorialAxes:
@@ -40,6 +34,8 @@ class EquatorialAxes:
 
     name = "german"
     frame = "equatorial"               # the pointing model's frame (host/mount/pointing_state.py)
+    axis_names = ("RA", "Dec")
+    has_pier_side = True
     track_update_s = 10.0              # corrected rates change slowly
     offsets_refusal = None             # offset moves (host/mount/offsets.py) are allowed
     no_side_message = ("target outside the mount's limits on both pier sides "
@@ -63,7 +59,7 @@ class EquatorialAxes:
         after a flip); the other side if that one is outside the limits."""
         prefer = PIER_WEST if G.wrap_pi(ha) < 0 else PIER_EAST
         for side in (prefer, 1 - prefer):
-            if m._within(s, *m.demand_axes(ha, dec, side)):
+            if m.sky.within(s, *m.sky.demand_axes(ha, dec, side)):
                 return side
         return PIER_UNKNOWN
 
@@ -86,9 +82,9 @@ class EquatorialAxes:
             lst_mas = s.lst_ms * 15 + ((when - m.status_utc).total_seconds() + past_ms_s) \
                 * SIDEREAL_PER_SOLAR * 15000
             ra_axis = int(round(lst_mas - ha_axis * MAS_PER_RAD)) % REV_MAS
-            m._cmd(b.goto_radec, ra_axis, _mas(dec_axis))
+            m.command(b.goto_radec, ra_axis, board_mas(dec_axis))
         else:
-            m._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
+            m.command(b.goto_hadec, board_mas(ha_axis), board_mas(dec_axis), track)
 
     def before_tracking_on(self, m, s) -> None:
         pass
@@ -96,8 +92,8 @@ class EquatorialAxes:
     def corrected_rates_apply(self, m, s) -> bool:
         """Refraction/model-corrected rates apply: correction on, sidereal rate, tracking, no slew
         or MoveAxis."""
-        return (m.track_correction != "off" and m.tracking_rate == 0 and s.ra.mode == C.MODE_TRACKING
-                and s.dec.mode == C.MODE_TRACKING and not any(m.moving) and m.goto_pending is None)
+        return (m.rates.correction != "off" and m.rates.tracking_rate == 0 and s.ra.mode == C.MODE_TRACKING
+                and s.dec.mode == C.MODE_TRACKING and not m.motion.live())
 
     def stream(self, m, s) -> bool:
         """Send what tracking needs now if this kind streams it; True if it did (the equatorial board
@@ -108,21 +104,21 @@ class EquatorialAxes:
         """The board's guide engine rate, pulses/s: RA as a fraction of its sidereal rate."""
         st = s.ra if axis == 0 else s.dec
         if axis == 0:
-            hz = m._sidereal_hz(s) * Fraction(deg_s) * 3600 / Fraction(SIDEREAL_ARCSEC_S)
+            hz = m.rates.sidereal_hz() * Fraction(deg_s) * 3600 / Fraction(SIDEREAL_ARCSEC_S)
         else:
-            hz = Fraction(deg_s) * m._pulses_per_deg(st)
-        m._cmd(b.set_guide_rate, axis, hz)
+            hz = Fraction(deg_s) * pulses_per_deg(st)
+        m.command(b.set_guide_rate, axis, hz)
 
     def pulse(self, m, b, s, direction: int, duration_ms: int) -> None:
         d = direction
-        if d in (0, 1) and G.side_of(float(s.dec.angle_mas()) / MAS_PER_RAD) == PIER_WEST:
+        if d in (0, 1) and G.side_of(axis_rad(s.dec)) == PIER_WEST:
             d = 1 - d                  # flipped: sky north is Dec-axis minus
-        m._cmd(b.pulse_guide, d, duration_ms)
+        m.command(b.pulse_guide, d, duration_ms)
         m.pec.on_pulse(m.clock.utc().timestamp(), d, duration_ms)
 
     def move_base_hz(self, m, s, axis: int) -> Fraction:
         """What MoveAxis adds to on a tracking axis: the axis's tracking rate."""
-        return m._ra_track_hz(s) if axis == 0 else m._dec_track_hz(s)
+        return m.rates.ra_track_hz() if axis == 0 else m.rates.dec_track_hz(s)
 
 
 class AltazAxes:
@@ -130,6 +126,8 @@ class AltazAxes:
 
     name = "altaz"
     frame = "altaz"
+    axis_names = ("azimuth", "altitude")
+    has_pier_side = False              # DestinationSideOfPier: pierUnknown
     track_update_s = 1.0               # seed 002 P2-7: rates from a lead of one second
     offsets_refusal = ("offset moves are for an equatorial mount: an alt-az mount's tracking "
                        "stream re-seats both axes every segment (slew to the new place instead)")
@@ -153,7 +151,7 @@ class AltazAxes:
         return lambda h, d: self.ideal_axes(m, h, d, PIER_EAST)
 
     def destination_side(self, m, s, ha: float, dec: float) -> int:
-        return PIER_EAST if m._within(s, *m.demand_axes(ha, dec, PIER_EAST)) else PIER_UNKNOWN
+        return PIER_EAST if m.sky.within(s, *m.sky.demand_axes(ha, dec, PIER_EAST)) else PIER_UNKNOWN
 
     def ra_axis_window(self, m):
         return None                    # no meridian: the azimuth travel is the board's own limit
@@ -161,21 +159,20 @@ class AltazAxes:
     def before_sky_slew(self, m, s, ra: float, dec_app: float, ha: float, dec: float, alt_deg: float,
                         side, when) -> None:
         # the object counters move with the target during the slew: its rates first
-        m._check_observed(s, ha, dec, alt_deg, side)
-        m._send_rates(m._path_hz(ra, dec_app, when, PIER_EAST))
+        m.slews.check_observed(s, ha, dec, alt_deg, side)
+        m.rates.send(m.rates.path_hz(ra, dec_app, when, PIER_EAST))
 
     def goto_at(self, m, b, s, ha_axis: float, dec_axis: float, track: bool, when) -> None:
-        m._cmd(b.goto_hadec, _mas(ha_axis), _mas(dec_axis), track)
+        m.command(b.goto_hadec, board_mas(ha_axis), board_mas(dec_axis), track)
 
     def before_tracking_on(self, m, s) -> None:
-        m._send_rates(m._corrected_hz(s))      # never a moment at a wrong (sidereal) rate
+        m.rates.send(m.rates.corrected_hz(s))      # never a moment at a wrong (sidereal) rate
 
     def corrected_rates_apply(self, m, s) -> bool:
         """Whenever the axes are not slewing: its tracking is nothing but these rates."""
         busy = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_PARKED, C.MODE_CALIBRATING, C.MODE_FAULT,
                 C.MODE_UNCALIBRATED)
-        return (s.ra.mode not in busy and s.dec.mode not in busy and m.goto_pending is None
-                and not any(m.moving) and s.ra.tracking)
+        return s.ra.mode not in busy and s.dec.mode not in busy and not m.motion.live() and s.ra.tracking
 
     def stream(self, m, s) -> bool:
         if not self.corrected_rates_apply(m, s):
@@ -190,7 +187,7 @@ class AltazAxes:
         altaz_stream.pulse_guide(m, b, s, direction, duration_ms)
 
     def move_base_hz(self, m, s, axis: int) -> Fraction:
-        return m.rates_hz[axis] if m.rates_hz else Fraction(0)
+        return m.rates.rates_hz[axis] if m.rates.rates_hz else Fraction(0)
 
 
 def for_mount_type(mount_type: str):

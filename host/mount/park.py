@@ -1,69 +1,142 @@
 """Park and home: the park position kept in the bridge's state (axis angles, so it survives a new
-calibration and a bridge restart) and sent to the board as machine coordinates, park/unpark, and
-home = the absolute position found by the encoder calibration (seed 000 P0-2)."""
+calibration, a board restart and a bridge restart) and sent to the board as machine coordinates;
+park/unpark; home = the absolute position found by the encoder calibration (seed 000 P0-2).
+
+The calibration moves the axes, so it is a client's motion intent like a goto: FindHome asks for
+it, and so does Unpark of a board that lost its calibration (a restart, a power cut) - it then
+calibrates, and the park position, PEC and limits follow once it is done (restarts.Recovery).
+"""
 
 from __future__ import annotations
+
+import logging
+from typing import Optional
 
 import regmap as R
 from axis import codes as C
 
+from host.mount import errors as E
+from host.mount import intent as I
+from host.mount.sky import x_of
 
-def park(m) -> None:
-    """Slew to the park position and stay (the board refuses motion until unparked)."""
-    with m.lock:
-        b = m._need()
-        m.moving = [0.0, 0.0]
-        m.goto_pending = None
-        m._cmd(b.park)
+log = logging.getLogger("skyaxis.mount")
+RESTING = (C.MODE_IDLE, C.MODE_UNCALIBRATED, C.MODE_LIMIT)     # where the board takes a calibration
+
+
+class ParkHome:
+    def __init__(self, m):
+        self.m = m
+        self.at_home = False
+
+    def park(self, owner: Optional[str] = None) -> None:
+        """Slew to the park position and stay (the board refuses motion until unparked)."""
+        m = self.m
+        b = m.board()
+        s = m.fresh()
+        m.check_calibrated(s, "Park")
+        it = m.motion.begin(I.PARK, owner, s.boot_id)
+        try:
+            m.command(b.park)
+        except E.MountError as e:
+            m.motion.failed(it, str(e))
+            raise
+        m.motion.started(it)
+        m.motion.tracking_owner = None
+        self.at_home = False
         m.refresh()              # AtPark/Slewing answer from the board's new state
 
-
-def unpark(m) -> None:
-    with m.lock:
-        m._cmd(m._need().unpark)
+    def unpark(self, owner: Optional[str] = None) -> None:
+        """Unpark; a board that lost its calibration is calibrated first (the axes move: the
+        client asked), and unparked by the calibration's end."""
+        m = self.m
+        s = m.fresh()
+        if not (s.ra.calibrated and s.dec.calibrated):
+            if C.MODE_CALIBRATING not in (s.ra.mode, s.dec.mode):
+                self.calibrate(owner)
+            return
+        m.command(m.board().unpark)
         m.refresh()
 
-
-def set_park(m) -> None:
-    """The present axis angles become the park position: kept in the bridge's state, sent to the board."""
-    with m.lock:
+    def set_park(self) -> None:
+        """The present axis angles become the park position: kept in the bridge's state, sent to the board."""
+        m = self.m
         s = m.refresh()
-        m.state.park_ha_axis_mas = int(s.ra.angle_mas())
-        m.state.park_dec_axis_mas = int(s.dec.angle_mas())
-        m.state.save(m.state_path)
-        send_park(m)
+        m.check_calibrated(s, "SetPark")
+        m.bridge_state.park_ha_axis_mas = int(s.ra.angle_mas())
+        m.bridge_state.park_dec_axis_mas = int(s.dec.angle_mas())
+        m.bridge_state.save(m.state_path)
+        self.send_park()
 
+    def send_park(self) -> None:
+        """Tell the board the park position kept in the bridge's state (axis angles -> its X now);
+        not a motion (the board only stores it)."""
+        m = self.m
+        if not m.bridge_state.has_park:
+            return
+        s = m.refresh()
+        if not s.ra.calibrated:
+            return
+        st = m.bridge_state
+        m.command(m.board().command, R.CMD_SET_PARK, x_of(s.ra, st.park_ha_axis_mas),
+                  x_of(s.dec, st.park_dec_axis_mas))
 
-def send_park(m) -> None:
-    """Tell the board the park position kept in the bridge's state (axis angles -> its X now)."""
-    s = m.refresh()
-    xr = m._x_of(s.ra, m.state.park_ha_axis_mas)
-    xd = m._x_of(s.dec, m.state.park_dec_axis_mas)
-    m._cmd(m._need().command, R.CMD_SET_PARK, xr, xd)
+    def find_home(self, owner: Optional[str] = None) -> None:
+        """Home = the absolute position found by the encoder calibration (seed 000 P0-2).
 
+        ITelescopeV4: returns at once; Slewing is true while it runs, AtHome after."""
+        s = self.m.fresh()
+        self.m.check_not_parked(s)
+        self.calibrate(owner)
 
-def find_home(m) -> None:
-    """Home = the absolute position found by the encoder calibration (seed 000 P0-2).
-
-    ITelescopeV4: returns at once; Slewing is true while it runs, AtHome after.
-    """
-    with m.lock:
-        b = m._need()
+    def calibrate(self, owner: Optional[str]) -> None:
+        """The power-on calibration as a client's intent; a tracking mount stops tracking first and
+        the calibration starts once both axes stand (a step of the same intent)."""
+        m = self.m
         s = m.fresh()
-        m._check_not_parked(s)
-        m.goto_pending = None
-        m._cmd(b.calibrate)
-        m.homing = True
+        if any(st.mode in (C.MODE_SLEWING, C.MODE_STOPPING) for st in (s.ra, s.dec)):
+            raise E.InvalidOperation("FindHome refused: the mount is slewing; AbortSlew first")
+        it = m.motion.begin(I.HOME, owner, s.boot_id)
+        m.motion.tracking_owner = None
+        self.at_home = False
+        if C.MODE_TRACKING in (s.ra.mode, s.dec.mode):
+            m.command(m.board().set_tracking, False)     # the calibration follows once it stands
+        else:
+            self._start(it)
         m.refresh()
 
+    def _start(self, it) -> None:
+        m = self.m
+        try:
+            m.command(m.board().calibrate)
+        except E.MountError as e:
+            m.motion.failed(it, str(e))
+            raise
+        m.motion.started(it)
 
-def is_at_home(m) -> bool:
-    if m.homing:
-        s = m.fresh()
-        if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
-            m.homing = False
-        elif s.ra.calibrated and s.dec.calibrated and s.ra.mode == C.MODE_IDLE \
-                and s.dec.mode == C.MODE_IDLE:
-            m.homing = False
-            m.at_home = True
-    return m.at_home
+    def on_status(self, s) -> None:
+        """A calibration's or a park's end, from each status."""
+        m = self.m
+        it = m.motion.live_intent()
+        if it is not None and it.kind == I.HOME and it.phase == I.REQUESTED:
+            if s.ra.mode in RESTING and s.dec.mode in RESTING:
+                self._start(it)                # tracking stopped: the calibration's own step
+            return
+        if it is None or it.phase != I.RUNNING:
+            return
+        if it.kind == I.HOME:
+            if C.MODE_FAULT in (s.ra.mode, s.dec.mode):
+                m.motion.end(I.ABORTED, f"calibration failed: RA {s.ra.reason_name}, Dec {s.dec.reason_name}")
+            elif s.ra.calibrated and s.dec.calibrated and s.ra.mode == C.MODE_IDLE and s.dec.mode == C.MODE_IDLE:
+                m.motion.end(I.LANDED, "calibrated")
+                self.at_home = True
+                m.recovery.restore(s)          # what a calibrated board needs: park position, PEC, limits
+        elif it.kind == I.PARK:
+            if s.ra.mode == C.MODE_PARKED and s.dec.mode == C.MODE_PARKED:
+                m.motion.end(I.LANDED, "parked")
+            elif C.MODE_FAULT in (s.ra.mode, s.dec.mode) or C.MODE_LIMIT in (s.ra.mode, s.dec.mode):
+                m.motion.end(I.ABORTED, f"park ended short: RA {s.ra.mode_name}, Dec {s.dec.mode_name}")
+
+    def report(self) -> dict:
+        st = self.m.bridge_state
+        return {"park_ha_axis_mas": st.park_ha_axis_mas, "park_dec_axis_mas": st.park_dec_axis_mas,
+                "at_home": self.at_home}

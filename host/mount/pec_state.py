@@ -78,7 +78,7 @@ class PecState:
         return (s.ra if axis == 0 else s.dec).ppr
 
     def _guide_rate_hz(self) -> float:
-        return self.m.guide_rate_ra_deg_s * float(self._ppr(0)) / 360.0
+        return self.m.guiding.rate_ra_deg_s * float(self._ppr(0)) / 360.0
 
     def _parts(self):
         return chain_parts(self.m.cfg[0].profile, self.parts_spec)
@@ -87,11 +87,11 @@ class PecState:
         ppr = float(self._ppr(axis))
         pulses = int(round(self.backlash_arcsec[axis] * ppr / 1296000))
         rate = max(1, min(65535, int(round(self.backlash_rate_arcsec_s * ppr / 1296000))))
-        self.m._cmd(self.m._need().set_backlash, axis, pulses, rate)
+        self.m.command(self.m.board().set_backlash, axis, pulses, rate)
 
     def _load_model(self, model: PecModel, play: bool) -> None:
         model.check_board(self._ppr(0), "ra")
-        model.load_into(self.m._need(), 0, play)
+        model.load_into(self.m.board(), 0, play)
 
     # ---- commands (actions, LX200, tools) ----
 
@@ -146,6 +146,10 @@ class PecState:
             model.save(self.path)
         return self.report()
 
+    def play_or_learn(self) -> dict:
+        """LX200 :$QZ+ (OnStep): learn from the record first if one runs, then play."""
+        return self.learn() if self.recorder.active else self.set_play(True)
+
     def set_play(self, on: bool) -> dict:
         from host.mount import errors as E
         if on and self.model is None:
@@ -157,7 +161,7 @@ class PecState:
         return self.report()
 
     def clear(self) -> dict:
-        self.m._cmd(self.m._need().pec_clear, 0)
+        self.m.command(self.m.board().pec_clear, 0)
         self.model, self.play = None, False
         self.recorder.stop()
         if self.path and os.path.exists(self.path):

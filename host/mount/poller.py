@@ -1,23 +1,23 @@
-"""The status poller: one poll a period that never dies, the link's health, and what a poll finds.
+"""The status poller: one read a period that never dies, the link's health, and what a read calls for.
 
-``poll_once`` reads the status and does what it calls for: the recovery after a board restart
-(one step a poll: clock, calibration, park, PEC, so the faces' requests go on meanwhile), the
-meridian window and the limits, the corrected or ephemeris rates, the clock check. Every failure -
-the link's, a bug's - is caught, counted, logged once per change of state and reported as the
-link's health (``link_health``: ok / degraded / down with the counts); the next poll tries again.
-A new boot id is a restarted board (its RAM lost: time, calibration, park, PEC, limits, Sync);
-a watchdog stop a silent host's slew. Neither is resumed: the client that asked is told once.
+``poll_once`` reads the status (the read publishes the mount's state, host/mount/state.py) and
+does what it calls for: a recovery step after a board restart, the steps of the running motion
+intent (landing, a park's or calibration's end), the meridian window and the limits, the
+tracking rates, the clock check. Every failure - the link's, a bug's - is caught, counted, logged
+once per change of state and reported as the link's health (ok / degraded / down); the next poll
+tries again. Polls keep their period (a poll is due ``period_s`` after the last one began, not
+after it ended) and are brought forward when a guide pulse ends, so the board's word on it is
+published within a few milliseconds.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import asdict, dataclass
 from typing import Optional
 
-from axis import codes as C
 from host.link import LinkError
-from host.link.client import Status
 from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.mount")
@@ -26,7 +26,7 @@ log = logging.getLogger("skyaxis.mount")
 @dataclass
 class LinkHealth:
     """What the poller knows of the link: "ok", "degraded" (a read failed, answers since) or
-    "down" (no answer in the last poll), with the counts and the last error."""
+    "down" (no answer for down_after_s), with the counts and the last error."""
     state: str = "ok"
     since_utc: Optional[str] = None
     polls: int = 0
@@ -38,131 +38,112 @@ class LinkHealth:
     watchdog_stops: int = 0
 
 
-def poll_once(m) -> None:
-    """One poll: the status, then what it calls for (restart recovery, limits, rates, the clock).
-    Never raises: every failure - the link's, a bug's - is counted, logged once per change of
-    state and reported as the link's health; the next poll tries again."""
-    now = m.clock.monotonic()
-    if m._last_rates is None:
-        m._last_rates = m._last_time_check = now
-    try:
-        s = m.refresh()
-        if m.recovering is not None:
-            recover_step(m)
-        else:
+class Poller:
+    def __init__(self, m, period_s: float = 0.1, down_after_s: float = 2.0):
+        self.m = m
+        self.period_s = period_s
+        self.down_after_s = down_after_s           # no good read for this long: the link is down
+        self.health = LinkHealth()
+        self.thread: Optional[threading.Thread] = None
+        self.stopping = threading.Event()
+        self.woken = threading.Event()
+        self.wake_s: Optional[float] = None        # a poll brought forward to this instant
+        self.last_poll_s: Optional[float] = None
+
+    # ---- the thread ----
+
+    def start(self) -> None:
+        self.stopping.clear()
+        self.thread = threading.Thread(target=self._run, name="status-poller", daemon=True)
+        self.thread.start()
+
+    def stop(self) -> None:
+        self.stopping.set()
+        self.woken.set()
+        if self.thread is not None:
+            self.thread.join(timeout=5)
+            self.thread = None
+
+    def _run(self) -> None:
+        clock = self.m.clock
+        nxt = clock.monotonic()
+        while not self.stopping.is_set():
+            self.woken.clear()                    # before looking: a wake-up from now on is seen
+            now = clock.monotonic()
+            due = nxt if self.wake_s is None else min(nxt, self.wake_s)
+            if now < due:
+                self.woken.wait(due - now)        # a threaded poller runs on a wall-paced clock
+                continue
+            if self.wake_s is not None and self.wake_s <= now:
+                self.wake_s = None
+            self.poll_once()
+            nxt = max(nxt + self.period_s, clock.monotonic() - self.period_s)
+
+    def wake_at(self, t_s: float) -> None:
+        """Poll at this instant of the clock (a guide pulse ends then) besides the period's polls."""
+        self.wake_s = t_s if self.wake_s is None else min(self.wake_s, t_s)
+        self.woken.set()
+
+    # ---- one poll ----
+
+    def poll_once(self) -> None:
+        """One poll. Never raises: every failure is counted, logged once per change of state and
+        reported as the link's health; the next poll tries again."""
+        m = self.m
+        self.last_poll_s = m.clock.monotonic()
+        try:
             with m.lock:
-                m._arm_meridian_window(s)
-                m._watch_limits(s)
-        if (m.track_correction != "off" or m.ephemeris is not None) and \
-                now - m._last_rates > m.track_update_s / m.speed:
-            m._last_rates = now
-            with m.lock:
-                if m.ephemeris is not None:
-                    m._ephemeris_rates()
-                if m._corrected_rates_apply(s) or m.ephemeris is not None:
-                    m._apply_rates()
-        if m.time_check_s and now - m._last_time_check > m.time_check_s:
-            m._last_time_check = now
-            with m.lock:
-                m.sync_time()
-    except Exception as e:              # the poller must outlive anything (issue 23)
-        poll_failed(m, e)
+                s = m.refresh()
+                sent, step = m.link.commands_sent, m.recovery.step
+                if m.recovery.step is not None:
+                    m.recovery.poll(s)
+                else:
+                    m.limits_watch.arm(s)
+                    m.limits_watch.watch(s)
+                m.rates.poll(s)
+                m.board_clock.check()
+                if m.link.commands_sent != sent:
+                    m.refresh()             # publish what the board is after the poll's own commands
+                elif m.recovery.step != step:
+                    m.publish()
+        except Exception as e:              # the poller must outlive anything
+            self.failed(e)
 
+    def failed(self, e: Exception) -> None:
+        if self.stopping.is_set():
+            return                          # disconnecting: a read cut short is not a fault
+        m = self.m
+        h = self.health
+        h.poll_errors += 1
+        h.consecutive_errors += 1
+        h.last_error = f"{type(e).__name__}: {e}"
+        state = "down" if m.clock.monotonic() - m.status_time > self.down_after_s else "degraded"
+        if state != h.state:
+            h.state, h.since_utc = state, m.clock.utc().isoformat()
+            log.warning("board link %s: %s", state, h.last_error)
+        if not isinstance(e, (LinkError, E.MountError)):
+            log.exception("status poll failed (a bug, reported and survived)")
+        m.publish()
 
-def poll_failed(m, e: Exception) -> None:
-    if m._stop.is_set():
-        return                          # disconnecting: a read cut short is not a fault
-    h = m.health
-    h.poll_errors += 1
-    h.consecutive_errors += 1
-    h.last_error = f"{type(e).__name__}: {e}"
-    state = "down" if m.clock.monotonic() - m.status_time > m.down_after_s else "degraded"
-    if state != h.state:
-        h.state, h.since_utc = state, m.clock.utc().isoformat()
-        log.warning("board link %s: %s", state, h.last_error)
-    if not isinstance(e, (LinkError, E.MountError)):
-        log.exception("status poll failed (a bug, reported and survived)")
+    def ok(self, gap_s: float) -> None:
+        h = self.health
+        h.polls += 1
+        h.consecutive_errors = 0
+        h.longest_gap_s = max(h.longest_gap_s, gap_s)
+        if h.state != "ok":
+            h.state, h.since_utc = "ok", self.m.clock.utc().isoformat()
+            log.info("board link ok again")
 
-def poll_ok(m) -> None:
-    h = m.health
-    h.polls += 1
-    h.consecutive_errors = 0
-    if h.state != "ok":
-        h.state, h.since_utc = "ok", m.clock.utc().isoformat()
-        log.info("board link ok again")
-
-def link_health(m) -> dict:
-    """The link as the poller sees it, for clients (Alpaca skyaxis:link, the console, EPICS)."""
-    h = m.health
-    st = m.link.stats
-    age = m.clock.monotonic() - m.status_time
-    return dict(asdict(h), status_age_s=round(age, 3) if m.status is not None else None,
-                stale_statuses=m.link.stale_statuses, commands=m.link.commands_sent,
-                requests=st.requests, sent=st.sent, retries=st.retries, timeouts=st.timeouts,
-                frames_discarded=st.frames_discarded, bytes_dropped=st.bytes_dropped + st.stale_dropped,
-                reconnects=st.reconnects, board_duplicates=m.status.dup_cmds if m.status else None,
-                board_restarts=m.board_restarts, interrupted=m.interrupted)
-
-
-def board_restarted(m, prev: Status, s: Status) -> None:
-    """A new boot id: the board lost its RAM (time, calibration, park, PEC, limits, Sync zero).
-    Re-establish what the bridge knows, report it, and never replay an interrupted goto."""
-    m.board_restarts += 1
-    m.health.restarts += 1
-    was_slewing = m.goto_pending is not None or any(
-        st.mode in (C.MODE_SLEWING, C.MODE_STOPPING) for st in (prev.ra, prev.dec))
-    m.goto_pending = None
-    m.moving = [0.0, 0.0]
-    m.at_home = False
-    m.homing = False
-    m._window_zero = None            # the meridian window must be armed again
-    m.timefilter.clear()
-    m._req_delays.clear()
-    if was_slewing:
-        m.interrupted = ("the slew was interrupted: the board restarted (power cut or watchdog reset) "
-                            "during it; it is not resumed - slew again")
-        m.interrupted_owner = m.slew_owner
-    m.recovering = "time"
-    log.warning("the board restarted (boot id %08x -> %08x): its time, calibration, park position, "
-                "limits, PEC and Sync are gone; recovering (time, %s, park, limits, PEC, backlash). "
-                "The next Sync re-zeroes.", prev.boot_id, s.boot_id,
-                "calibration" if m.auto_calibrate else "no auto-calibration")
-
-def watchdog_stopped(m, s: Status) -> None:
-    """The board's comms watchdog stopped a slew (the host was silent past watchdog_ms)."""
-    m.health.watchdog_stops += 1
-    if m.goto_pending is not None or any(st.reason == C.REASON_COMM_TIMEOUT for st in (s.ra, s.dec)):
-        m.interrupted = ("the slew was stopped by the board's watchdog: the host was silent past "
-                            "its limit (host silent during slew); it is not resumed - slew again")
-        m.interrupted_owner = m.slew_owner
-    m.goto_pending = None
-    m.moving = [0.0, 0.0]
-    log.error("board watchdog: %s", m.interrupted or "a slew was stopped (host silent)")
-
-
-def recover_step(m) -> None:
-    """After a board restart: set its clock, calibrate it (if allowed), send the park position.
-    One step per status poll, so Alpaca and LX200 requests go on meanwhile."""
-    with m.lock:
+    def report(self) -> dict:
+        """The link as the poller sees it, for clients (Alpaca skyaxis:link, the console, EPICS)."""
+        m = self.m
+        st = m.link.stats
+        age = m.clock.monotonic() - m.status_time
         s = m.status
-        if m.recovering == "time":
-            m._sync_time()
-            if m.auto_calibrate and not (s.ra.calibrated and s.dec.calibrated):
-                m._cmd(m._need().calibrate)
-                m.recovering = "calibrating"
-            else:
-                m.recovering = "park"
-        elif m.recovering == "calibrating":
-            if s.ra.mode == C.MODE_FAULT or s.dec.mode == C.MODE_FAULT:
-                log.error("recovery: calibration failed (RA %s, Dec %s)", s.ra.reason_name, s.dec.reason_name)
-                m.recovering = None
-            elif s.ra.calibrated and s.dec.calibrated:
-                m.recovering = "park"
-        if m.recovering == "park":
-            if m.state.park_ha_axis_mas is not None and s.ra.calibrated:
-                m._send_park()
-            if s.ra.calibrated and s.dec.calibrated:
-                m.pec.apply()          # PEC terms and backlash settings
-            m._arm_meridian_window(s)
-            m.recovering = None
-            log.info("recovered from the board restart")
+        return dict(asdict(self.health), status_age_s=round(age, 3) if s is not None else None,
+                    stale_statuses=m.link.stale_statuses, commands=m.link.commands_sent,
+                    requests=st.requests, sent=st.sent, retries=st.retries, timeouts=st.timeouts,
+                    frames_discarded=st.frames_discarded, bytes_dropped=st.bytes_dropped + st.stale_dropped,
+                    reconnects=st.reconnects, board_duplicates=s.dup_cmds if s else None,
+                    board_restarts=m.recovery.restarts, interrupted=m.motion.interrupted,
+                    poll_period_s=self.period_s)

@@ -49,7 +49,7 @@ def main(argv=None) -> int:
         from host.observatory.epics import EpicsFace
         face = EpicsFace(host, args.epics or "OBS:", interfaces=["0.0.0.0"] if args.lan else ["127.0.0.1"])
         if args.list_pvs:
-            face._build()
+            face.build()
             print("\n".join(sorted(face.pvdb)))
             return 0
         faces.append(face.run)

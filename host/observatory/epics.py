@@ -28,7 +28,7 @@ after a command the board took):
     PREFIX B:TRACK                 write 0 | 1
     PREFIX B:PULSE_N|S|E|W         int, ms         a guide pulse (0..65535; refused while slewing)
 
-The checks and messages are the Alpaca face's (host/mount/guiding.py check_pulse,
+The checks and messages are the Alpaca face's (host/mount/pulse_guiding.py check_pulse,
 pulse_refusal; Declination range; "parked: Unpark first").
 """
 
@@ -49,7 +49,7 @@ MAS_PER_DEG = 3_600_000
 TEXT = 255                # messages: char waveforms (a DBR_STRING holds only 39 characters)
 
 
-def _text(value: str) -> ChannelChar:
+def text_pv(value: str) -> ChannelChar:
     return ChannelChar(value=value, max_length=TEXT + 1, string_encoding="latin-1")
 
 
@@ -96,14 +96,14 @@ class EpicsFace:
         self.pvdb[self.prefix + name] = chan
         return chan
 
-    def _build(self) -> None:
+    def build(self) -> None:
         h = self.host
         for b in (bs.name for spec in h.specs for bs in spec.boards):
             self._add(f"{b}:ONLINE", ChannelEnum(value="offline", enum_strings=["offline", "online"]))
-            self._add(f"{b}:ERROR", _text("not polled yet"))
+            self._add(f"{b}:ERROR", text_pv("not polled yet"))
             self._add(f"{b}:LST", ChannelDouble(value=0.0, precision=6, units="h"))
             self._add(f"{b}:TRACKING", ChannelEnum(value="off", enum_strings=["off", "on"]))
-            msg = self._add(f"{b}:MSG", _text(""))
+            msg = self._add(f"{b}:MSG", text_pv(""))
             for ax in ("RA", "DEC"):
                 self._add(f"{b}:{ax}:POS", ChannelDouble(value=0.0, precision=6, units="deg"))
                 self._add(f"{b}:{ax}:X", ChannelInteger(value=0, units="pulses"))
@@ -138,7 +138,7 @@ class EpicsFace:
                 self._add(f"{b}:PULSE_{letter}", CommandInteger(pulse, msg, value=0, units="ms"))
         for n in (spec.name for spec in h.specs):
             self._add(f"BUS:{n}:UP", ChannelEnum(value="down", enum_strings=["down", "up"]))
-            self._add(f"BUS:{n}:ERROR", _text(""))
+            self._add(f"BUS:{n}:ERROR", text_pv(""))
             self._add(f"BUS:{n}:UTIL", ChannelDouble(value=0.0, precision=1, units="%"))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):
@@ -190,7 +190,7 @@ class EpicsFace:
 
     async def run(self, host, stop: asyncio.Event) -> None:
         from caproto.asyncio.server import Context
-        self._build()
+        self.build()
         self.ctx = Context(self.pvdb, interfaces=self.interfaces)
         server = asyncio.create_task(self.ctx.run())
         log.info("EPICS Channel Access: %d PVs under %r on %s", len(self.pvdb), self.prefix, self.interfaces)

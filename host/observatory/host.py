@@ -16,7 +16,7 @@ from typing import Optional
 
 from axis import codes as C
 from host.mount import errors as E
-from host.mount.guiding import check_pulse, pulse_refusal
+from host.mount.pulse_guiding import check_pulse, pulse_refusal
 from host.observatory.bus import AsyncBus, BoardState
 from host.observatory.plant import BusSpec
 from host.pointing import geometry as G

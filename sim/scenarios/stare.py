@@ -97,7 +97,7 @@ def settle(m, clock, timeout_s: float = 900.0) -> None:
     while clock.monotonic() < t_end:
         m.poll_once()
         s = m.fresh()
-        if s.ra.mode not in busy and s.dec.mode not in busy and m.goto_pending is None:
+        if s.ra.mode not in busy and s.dec.mode not in busy and m.motion.live_intent() is None:
             return
         clock.sleep(0.5)
     raise RuntimeError("the simulated mount did not finish its slew")

@@ -73,7 +73,7 @@ def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, 
     while clock.monotonic() - v0 < 300:
         st.poll(0.5)
         s = m.refresh()
-        if m.goto_pending is None and s.ra.mode_name == "tracking" and s.dec.mode_name == "tracking":
+        if m.motion.live_intent() is None and s.ra.mode_name == "tracking" and s.dec.mode_name == "tracking":
             t_land = clock.monotonic() - v0
             break
     if t_land is None:

@@ -28,14 +28,14 @@ def test_a_host_stalling_300_ms_sets_the_board_clock_within_half_a_millisecond(t
     vs.link.t.port = StallingPort(vs.link.t.port, vs.clock, 0.3, 7)
     for error_ms in (250.0, -40.0, 3.0):
         vs.board.mount.shift_clock(int(error_ms * 1000))          # the board's clock put off
-        vs.mount.timefilter.clear()         # its earlier reads describe the clock before the jump
+        vs.mount.board_clock.forget()         # its earlier reads describe the clock before the jump
         assert abs(_true_offset_ms(vs) - error_ms) < 0.6
-        vs.mount.sync_time()
+        vs.mount.board_clock.sync()
         assert abs(_true_offset_ms(vs)) < 0.5, error_ms
-        assert abs(vs.mount.time_offset_ms) <= 0.5
+        assert abs(vs.mount.board_clock.offset_ms) <= 0.5
     # unset (a restarted board): set absolutely first, the stall then shifted out
     vs.board.mount.clock.time_set = False
-    vs.mount.sync_time()
+    vs.mount.board_clock.sync()
     assert abs(_true_offset_ms(vs)) < 0.5
 
 
@@ -55,6 +55,6 @@ def test_a_setting_seconds_late_is_set_again_not_shifted_out_of_range(tmp_path):
         return real(*a, **k)
     b.set_utc = late_set_utc
     vs.board.mount.clock.time_set = False            # a restarted board: set absolutely
-    vs.mount.sync_time()
+    vs.mount.board_clock.sync()
     assert stalls == [12.0]
-    assert abs(_true_offset_ms(vs)) < 0.5 and abs(vs.mount.time_offset_ms) <= 0.5
+    assert abs(_true_offset_ms(vs)) < 0.5 and abs(vs.mount.board_clock.offset_ms) <= 0.5

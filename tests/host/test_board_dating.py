@@ -44,14 +44,14 @@ def scenario(tmp_path, late_s):
     if late_s:
         st.link.t.port = LateHost(st.link.t.port, st.clock, late_s, seed=9)
     m = st.mount
-    m.landing_arcsec = 0.05                 # touch up to below a pulse: the comparison is at 0.1"
+    m.slews.landing_arcsec = 0.05                 # touch up to below a pulse: the comparison is at 0.1"
     dev = TelescopeDevice(m)
     m.set_tracking(True)
     st.poll(3.0)
     ra = (alpaca(dev, "GET", "siderealtime") - 1.5) % 24
     alpaca(dev, "PUT", "slewtocoordinatesasync", RightAscension=ra, Declination=35.0)
     st.poll(200.0)
-    assert m.goto_pending is None and alpaca(dev, "GET", "slewing") is False
+    assert m.motion.live_intent() is None and alpaca(dev, "GET", "slewing") is False
     for d in (0, 3, 1, 2):
         alpaca(dev, "PUT", "pulseguide", Direction=d, Duration=500)
         st.poll(1.5)

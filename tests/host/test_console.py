@@ -83,12 +83,27 @@ def test_frames_come_from_the_last_read_without_the_link_and_stream_at_the_rate(
         T.Connected = True
         T.Tracking = True
         assert wait(lambda: mount.fresh().ra.mode_name == "tracking", 5)
-        # a frame never touches the board: every link call would be counted here
+        # a frame never touches the board nor waits for the domain: every link call would be
+        # counted here, and the domain's lock is held by another thread meanwhile
         calls = []
-        real = mount.board.t.transact
-        mount.board.t.transact = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
-        with mount.lock:                   # the poller is held off: only frames could call now
+        real = mount.link.t.transact
+        mount.link.t.transact = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
+        import threading
+        held, release = threading.Event(), threading.Event()
+
+        def hold():
+            with mount.lock:
+                held.set()
+                release.wait(10)
+        holder = threading.Thread(target=hold)
+        holder.start()
+        assert held.wait(5)
+        try:
             frames = [snapshot(mount, k) for k in range(20)]
+        finally:
+            release.set()
+            holder.join(5)
+        mount.link.t.transact = real
         assert calls == []
         f = frames[-1]
         ra, dec = T.RightAscension, T.Declination
@@ -165,24 +180,24 @@ def test_faults_an_observer_must_see():
     and a restart being recovered, named per axis (alt-az: azimuth and altitude)."""
     from types import SimpleNamespace as NS
     from axis import codes as C
-    from host.console.snapshot import faults
+    from host.mount.state import faults
 
     def axis(mode, reason=0, alarm=False):
         return NS(mode=mode, reason=reason, drive_alarm=alarm, mode_name=C.MODE_NAMES[mode],
                   reason_name=C.REASON_NAMES[reason])
+    def mount(altaz=False, limit_latched=None, recovering=None, health=None, interrupted=None):
+        return NS(axes=NS(axis_names=("azimuth", "altitude") if altaz else ("RA", "Dec")), limits_watch=NS(latched=limit_latched), recovery=NS(step=recovering),
+                  poller=NS(health=health or good), motion=NS(interrupted=interrupted))
     good = NS(state="ok")
-    quiet = NS(altaz=False, limit_latched=None, recovering=None, health=good, interrupted=None)
+    quiet = mount()
     ok = NS(ra=axis(C.MODE_TRACKING), dec=axis(C.MODE_TRACKING))
-    assert faults(quiet, ok) == []
+    assert faults(quiet, ok) == ()
     bad = NS(ra=axis(C.MODE_FAULT, C.REASON_DRIVE_ALARM, alarm=True), dec=axis(C.MODE_LIMIT, C.REASON_SWITCH_POS))
-    out = faults(NS(altaz=False, limit_latched="horizon at az 120", recovering="calibrating", health=good,
-                    interrupted=None), bad)
+    out = faults(mount(limit_latched="horizon at az 120", recovering="calibrating"), bad)
     assert out[0] == f"RA axis fault: {C.REASON_NAMES[C.REASON_DRIVE_ALARM]}" and out[1] == "RA drive alarm"
     assert out[2] == f"Dec axis limit: {C.REASON_NAMES[C.REASON_SWITCH_POS]}"
     assert "horizon at az 120" in out[3] and "calibrating" in out[4] and len(out) == 5
-    assert faults(NS(altaz=True, limit_latched=None, recovering=None, health=good, interrupted=None),
-                  bad)[0].startswith("azimuth axis fault")
+    assert faults(mount(altaz=True), bad)[0].startswith("azimuth axis fault")
     down = NS(state="down", since_utc="2026-12-13T20:00:00", last_error="LinkDown: board 1 silent")
-    out = faults(NS(altaz=False, limit_latched=None, recovering=None, health=down,
-                    interrupted="the slew was interrupted: the board restarted"), ok)
+    out = faults(mount(health=down, interrupted="the slew was interrupted: the board restarted"), ok)
     assert out[0].startswith("board link down since 2026-12-13T20:00:00: LinkDown") and "interrupted" in out[1]

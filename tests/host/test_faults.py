@@ -25,9 +25,9 @@ def test_power_cut_at_a_random_moment(tmp_path, seed):
     mount, b = vs.mount, vs.board
     T.Connected = True
     # a committed configuration (slower slews) and a park position: both must survive
-    ra_p, dec_p = mount.board.read_config()
+    ra_p, dec_p = mount.link.read_config()
     ra_p = dict(ra_p, slew_mdeg_s=800)
-    mount.board.write_config(ra_p, dec_p)
+    mount.link.write_config(ra_p, dec_p)
     T.Tracking = False
     T.SlewToAltAzAsync(150.0, 45.0)
     assert vs.until(lambda: not T.Slewing, 600)
@@ -40,14 +40,25 @@ def test_power_cut_at_a_random_moment(tmp_path, seed):
     b = vs.power_cycle()
     assert b.ra.cfg.profile["slew_mdeg_s"] == 800        # the committed profile is in force
     assert b.mount.goto_axes(park[0], park[1], False) == C.ERR_NOT_CALIBRATED
-    # the bridge notices, sets the clock, calibrates and sends the park position by itself
-    assert vs.until(lambda: mount.board_restarts == 1, 100)
-    with pytest.raises(E.InvalidOperation, match="not calibrated|busy"):
-        T.SlewToAltAzAsync(100.0, 30.0)                       # no goto before calibration
-    assert vs.until(lambda: mount.recovering is None, 1200), "the bridge did not recover"
+    # the bridge notices and restores the clock by itself - but moves nothing: calibration waits
+    assert vs.until(lambda: mount.recovery.restarts == 1 and mount.recovery.step is None, 100)
     s = mount.refresh()
-    assert s.time_set and s.ra.calibrated and s.dec.calibrated
-    assert mount.time_offset_ms is not None          # set again (its 1 ms is tested at real-time speed)
+    assert s.time_set and mount.board_clock.offset_ms is not None
+    vs.poll(30.0)                                        # however long nobody asks
+    assert b.ra.mode == C.MODE_UNCALIBRATED and b.dec.mode == C.MODE_UNCALIBRATED
+    with pytest.raises(E.DriverError, match="goto was interrupted: the board restarted"):
+        T.Slewing                                        # told once, to the client that asked
+    assert T.Slewing is False and T.AtPark is False
+    assert "FindHome or Unpark" in mount.state().needs
+    with pytest.raises(E.InvalidOperation, match="not calibrated"):
+        T.SlewToAltAzAsync(100.0, 30.0)                  # no goto before calibration
+    # a client asks: the calibration runs (Slewing meanwhile), then the park position is restored
+    T.FindHome()
+    assert T.Slewing is True
+    assert vs.until(lambda: not T.Slewing, 1200), "the calibration did not finish"
+    assert T.AtHome and mount.state().needs is None
+    s = mount.refresh()
+    assert s.ra.calibrated and s.dec.calibrated
     T.Park()
     assert vs.until(lambda: T.AtPark, 1200)
     # the same physical park position, within the new calibration's error (~30")
@@ -80,7 +91,7 @@ def test_host_restarted_mid_guiding(tmp_path):
         try:
             T2 = Telescope(f"127.0.0.1:{s2.port}", 0)
             T2.Connected = True
-            assert m2.board_restarts == 0 and T2.Tracking
+            assert m2.recovery.restarts == 0 and T2.Tracking
             with srv.lock:
                 g1 = b.ra.guide.nco.count
             T2.PulseGuide(GuideDirections.guideEast, 1000)

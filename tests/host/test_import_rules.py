@@ -149,3 +149,36 @@ def test_the_mount_domain_asks_its_axes_strategy_instead_of_branching_on_the_kin
     bad = tmp_path / "model.py"
     bad.write_text("def f(self):\n    if self.altaz:\n        pass\n    return 1 if m.altaz else 2\n")
     assert kind_branches(str(bad)) == [2, 4]
+
+
+# reaches into a private attribute that are the library's documented way, with the reason
+PRIVATE_ALLOWED = {
+    ("os", "_exit"): "os._exit is the documented exit without clean-up (a stuck library thread)",
+    ("ap", "_actions"): "argparse has no public list of a parser's options (host/config.py maps a TOML file on them)",
+}
+
+
+def private_reaches(path):
+    """``x._name`` where x is not ``self``/``cls``: a module reading or writing another object's
+    private attribute (dunders excepted), as (line, text)."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    out = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Attribute) and n.attr.startswith("_") and not n.attr.endswith("__"):
+            v = n.value
+            if isinstance(v, ast.Name) and (v.id in ("self", "cls") or (v.id, n.attr) in PRIVATE_ALLOWED):
+                continue
+            out.append((n.lineno, ast.unparse(n)))
+    return sorted(out)
+
+
+def test_no_host_module_reaches_into_another_objects_private_attributes(tmp_path):
+    """The domain's parts own their state behind small public APIs (host/mount/model.py): no module
+    reads or writes another object's ``_private`` attribute (the mount model's helpers once took
+    57 such reaches: ``m._cmd(m._need().abort)``, ``m._window_zero = None``)."""
+    found = {rel: v for rel, p in host_modules() if (v := private_reaches(p))}
+    assert found == {}
+    bad = tmp_path / "poller.py"
+    bad.write_text("def f(m):\n    m._cmd(m._need().abort)\n    m._window_zero = None\n    self._ok = 1\n"
+                   "    self.m._stop.set()\n    os._exit(0)\n")
+    assert [t for _, t in private_reaches(bad)] == ["m._cmd", "m._need", "m._window_zero", "self.m._stop"]

@@ -126,8 +126,8 @@ def test_meridian_limit_stops_tracking_on_the_board(tmp_path):
     assert not T.Tracking
     # tracking cannot run into it again; beyond the limit on that side a goto is refused; the
     # same star on the normal side is the way out (the flip)
-    T.Tracking = True
-    assert vs.until(lambda: not T.Tracking, 40)
+    T.Tracking = True                  # the board locks on (a few ticks of slewing) and stops again
+    assert vs.until(lambda: not T.Tracking and not T.Slewing, 40)
     with pytest.raises(E.InvalidValue, match="pier side is outside"):
         mount.slew_to_apparent((T.SiderealTime - 1.5 / 15) % 24, dec, side=PIER_WEST)
     T.SlewToCoordinatesAsync((T.SiderealTime - 1.5 / 15) % 24, dec)

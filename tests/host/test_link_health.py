@@ -24,7 +24,7 @@ def test_the_poller_survives_a_bug_and_a_dead_line_and_resumes_within_one_period
     st = vstack(tmp_path)
     m = st.mount
     st.poll(1.0)
-    assert m.health.state == "ok" and m.health.polls >= 9
+    assert m.poller.health.state == "ok" and m.poller.health.polls >= 9
     # a bug in a status consumer: counted, reported, survived
     calls = []
 
@@ -35,9 +35,9 @@ def test_the_poller_survives_a_bug_and_a_dead_line_and_resumes_within_one_period
     m.pec.on_status = broken
     m.poll_once()
     m.pec.on_status = real
-    assert calls and m.health.poll_errors == 1 and "ZeroDivisionError" in m.health.last_error
+    assert calls and m.poller.health.poll_errors == 1 and "ZeroDivisionError" in m.poller.health.last_error
     st.poll(0.3)
-    assert m.health.state == "ok"
+    assert m.poller.health.state == "ok"
     # the line goes dead (every reply lost)
     st.line.mix = FaultMix(**{**vars(FaultMix.none()), "rep_drop": 1.0})
     st.poll(4.0)
@@ -55,9 +55,9 @@ def test_the_poller_survives_a_bug_and_a_dead_line_and_resumes_within_one_period
     # answers return: the next poll is good
     st.line.mix = FaultMix.none()
     m.poll_once()
-    assert m.health.state == "ok" and m.health.consecutive_errors == 0
+    assert m.poller.health.state == "ok" and m.poller.health.consecutive_errors == 0
     assert 0 <= alpaca(dev, "GET", "rightascension") < 24
-    assert m.health.longest_gap_s >= 4.0
+    assert m.poller.health.longest_gap_s >= 4.0
 
 
 def test_a_warm_restart_is_seen_the_state_restored_and_the_interrupted_goto_reported_not_replayed(tmp_path):
@@ -78,10 +78,10 @@ def test_a_warm_restart_is_seen_the_state_restored_and_the_interrupted_goto_repo
     nb.calibrate()
     nb.set_time(m.clock.utc())
     st.poll(3.0)
-    assert m.status.boot_id != boot0 and m.board_restarts == 1 and m.recovering is None
+    assert m.status.boot_id != boot0 and m.recovery.restarts == 1 and m.recovery.step is None
     # park, clock and limits re-established on the new board
     assert (nb.ra.park_x, nb.dec.park_x) == park
-    assert abs(m.time_offset_ms) <= 0.5
+    assert abs(m.board_clock.offset_ms) <= 0.5
     # the goto is not replayed
     assert nb.ra.mode != C.MODE_SLEWING and nb.dec.mode != C.MODE_SLEWING
     # the client that asked for it is told once; another client just sees no slew
@@ -105,7 +105,7 @@ def test_a_watchdog_stop_ends_slewing_and_is_reported_not_reissued(tmp_path):
     st.clock.sleep(2.5)                     # the host falls silent (the poller stalled)
     assert st.board.ra.reason == C.REASON_COMM_TIMEOUT
     st.poll(2.0)
-    assert m.goto_pending is None and m.health.watchdog_stops == 1
+    assert m.motion.live_intent() is None and m.poller.health.watchdog_stops == 1
     with pytest.raises(E.DriverError, match="watchdog"):
         alpaca(dev, "GET", "slewing")
     assert alpaca(dev, "GET", "slewing") is False

@@ -115,7 +115,7 @@ def test_a_point_the_refit_refuses_is_not_kept_and_a_bad_point_can_be_removed(st
     dev = TelescopeDevice(m)
     ra, dec = where(dev)
     alpaca(dev, "PUT", "synctocoordinates", RightAscension=ra, Declination=dec)        # re-zero + point 0
-    m.sync_radius_deg = 60.0                      # let a wrong one through the plausibility check
+    m.syncs.radius_deg = 60.0                      # let a wrong one through the plausibility check
     with pytest.raises(E.InvalidValue, match="Sync point not added"):
         alpaca(dev, "PUT", "synctocoordinates", RightAscension=ra, Declination=dec - 49.5)
     rep = json.loads(alpaca(dev, "PUT", "action", Action="skyaxis:pointing", Parameters=""))

@@ -36,7 +36,7 @@ def test_tracking_follows_the_refracted_path(tmp_path):
     ha, dec = erfa.ae2hd(math.radians(250), math.radians(18), lat)
     ra, de = m.astro.observed_hd_to_apparent(float(ha), float(dec), m.clock.now())
     m.slew_to_apparent(math.degrees(ra) / 15, math.degrees(de))
-    assert vs.until(lambda: m.goto_pending is None and m.fresh(0).ra.mode == C.MODE_TRACKING, 720)
+    assert vs.until(lambda: m.motion.live_intent() is None and m.fresh(0).ra.mode == C.MODE_TRACKING, 720)
 
     def error_vec():
         a, t_s = board_axes(vs.board), vs.sim_s()
@@ -51,9 +51,9 @@ def test_tracking_follows_the_refracted_path(tmp_path):
 
     off = drift(80)
     with m.lock:
-        m.track_correction = "refraction"
-        m._apply_rates()
-    assert m.track_rates_rad_s is not None
+        m.rates.correction = "refraction"
+        assert m.rates.corrected_apply(m.refresh())
+        m.rates.apply()
     on = drift(80)
     import json
     import os

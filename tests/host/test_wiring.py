@@ -26,7 +26,7 @@ def test_the_options_reach_the_mount_and_the_server(tmp_path):
                            "--pec-model", str(tmp_path / "pec.json")])
     mount, server = wiring.build_bridge(args, _link(), wiring.WallClock())
     assert mount.limits.min_alt_deg == 12 and mount.limits.max_alt_deg == 85 and mount.limits.horizon is not None
-    assert mount.astro.site.latitude_deg == 40.5 and mount.time_check_s == 0
+    assert mount.astro.site.latitude_deg == 40.5 and mount.board_clock.check_s == 0
     assert server.web is None and ("telescope", 0) in server.devices
 
 

@@ -53,5 +53,6 @@ def test_power_cut_during_config_write_keeps_the_previous(cut):
 def test_invalid_config_is_refused_and_nothing_is_written():
     flash = SimFlash()
     b = Board(link=True, flash=flash)
+    booted = flash.writes                            # the power-up counter (firmware/bootcount.py)
     assert commit_slew(b, 9000) == 3                 # 215 kHz: above the 65535 Hz output
-    assert flash.writes == 0 and not b.link.bank.config_pending
+    assert flash.writes == booted and not b.link.bank.config_pending

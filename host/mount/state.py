@@ -1,0 +1,129 @@
+"""The one published state of the mount: an immutable, board-dated snapshot every face reads.
+
+The domain builds a ``MountState`` after every status read and every command (``compose``), and
+publishes it with one assignment; Alpaca, LX200, the console, EPICS and the actions read the
+newest one (``MountModel.state()``) and never compute a state from board modes themselves, never
+take the domain's lock and never wait for the link. So every face answers the same question the
+same way at the same instant, and answers at once whatever the link does: while the state is
+fresh from it, and with ``board unreachable since ...`` once it is older than the link's limit.
+
+Slewing is ASCOM's: any motion a client must wait for - a goto and its touch-ups, MoveAxis, a
+calibration, a park, an offset, an axis braking or slewing, the lock-on to tracking.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass, field
+from typing import Optional
+
+from axis import codes as C
+from host.link.client import Status
+from host.mount.sky import PIER_UNKNOWN, Pointing
+
+MOVING_MODES = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_CALIBRATING)
+MOTION_NAMES = {"goto": "a goto", "altaz-goto": "an alt-az goto", "move": "MoveAxis", "park": "a park",
+                "home": "the calibration (home)", "offset": "an offset move"}
+
+
+@dataclass(frozen=True)
+class MountState:
+    seq: int                              # publication number, from 1
+    connected: bool
+    mount_type: str                       # "german" or "altaz"
+    status: Optional[Status] = None       # the board's own read this state is built on
+    when: Optional[dt.datetime] = None    # UTC of the status's counters (the board's clock)
+    read_s: float = -1e9                  # host monotonic() of the status's arrival
+    counters_s: float = -1e9              # host monotonic() of the counters' tick
+    pointing: Optional[Pointing] = None
+    slewing: bool = False
+    moving: str = ""                      # what moves, in words ("" when nothing)
+    intent: Optional[dict] = None         # the live motion intent (host/mount/intent.py)
+    move_rates_deg_s: tuple = (0.0, 0.0)  # MoveAxis rates in force
+    tracking: bool = False
+    tracking_rate: int = 0
+    ra_rate: float = 0.0                  # s of RA per sidereal s
+    dec_rate: float = 0.0                 # arcsec per SI s
+    guide_rate_ra_deg_s: float = 0.0
+    guide_rate_dec_deg_s: float = 0.0
+    guiding: tuple = (False, False)       # the board's guide engines (RA, Dec) at the counters' tick
+    at_park: bool = False
+    at_home: bool = False
+    pier_side: int = PIER_UNKNOWN
+    calibrated: bool = False
+    link: str = "ok"                      # "ok", "degraded", "down"
+    link_since: Optional[str] = None
+    link_error: str = ""
+    faults: tuple = ()                    # what an observer must see in red
+    needs: Optional[str] = None           # what the mount needs before it can move
+    interrupted: Optional[str] = None     # an interrupted motion's report, until its client took it
+    restarts: int = 0
+    recovering: Optional[str] = None
+    limit_latched: Optional[str] = None
+    target: tuple = (None, None)          # RA h, Dec deg of the last goto or Sync
+    time_offset_ms: Optional[float] = None
+    time_uncertainty_ms: Optional[float] = None
+    moving_object: Optional[str] = None
+    settle_s: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def age_s(self, now_s: float) -> float:
+        return now_s - self.read_s
+
+
+def _moving(s: Status, intent) -> str:
+    busy = [f"{n} axis {st.mode_name}" for n, st in (("RA", s.ra), ("Dec", s.dec)) if st.mode in MOVING_MODES]
+    if intent is not None:
+        busy.insert(0, MOTION_NAMES.get(intent.kind, intent.kind))
+    return ", ".join(busy)
+
+
+def faults(m, s: Status) -> tuple:
+    """Latched faults and limits, drive alarms, a restart being recovered from, the link's health
+    when it is not ok (docs/link.md), a slew the board did not finish."""
+    out = []
+    names = m.axes.axis_names
+    for n, st in zip(names, (s.ra, s.dec)):
+        if st.mode in (C.MODE_FAULT, C.MODE_LIMIT):
+            out.append(f"{n} axis {st.mode_name}: {st.reason_name}")
+        if st.drive_alarm:
+            out.append(f"{n} drive alarm")
+    if m.limits_watch.latched:
+        out.append(f"tracking stopped at a limit: {m.limits_watch.latched}")
+    if m.recovery.step:
+        out.append(f"recovering from a board restart ({m.recovery.step})")
+    h = m.poller.health
+    if h.state != "ok":
+        out.append(f"board link {h.state} since {h.since_utc}: {h.last_error} (the position shown is the last read)")
+    if m.motion.interrupted:
+        out.append(m.motion.interrupted)
+    return tuple(out)
+
+
+def compose(m, seq: int) -> MountState:
+    """The state of the mount now, from the domain's parts and the last status read."""
+    h = m.poller.health
+    base = dict(seq=seq, connected=m.connected, mount_type=m.axes.name, link=h.state, link_since=h.since_utc,
+                link_error=h.last_error, restarts=m.recovery.restarts, recovering=m.recovery.step,
+                interrupted=m.motion.interrupted, limit_latched=m.limits_watch.latched, target=m.slews.target,
+                time_offset_ms=m.board_clock.offset_ms, time_uncertainty_ms=m.board_clock.uncertainty_ms,
+                tracking_rate=m.rates.tracking_rate, ra_rate=m.rates.ra_rate, dec_rate=m.rates.dec_rate,
+                guide_rate_ra_deg_s=m.guiding.rate_ra_deg_s, guide_rate_dec_deg_s=m.guiding.rate_dec_deg_s,
+                moving_object=None if m.rates.ephemeris is None else m.rates.ephemeris.table.name,
+                at_home=m.park_home.at_home, settle_s=m.slews.settle_s)
+    s = m.status
+    if s is None or not m.connected:
+        return MountState(**base)
+    it = m.motion.live_intent()
+    moving = _moving(s, it)
+    when = m.status_utc
+    pt = m.sky.pointing(s, when)
+    return MountState(
+        **base, status=s, when=when, read_s=s.rx_s,
+        counters_s=s.rx_s - s.wire_reply_s - s.tick_age_us / 1e6 / m.speed,
+        pointing=pt, slewing=bool(moving), moving=moving, intent=None if it is None else it.report(),
+        move_rates_deg_s=m.motion.moving_rates(),
+        tracking=s.ra.tracking, guiding=(s.ra.guiding, s.dec.guiding),
+        at_park=s.ra.mode == C.MODE_PARKED and s.dec.mode == C.MODE_PARKED,
+        pier_side=pt.side, calibrated=s.ra.calibrated and s.dec.calibrated,
+        faults=faults(m, s), needs=m.recovery.needs(s))
