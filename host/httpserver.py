@@ -86,6 +86,8 @@ class Request:
     body: bytes
     headers: dict                       # lower-case names
     peer: str = ""
+    access: str = "control"             # the client's class (host/access.py), set by the application
+    access_why: str = ""                # why it may only read
 
 
 @dataclass
@@ -117,16 +119,66 @@ class _Refuse(asyncio.Protocol):
         transport.close()
 
 
+class _Gate(asyncio.Protocol):
+    """A connection from a network the access rule refuses (host/access.py) is closed at once,
+    before a byte is read; any other is handed to the HTTP handler."""
+
+    def __init__(self, server: "HttpServer"):
+        self.server = server
+        self.inner = None
+
+    def connection_made(self, transport) -> None:
+        peer = transport.get_extra_info("peername")
+        s = self.server
+        if s.admit is not None and not s.admit(peer):
+            s.access_refused += 1
+            if s.on_refused is not None:
+                s.on_refused(peer)
+            transport.abort()
+            return
+        self.inner = s.handler()
+        self.inner.connection_made(transport)
+
+    def __getattr__(self, name):                 # data_received, eof_received, pause_writing, ...
+        inner = self.__dict__.get("inner")
+        if inner is None:
+            raise AttributeError(name)
+        return getattr(inner, name)
+
+    def data_received(self, data) -> None:
+        if self.inner is not None:
+            self.inner.data_received(data)
+
+    def eof_received(self):
+        return self.inner.eof_received() if self.inner is not None else None
+
+    def connection_lost(self, exc) -> None:
+        if self.inner is not None:
+            self.inner.connection_lost(exc)
+
+    def pause_writing(self) -> None:
+        if self.inner is not None:
+            self.inner.pause_writing()
+
+    def resume_writing(self) -> None:
+        if self.inner is not None:
+            self.inner.resume_writing()
+
+
 class HttpServer:
     """Serve ``app`` on host:port from a background event loop thread."""
 
     def __init__(self, app: Callable[[Request], Union[Response, EventStream]], host: str = "127.0.0.1",
-                 port: int = 0, limits: Optional[HttpLimits] = None, name: str = "http"):
+                 port: int = 0, limits: Optional[HttpLimits] = None, name: str = "http", admit=None,
+                 on_refused=None):
         self.app = app
+        self.admit = admit                   # admit(peername) -> bool: the access rule
+        self.on_refused = on_refused
         self.limits = limits or HttpLimits()
         self.limits.validate()
         self.name = name
         self.refused = 0
+        self.access_refused = 0              # connections closed by the access rule
         self.evicted = 0
         self.pool = ThreadPoolExecutor(self.limits.workers, thread_name_prefix=f"{name}-worker")
         self.loop = asyncio.new_event_loop()
@@ -202,6 +254,10 @@ class HttpServer:
                 return _Refuse()
             self.evicted += 1
             idle.force_close()
+        return _Gate(self) if self.admit is not None else self._srv()
+
+    def handler(self):
+        """A new HTTP request handler (aiohttp's) for an admitted connection."""
         return self._srv()
 
     # ---- requests ----

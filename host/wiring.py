@@ -99,8 +99,10 @@ def build_bridge(args, link: BoardClient, clock, devices=None):
     devs = {("telescope", 0): TelescopeDevice(mount)}
     if devices is not None:
         devs.update(devices(mount))
+    from host.access import AccessPolicy
+    access = AccessPolicy.from_args(args, clock)
     server = AlpacaServer(devs, host=listen_host(args), port=args.alpaca_port,
-                          discovery_port=None if args.no_discovery else args.discovery_port, web=web)
+                          discovery_port=None if args.no_discovery else args.discovery_port, web=web, access=access)
     return mount, server
 
 

@@ -248,9 +248,10 @@ def start_bridge(srv, args):
         print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/",
               flush=True)
     from host.lx200.server import start_lx200
-    lx = start_lx200(mount, args, host)
+    print(server.access.describe(args.lan), flush=True)
+    lx = start_lx200(mount, args, host, server.access)
     from host.observatory.mount_epics import start_mount_epics
-    lx += start_mount_epics(mount, args, host)
+    lx += start_mount_epics(mount, args, host, server.access)
     return mount, server, lx
 
 

@@ -32,6 +32,7 @@ class VirtualHostClock:
     """The host's clock on a simulated world's time line (a World, or a Board for a world of one)."""
 
     speed = 1.0
+    runs_threads = False     # one time line, one thread: the owner polls (a poller thread would race it)
 
     def __init__(self, world, utc0: dt.datetime):
         self.world = _world(world)

@@ -81,6 +81,7 @@ class PolledClock:
     """A VStack's virtual clock whose sleep() runs the bridge's poller on its period meanwhile."""
 
     speed = 1.0
+    runs_threads = False
 
     def __init__(self, vs: "VStack", period_s: float):
         self.vs = vs

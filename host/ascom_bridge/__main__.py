@@ -126,6 +126,8 @@ def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
     add_lx200_arguments(ap)
     from host.observatory.mount_epics import add_epics_arguments
     add_epics_arguments(ap)
+    from host.access import add_access_arguments
+    add_access_arguments(ap)
 
 
 def main(argv=None) -> int:
@@ -150,9 +152,10 @@ def main(argv=None) -> int:
         from host.console.app import console_url
         print(f"web console at {console_url(server)}", flush=True)
     from host.wiring import listen_host
-    lx = start_lx200(mount, args, listen_host(args))
+    print(server.access.describe(args.lan), flush=True)
+    lx = start_lx200(mount, args, listen_host(args), server.access)
     from host.observatory.mount_epics import start_mount_epics
-    lx += start_mount_epics(mount, args, listen_host(args))
+    lx += start_mount_epics(mount, args, listen_host(args), server.access)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())

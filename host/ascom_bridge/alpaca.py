@@ -162,23 +162,30 @@ class AlpacaServer:
 
     def __init__(self, devices: dict, host: str = "127.0.0.1", port: int = 11111,
                  discovery_port: Optional[int] = DISCOVERY_PORT, server_name: str = "skyaxis bridge",
-                 web=None, limits=None):
+                 web=None, limits=None, access=None):
         """devices: {(device_type_lower, number): device}; each device has handle() and info().
-        web: an app answering the paths it ``handles`` (the console, host/console/app.py)."""
+        web: an app answering the paths it ``handles`` (the console, host/console/app.py).
+        access: who may control and who may only read (host/access.py; None: everyone controls)."""
         from host.httpserver import HttpServer
         self.devices = devices
         self.web = web
         self.server_name = server_name
+        self.access = access
         self._stid = 0
         self._stid_lock = threading.Lock()
-        self.http = HttpServer(self.respond, host, port, limits, name="alpaca")
+        admit = on_refused = None
+        if access is not None:
+            admit = access.admits
+            on_refused = lambda peer: access.refuse(peer, "an HTTP connection", "the network is refused")  # noqa: E731
+        self.http = HttpServer(self.respond, host, port, limits, name="alpaca", admit=admit, on_refused=on_refused)
         self.host, self.port = self.http.host, self.http.port
         self.udp = None
         self.discovery = None
         if discovery_port is not None:
             from host.ascom_bridge.discovery import DiscoveryResponder
             try:
-                self.discovery = DiscoveryResponder(self.port, discovery_port, lan=host not in ("127.0.0.1", "localhost", "::1"))
+                self.discovery = DiscoveryResponder(self.port, discovery_port,
+                                                    lan=host not in ("127.0.0.1", "localhost", "::1"), admit=admit)
             except OSError:
                 self.http.stop()
                 raise
@@ -210,6 +217,11 @@ class AlpacaServer:
     def respond(self, req):
         """One request, read whole, to its answer (http.Response) or the console's event stream."""
         from host.httpserver import Response
+        a = self.access
+        if a is not None:
+            req.access = a.http_class(req.peer, req.headers.get("authorization", ""))
+            if req.access != "control":
+                req.access_why = a.why_not(req.peer, req.access)
         if self.web is not None and self.web.handles(req.path):
             return self.web.handle(req)
         try:
@@ -234,6 +246,9 @@ class AlpacaServer:
                                        f"(configured: {', '.join(f'{t} {n}' for t, n in self.devices)})")
                 if member != member.lower():
                     raise E.BadRequest(f"member names are lower case: {member!r}")
+                if req.method == "PUT" and req.access != "control":
+                    a.refuse(req.peer, f"PUT {dev_type}/{num}/{member}", req.access_why)
+                    raise E.InvalidOperation(f"{member} refused: {req.access_why}")
                 value = self.devices[(dev_type, int(num))].handle(req.method, member, p)
             else:
                 raise E.BadRequest(f"not an Alpaca path: {req.path}")

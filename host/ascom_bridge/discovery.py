@@ -42,9 +42,10 @@ def is_local_address(ip: str) -> bool:
 
 
 class DiscoveryResponder:
-    def __init__(self, alpaca_port: int, port: int = 32227, lan: bool = False):
+    def __init__(self, alpaca_port: int, port: int = 32227, lan: bool = False, admit=None):
         self.alpaca_port = alpaca_port
         self.lan = lan
+        self.admit = admit                   # admit(ip) -> bool: the access rule (host/access.py)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
@@ -80,6 +81,9 @@ class DiscoveryResponder:
             except OSError:
                 return
             if not data.startswith(QUERY):
+                continue
+            if self.admit is not None and not self.admit(addr[0]):
+                self.ignored += 1            # a network the access rule refuses: not told of the bridge
                 continue
             try:
                 if self.lan:

@@ -79,18 +79,21 @@ class ConsoleApp:
         if rest == "events":
             return self.publisher.event_stream()
         if rest.startswith("api/"):
-            return self._api(rest[4:], q)
+            return self._api(rest[4:], q, req)
         return self._not_found(path)
 
     # ---- the API ----
 
-    def _api(self, name: str, q: dict):
+    def _api(self, name: str, q: dict, req=None):
         m = self.mount
         if name == "config":
             site = m.astro.site
+            access = getattr(req, "access", "control")
             return self._json({"mount_type": "altaz" if m.altaz else "german", "telescope": self.telescope,
                                "latitude_deg": site.latitude_deg, "longitude_deg": site.longitude_deg,
-                               "elevation_m": site.elevation_m, "hz": self.hz})
+                               "elevation_m": site.elevation_m, "hz": self.hz,
+                               # this page's client: may it control, or only watch (and why)
+                               "access": {"control": access == "control", "why": getattr(req, "access_why", "")}})
         if name == "stars":
             try:
                 mag = float(q.get("mag", "5.0"))

@@ -43,12 +43,13 @@ class Lx200Server:
 
     def __init__(self, mount: MountModel, host: str = "127.0.0.1", port: int = 4030,
                  sock: Optional[socket.socket] = None, max_clients: int = 32, idle_timeout_s: float = 120.0,
-                 evict_idle_s: float = 2.0, backlog: int = 64):
+                 evict_idle_s: float = 2.0, backlog: int = 64, access=None):
         if max_clients < 1:
             raise ValueError(f"LX200 max_clients {max_clients}: at least 1")
         if not 1.0 <= idle_timeout_s <= 86400:
             raise ValueError(f"LX200 idle timeout {idle_timeout_s} s: 1..86400 s")
         self.mount = mount
+        self.access = access                 # who may control, who may only read (host/access.py)
         self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind((host, port))
@@ -87,6 +88,10 @@ class Lx200Server:
                 conn, peer = self.sock.accept()
             except OSError:
                 return
+            if self.access is not None and not self.access.admits(peer):
+                self.access.refuse(peer[0], "an LX200 connection", "the network is refused")
+                _hang_up(conn)
+                continue
             with self._count_lock:
                 self.accepted += 1
                 if len(self._active) >= self.max_clients:
@@ -105,13 +110,13 @@ class Lx200Server:
                 self._active[conn] = self._now()
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             conn.settimeout(self.idle_timeout_s)
-            threading.Thread(target=self._serve, args=(conn,), name="lx200-client", daemon=True).start()
+            threading.Thread(target=self._serve, args=(conn, peer), name="lx200-client", daemon=True).start()
 
     def _now(self) -> float:
         return self.mount.clock.monotonic()
 
-    def _serve(self, conn: socket.socket) -> None:
-        session = Lx200Session(self.mount)
+    def _serve(self, conn: socket.socket, peer=None) -> None:
+        session = Lx200Session(self.mount, access=self.access, peer=peer[0] if peer else "")
         try:
             with conn:
                 while not self._stop.is_set():
@@ -249,15 +254,16 @@ def add_lx200_arguments(ap) -> None:
                    help="close an LX200 TCP connection silent this long, s (default 120)")
 
 
-def start_lx200(mount: MountModel, args, host: str) -> list:
-    """Start the LX200 servers the arguments ask for; print where they are.  Returns them."""
+def start_lx200(mount: MountModel, args, host: str, access=None) -> list:
+    """Start the LX200 servers the arguments ask for; print where they are.  Returns them.
+    access: who may control over TCP (host/access.py); a serial line is a local cable: it controls."""
     import sys
     started = []
     if args.lx200_port >= 0:
         try:
             lx = Lx200Server(mount, host=host, port=args.lx200_port,
                              max_clients=getattr(args, "lx200_max_clients", 32),
-                             idle_timeout_s=getattr(args, "lx200_idle_timeout", 120.0)).start()
+                             idle_timeout_s=getattr(args, "lx200_idle_timeout", 120.0), access=access).start()
             started.append(lx)
             print(f"LX200 over TCP at {lx.host}:{lx.port} (INDI 'LX200 Generic' over the network, SkySafari)",
                   flush=True)

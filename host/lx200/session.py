@@ -156,6 +156,10 @@ class Command:
     doc: str
     fail: str            # reply when the mount refuses or cannot answer
     fn: Callable
+    control: bool = True     # moves, syncs or sets something: refused to a read-only client (host/access.py)
+
+
+READ_ONLY = ("D", "U", "$QZ?")   # besides every :G...# query: slew progress, the precision, PEC status
 
 
 COMMANDS: list[Command] = []
@@ -167,14 +171,16 @@ def cmd(name: str, reply: str, doc: str, arg: bool = False, fail: Optional[str] 
             f = "0#" if name.startswith("G") else ("0" if name.startswith("S") else "")
         else:
             f = fail
-        COMMANDS.append(Command(name, arg, reply, doc, f, fn))
+        COMMANDS.append(Command(name, arg, reply, doc, f, fn, not (name.startswith("G") or name in READ_ONLY)))
         return fn
     return deco
 
 
 class Lx200Session:
-    def __init__(self, mount: MountModel, clock: Callable[[], dt.datetime] = None):
+    def __init__(self, mount: MountModel, clock: Callable[[], dt.datetime] = None, access=None, peer: str = ""):
         self.m = mount
+        self.access, self.peer = access, peer        # who the client is (host/access.py): its class
+        self.access_class = "control" if access is None else access.address_class(peer)
         self.clock = clock or mount.clock.now   # the mount's UTC clock (a simulation's, or the wall's)
         self.framer = Framer()
         self.high = True
@@ -209,6 +215,10 @@ class Lx200Session:
         c, arg = self.lookup(text)
         if c is None:
             return "0#" if text.startswith("G") else ("0" if text.startswith("S") else "")
+        if c.control and self.access_class != "control":
+            why = self.access.why_not(self.peer, self.access_class)
+            self.access.refuse(self.peer, f"LX200 :{c.name}", why)
+            return c.fail.replace("{msg}", f"refused: {why}")
         try:
             return c.fn(self, arg) if c.takes_arg else c.fn(self)
         except E.MountError as e:

@@ -131,9 +131,10 @@ class BoardClock:
         if abs(off) > SHIFT_CLOCK_MAX_MS:
             self.sync()
         elif abs(off) > GOOD_MS and unc < GOOD_MS:
-            m.command(m.board().shift_clock, -int(round(off * 1000)))
+            d_us = int(round(off * 1000))
+            m.command(m.board().shift_clock, -d_us)
             self.forget()
-            self.offset_ms = None
+            self.offset_ms = off - d_us / 1000           # what is left after the shift (< 1 us)
             self.last_check_s = now - self.check_s + 2.0    # look again once new reads came in
 
     def _wire_s(self, nbytes: int) -> float:

@@ -165,8 +165,8 @@ class MountModel:
             elif s.ra.calibrated and s.dec.calibrated:
                 self.recovery.restore(s)
             self.publish()
-        if poller:
-            self.poller.start()
+        if poller and getattr(self.clock, "runs_threads", True):
+            self.poller.start()             # a virtual clock's owner polls (runs_threads False)
 
     def disconnect(self) -> None:
         self.poller.stop()

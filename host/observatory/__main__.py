@@ -33,6 +33,8 @@ def main(argv=None) -> int:
     ap.add_argument("--lan", action="store_true", help="EPICS on every interface (default 127.0.0.1 only)")
     ap.add_argument("--list-pvs", action="store_true", help="print the EPICS PV names and exit")
     ap.add_argument("--report", type=float, default=10.0, help="seconds between status lines (0: none)")
+    from host.access import AccessPolicy, add_access_arguments
+    add_access_arguments(ap)
     args = ap.parse_args(argv)
     if not 0.01 <= args.period <= 60 or not 0.01 <= args.timeout <= 10:
         ap.error("--period 0.01..60 s, --timeout 0.01..10 s")
@@ -47,7 +49,13 @@ def main(argv=None) -> int:
     faces = []
     if args.epics or args.list_pvs:
         from host.observatory.epics import EpicsFace
-        face = EpicsFace(host, args.epics or "OBS:", interfaces=["0.0.0.0"] if args.lan else ["127.0.0.1"])
+        try:
+            access = AccessPolicy.from_args(args, WallClock())
+        except ValueError as e:
+            ap.error(str(e))
+        face = EpicsFace(host, args.epics or "OBS:", interfaces=["0.0.0.0"] if args.lan else ["127.0.0.1"],
+                         access=access)
+        print(access.describe(args.lan), flush=True)
         if args.list_pvs:
             face.build()
             print("\n".join(sorted(face.pvdb)))

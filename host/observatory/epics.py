@@ -56,9 +56,9 @@ def text_pv(value: str) -> ChannelChar:
 class _Command:
     """Mixin: a client's write runs the handler first; a refusal fails the write."""
 
-    def __init__(self, handler, msg, **kw):
+    def __init__(self, handler, msg, access=None, what: str = "a command PV", **kw):
         super().__init__(**kw)
-        self.handler, self.msg = handler, msg
+        self.handler, self.msg, self.access, self.what = handler, msg, access, what
 
     async def verify_value(self, value):
         await self.handler(value)
@@ -67,7 +67,15 @@ class _Command:
 
     async def auth_write(self, hostname, username, data, data_type, metadata, *, flags=0, user_address=None):
         """A refusal answers the client's put with ECA_PUTFAIL (as an IOC's record does), its
-        reason in B:MSG, the PV's value unchanged."""
+        reason in B:MSG, the PV's value unchanged. A client the access rule lets only read (by the
+        address its circuit comes from, never the host name it claims: host/access.py) gets
+        ECA_NOWTACCESS, as EPICS access security answers."""
+        a = self.access
+        if a is not None and a.address_class(user_address) != "control":
+            why = a.why_not(user_address, a.address_class(user_address))
+            a.refuse(user_address[0] if user_address else "?", f"caput {self.what}", why)
+            await self.msg.write(f"refused: {why}"[:TEXT], verify_value=False)
+            return ca.CAStatus.ECA_NOWTACCESS.value.code_with_severity
         try:
             return await super().auth_write(hostname, username, data, data_type, metadata, flags=flags,
                                             user_address=user_address)
@@ -75,6 +83,36 @@ class _Command:
             log.info("refused %s: %s", username, e)
             await self.msg.write(str(e)[:TEXT], verify_value=False)
             return ca.CAStatus.ECA_PUTFAIL.value.code_with_severity
+
+
+class _QuietRefusals(logging.Filter):
+    """caproto logs a read our access rule refused as a failed command with its traceback; the
+    refusal is already logged once a minute per client (host/access.py): drop the traceback."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (exc is not None and type(exc).__name__ == "Forbidden")
+
+
+def guard_reads(pvdb: dict, access) -> None:
+    """Reads from a network the access rule refuses fail (caproto's Forbidden: the circuit's request
+    is refused), by the address of the client's circuit (host/access.py)."""
+    from caproto._data import Forbidden      # caproto's own refusal (not re-exported elsewhere)
+    if access is None:
+        return
+    circ = logging.getLogger("caproto.circ")
+    if not any(isinstance(f, _QuietRefusals) for f in circ.filters):
+        circ.addFilter(_QuietRefusals())
+    for ch in pvdb.values():
+        real = ch.auth_read
+
+        async def auth_read(hostname, username, data_type, *, user_address=None, real=real):
+            if not access.admits(user_address):
+                access.refuse(user_address[0] if user_address else "?", "a Channel Access read",
+                              "the network is refused")
+                raise Forbidden(f"{user_address} is refused by the bridge's access rule")
+            return await real(hostname, username, data_type, user_address=user_address)
+        ch.auth_read = auth_read
 
 
 class CommandDouble(_Command, ChannelDouble):
@@ -86,8 +124,9 @@ class CommandInteger(_Command, ChannelInteger):
 
 
 class EpicsFace:
-    def __init__(self, host, prefix: str, interfaces=("127.0.0.1",), period_s: float = 0.2):
+    def __init__(self, host, prefix: str, interfaces=("127.0.0.1",), period_s: float = 0.2, access=None):
         self.host, self.prefix = host, prefix
+        self.access = access                 # who may write the command PVs (host/access.py)
         self.interfaces, self.period_s = list(interfaces), period_s
         self.pvdb: dict = {}
         self.ctx = None
@@ -129,13 +168,15 @@ class EpicsFace:
                 if int(v) not in (0, 1):
                     raise E.InvalidValue(f"TRACK {v}: 0 (off) or 1 (on)")
                 await h.tracking(b, bool(int(v)))
-            self._add(f"{b}:GOTO", CommandInteger(go, msg, value=0))
-            self._add(f"{b}:ABORT", CommandInteger(abort, msg, value=0))
-            self._add(f"{b}:TRACK", CommandInteger(track, msg, value=0))
+            acc = dict(access=self.access)
+            self._add(f"{b}:GOTO", CommandInteger(go, msg, value=0, what=f"{b}:GOTO", **acc))
+            self._add(f"{b}:ABORT", CommandInteger(abort, msg, value=0, what=f"{b}:ABORT", **acc))
+            self._add(f"{b}:TRACK", CommandInteger(track, msg, value=0, what=f"{b}:TRACK", **acc))
             for d, letter in enumerate("NSEW"):
                 async def pulse(v, b=b, d=d):
                     await h.pulse(b, d, int(v))
-                self._add(f"{b}:PULSE_{letter}", CommandInteger(pulse, msg, value=0, units="ms"))
+                self._add(f"{b}:PULSE_{letter}", CommandInteger(pulse, msg, value=0, units="ms",
+                                                                what=f"{b}:PULSE_{letter}", **acc))
         for n in (spec.name for spec in h.specs):
             self._add(f"BUS:{n}:UP", ChannelEnum(value="down", enum_strings=["down", "up"]))
             self._add(f"BUS:{n}:ERROR", text_pv(""))
@@ -191,6 +232,7 @@ class EpicsFace:
     async def run(self, host, stop: asyncio.Event) -> None:
         from caproto.asyncio.server import Context
         self.build()
+        guard_reads(self.pvdb, self.access)
         self.ctx = Context(self.pvdb, interfaces=self.interfaces)
         server = asyncio.create_task(self.ctx.run())
         log.info("EPICS Channel Access: %d PVs under %r on %s", len(self.pvdb), self.prefix, self.interfaces)

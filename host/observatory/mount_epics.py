@@ -32,7 +32,7 @@ from typing import Optional
 from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger
 
 from host.mount import errors as E
-from host.observatory.epics import TEXT, CommandInteger, text_pv
+from host.observatory.epics import TEXT, CommandInteger, guard_reads, text_pv
 
 log = logging.getLogger("skyaxis.epics")
 OWNER = "epics"
@@ -68,8 +68,10 @@ def values(st) -> dict:
 
 
 class MountEpicsFace:
-    def __init__(self, mount, prefix: str = "TEL:", interfaces=("127.0.0.1",), period_s: float = 0.1):
+    def __init__(self, mount, prefix: str = "TEL:", interfaces=("127.0.0.1",), period_s: float = 0.1,
+                 access=None):
         self.m, self.prefix = mount, prefix
+        self.access = access                 # who may write the command PVs (host/access.py)
         self.interfaces, self.period_s = list(interfaces), period_s
         self.pvdb: dict = {}
         self.loop: Optional[asyncio.AbstractEventLoop] = None
@@ -115,7 +117,7 @@ class MountEpicsFace:
             if int(v) == 1:
                 await run_blocking(m.unpark, owner=OWNER)
         for name, fn in (("ABORT", abort), ("TRACK", track), ("PARK", park), ("UNPARK", unpark)):
-            self._add(name, CommandInteger(fn, msg, value=0))
+            self._add(name, CommandInteger(fn, msg, value=0, access=self.access, what=self.prefix + name))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):
         ch = self.pvdb[self.prefix + name]
@@ -160,6 +162,7 @@ class MountEpicsFace:
         self.loop = asyncio.get_running_loop()
         self.stopping = asyncio.Event()
         self.build()
+        guard_reads(self.pvdb, self.access)
         ctx = Context(self.pvdb, interfaces=self.interfaces)
         server = asyncio.create_task(ctx.run())
         log.info("EPICS Channel Access: %d PVs of the mount under %r on %s", len(self.pvdb), self.prefix,
@@ -190,11 +193,12 @@ def add_epics_arguments(ap) -> None:
                         "listen address (default: off)")
 
 
-def start_mount_epics(mount, args, host: str) -> list:
+def start_mount_epics(mount, args, host: str, access=None) -> list:
     """The mount's EPICS face if --epics PREFIX was given (a list of what to stop: [] or [face])."""
     prefix = getattr(args, "epics", None)
     if not prefix:
         return []
-    face = MountEpicsFace(mount, prefix, interfaces=["0.0.0.0" if host in ("0.0.0.0", "") else host]).start()
+    face = MountEpicsFace(mount, prefix, interfaces=["0.0.0.0" if host in ("0.0.0.0", "") else host],
+                          access=access).start()
     print(f"EPICS Channel Access: the mount's PVs under {prefix!r} ({prefix}SLEWING, {prefix}RA, ...)", flush=True)
     return [face]

@@ -85,9 +85,6 @@ def test_frames_come_from_the_last_read_without_the_link_and_stream_at_the_rate(
         assert wait(lambda: mount.fresh().ra.mode_name == "tracking", 5)
         # a frame never touches the board nor waits for the domain: every link call would be
         # counted here, and the domain's lock is held by another thread meanwhile
-        calls = []
-        real = mount.link.t.transact
-        mount.link.t.transact = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
         import threading
         held, release = threading.Event(), threading.Event()
 
@@ -97,13 +94,16 @@ def test_frames_come_from_the_last_read_without_the_link_and_stream_at_the_rate(
                 release.wait(10)
         holder = threading.Thread(target=hold)
         holder.start()
-        assert held.wait(5)
+        assert held.wait(5)                # the poller is held off from here: only frames could call
+        calls = []
+        real = mount.link.t.transact
+        mount.link.t.transact = lambda *a, **k: calls.append(a[0]) or real(*a, **k)
         try:
             frames = [snapshot(mount, k) for k in range(20)]
         finally:
+            mount.link.t.transact = real
             release.set()
             holder.join(5)
-        mount.link.t.transact = real
         assert calls == []
         f = frames[-1]
         ra, dec = T.RightAscension, T.Declination

@@ -77,11 +77,11 @@ def test_goto_from_the_page_moves_the_axes_and_converges(tmp_path, browser):
         page.click("#btn-goto")
         page.wait_for_function("document.querySelector('#message').textContent.includes('Mirfak')", timeout=10000)
         assert page.get_attribute("#message", "class") == "ok", page.text_content("#message")
-        # the axes move ...
-        # (moving and shown slewing in one frame: a loaded machine may let the page look again only
-        # after the slew has ended)
-        page.wait_for_function(f"""() => {{ const f = window.skyaxis.last, a = f.axes;
-            return f.slewing && (Math.abs(a[0].angle_deg - {a0[0]}) > 2 || Math.abs(a[1].angle_deg - {a0[1]}) > 2); }}""",
+        # the axes move ... (moving and shown slewing in one of the frames the page was given: the
+        # slew lasts about a second of wall time, and a loaded machine may let the test look again
+        # only after it has ended)
+        page.wait_for_function(f"""() => window.skyaxis.recent.some(f => f.slewing && f.axes &&
+            (Math.abs(f.axes[0].angle_deg - {a0[0]}) > 2 || Math.abs(f.axes[1].angle_deg - {a0[1]}) > 2))""",
                                timeout=20000)
         assert _tube_vs_sky(page) < 0.5                 # ... the 3D mount with them
         # ... and the position converges on the target and stays (tracking)

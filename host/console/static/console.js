@@ -5,7 +5,8 @@ import { finderChart, timeSeries, pePlot, residualPlot } from "./charts.js";
 
 const $ = id => document.getElementById(id);
 const state = window.skyaxis = { events: 0, last: null, rateHz: 0, webgl: false, view: null, messages: [],
-                                 stars: [], path: null, pec: null, pointing: null };
+                                 stars: [], path: null, pec: null, pointing: null,
+                                 recent: [] };   // the last 300 frames as they came (what the page was shown)
 
 function hms(h, signed = false) {
   const s = h < 0 ? "-" : (signed ? "+" : ""), t = Math.round(Math.abs(h) * 36000) / 10;
@@ -112,6 +113,8 @@ let lastGuide = null, arrivals = [];
 
 function onFrame(f) {
   state.events++;
+  state.recent.push(f);
+  if (state.recent.length > 300) state.recent.shift();
   const now = performance.now();
   arrivals.push(now);
   while (arrivals.length && now - arrivals[0] > 2000) arrivals.shift();
@@ -193,10 +196,22 @@ async function panels() {
   residualPlot($("residuals"), state.pointing);
 }
 
+// A client the bridge lets only watch (host/access.py): every control disabled, with the rule that
+// says why - the bridge refuses the commands anyway, this only spares the user the refusals.
+function watchOnly(access) {
+  if (!access || access.control) return;
+  for (const el of document.querySelectorAll("#controls button, #controls input, #controls select, #btn-connect"))
+    el.disabled = true;
+  document.body.classList.add("watch-only");
+  $("message").className = "error";
+  $("message").textContent = `watch only: ${access.why}`;
+}
+
 async function main() {
   state.cfg = await (await fetch("/console/api/config")).json();
   state.stars = (await (await fetch("/console/api/stars?mag=5")).json()).stars;
   wireControls();
+  watchOnly(state.cfg.access);
   try {
     const { MountView } = await import("./mount3d.js");
     state.view = new MountView($("view3d"), state.cfg, state.stars);
