@@ -129,7 +129,6 @@ class EpicsFace:
         self.access = access                 # who may write the command PVs (host/access.py)
         self.interfaces, self.period_s = list(interfaces), period_s
         self.pvdb: dict = {}
-        self.ctx = None
 
     def _add(self, name: str, chan):
         self.pvdb[self.prefix + name] = chan
@@ -183,13 +182,7 @@ class EpicsFace:
             self._add(f"BUS:{n}:UTIL", ChannelDouble(value=0.0, precision=1, units="%"))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):
-        ch = self.pvdb[self.prefix + name]
-        if isinstance(ch, ChannelString):
-            value = str(value)[:39]                 # DBR_STRING: 40 bytes with its NUL
-        elif isinstance(ch, ChannelChar):
-            value = str(value)[:TEXT]
-        if ch.value != value or ch.alarm.severity != severity:
-            await ch.write(value, verify_value=False, severity=severity, status=status)
+        await set_pv(self.pvdb[self.prefix + name], value, severity, status)
 
     async def _update(self) -> None:
         h = self.host
@@ -230,25 +223,43 @@ class EpicsFace:
             await self._set(f"BUS:{n}:UTIL", round(100 * bus.busy_s / up_s, 1))
 
     async def run(self, host, stop: asyncio.Event) -> None:
-        from caproto.asyncio.server import Context
         self.build()
-        guard_reads(self.pvdb, self.access)
-        self.ctx = Context(self.pvdb, interfaces=self.interfaces)
-        server = asyncio.create_task(self.ctx.run())
         log.info("EPICS Channel Access: %d PVs under %r on %s", len(self.pvdb), self.prefix, self.interfaces)
-        try:
-            while not stop.is_set():
-                try:
-                    await self._update()
-                except Exception:                  # a bad value must not stop the face; say so
-                    log.exception("EPICS update failed")
-                try:
-                    await asyncio.wait_for(stop.wait(), self.period_s)
-                except asyncio.TimeoutError:
-                    pass
-        finally:
-            server.cancel()
+        await serve(self.pvdb, self.interfaces, self.access, self._update, stop, self.period_s)
+
+
+async def set_pv(ch, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM) -> None:
+    """Write a PV's value and alarm if either changed (a string to its type's length)."""
+    if isinstance(ch, ChannelString):
+        value = str(value)[:39]                 # DBR_STRING: 40 bytes with its NUL
+    elif isinstance(ch, ChannelChar):
+        value = str(value)[:TEXT]
+    if ch.value != value or ch.alarm.severity != severity:
+        await ch.write(value, verify_value=False, severity=severity, status=status)
+
+
+async def serve(pvdb: dict, interfaces, access, update, stop: asyncio.Event, period_s: float, ready=None) -> None:
+    """A Channel Access server (caproto's, on this loop) for pvdb, its reads guarded by the access
+    rule, ``update()`` every period_s until stop is set; ready() once it serves."""
+    from caproto.asyncio.server import Context
+    guard_reads(pvdb, access)
+    ctx = Context(pvdb, interfaces=interfaces)
+    server = asyncio.create_task(ctx.run())
+    if ready is not None:
+        ready()
+    try:
+        while not stop.is_set():
             try:
-                await server
-            except (asyncio.CancelledError, Exception):
+                await update()
+            except Exception:                  # a bad value must not stop the face; say so
+                log.exception("EPICS update failed")
+            try:
+                await asyncio.wait_for(stop.wait(), period_s)
+            except asyncio.TimeoutError:
                 pass
+    finally:
+        server.cancel()
+        try:
+            await server
+        except (asyncio.CancelledError, Exception):
+            pass

@@ -29,10 +29,10 @@ import math
 import threading
 from typing import Optional
 
-from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger
+from caproto import AlarmSeverity, AlarmStatus, ChannelDouble, ChannelEnum, ChannelInteger
 
 from host.mount import errors as E
-from host.observatory.epics import TEXT, CommandInteger, guard_reads, text_pv
+from host.observatory.epics import CommandInteger, serve, set_pv, text_pv
 
 log = logging.getLogger("skyaxis.epics")
 OWNER = "epics"
@@ -120,11 +120,7 @@ class MountEpicsFace:
             self._add(name, CommandInteger(fn, msg, value=0, access=self.access, what=self.prefix + name))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):
-        ch = self.pvdb[self.prefix + name]
-        if isinstance(ch, ChannelChar):
-            value = str(value)[:TEXT]
-        if ch.value != value or ch.alarm.severity != severity:
-            await ch.write(value, verify_value=False, severity=severity, status=status)
+        await set_pv(self.pvdb[self.prefix + name], value, severity, status)
 
     async def update(self) -> None:
         m = self.m
@@ -158,32 +154,13 @@ class MountEpicsFace:
             self.thread.join(5)
 
     async def _main(self) -> None:
-        from caproto.asyncio.server import Context
         self.loop = asyncio.get_running_loop()
         self.stopping = asyncio.Event()
         self.build()
-        guard_reads(self.pvdb, self.access)
-        ctx = Context(self.pvdb, interfaces=self.interfaces)
-        server = asyncio.create_task(ctx.run())
         log.info("EPICS Channel Access: %d PVs of the mount under %r on %s", len(self.pvdb), self.prefix,
                  self.interfaces)
-        self.ready.set()
-        try:
-            while not self.stopping.is_set():
-                try:
-                    await self.update()
-                except Exception:                  # a bad value must not stop the face; say so
-                    log.exception("EPICS update failed")
-                try:
-                    await asyncio.wait_for(self.stopping.wait(), self.period_s)
-                except asyncio.TimeoutError:
-                    pass
-        finally:
-            server.cancel()
-            try:
-                await server
-            except (asyncio.CancelledError, Exception):
-                pass
+        await serve(self.pvdb, self.interfaces, self.access, self.update, self.stopping, self.period_s,
+                    ready=self.ready.set)
 
 
 def add_epics_arguments(ap) -> None:
