@@ -28,6 +28,10 @@ PINS = {
     "ra_torque_adc": 26, "dec_torque_adc": 27,
     "ra_index": 19, "dec_index": 20,            # optional PEC index sensors (None: not fitted)
     "led": 25,
+    # the emergency-stop loop (normally closed to GND through an optocoupler; open or a cut wire
+    # reads high through the pull-up: stop) and the drives' enable output (SON: low from reset,
+    # an external pull-down keeps it low through a reset or a watchdog reboot) - docs/wiring.md
+    "estop": 22, "ra_enable": 17, "dec_enable": 21,
 }
 
 # Servo-driver timing (configurable per installation; the defaults suit common
@@ -153,9 +157,33 @@ def boot_id(fs=None):
     return next_boot_id(fs, os.urandom(4))
 
 
+ESTOP_ASSERT_MS = 1            # an opened loop is believed after 1 ms stable (within one tick)
+ESTOP_RELEASE_MS = 200         # a closed one only after 200 ms stable (a bouncing contact)
+
+
+class Safety:
+    """The board's safety I/O for mount.py: the emergency-stop loop, debounced like the limits
+    (a cut wire or a lost optocoupler supply reads 'open': fail safe), and the drives' enable
+    outputs (one a drive: SON), low until the firmware's first tick turns them on."""
+
+    def __init__(self, pins=PINS):
+        self.loop = Debounced(pins["estop"], True, ESTOP_ASSERT_MS, ESTOP_RELEASE_MS, machine.Pin.PULL_UP)
+        self.enables = (machine.Pin(pins["ra_enable"], machine.Pin.OUT, value=0),
+                        machine.Pin(pins["dec_enable"], machine.Pin.OUT, value=0))
+
+    def estop_open(self):
+        return self.loop.active()
+
+    def drive(self, axis, on):
+        self.enables[axis].value(1 if on else 0)
+
+
 def build(ra_profile, dec_profile, baud, pins=PINS):
+    """(ra, dec, uart, services, safety): the axes' HALs, the Modbus UART, the loop's services and
+    the safety I/O, every pin as docs/wiring.md's table has it."""
     ra = _axis("ra", ra_profile, 0, 1, pins)
     dec = _axis("dec", dec_profile, 2, 3, pins)
     uart = Rs485Uart(pins["uart_id"], baud, pins["uart_tx"], pins["uart_rx"], pins["rs485_de"])
     services = (uart, WatchdogService(WATCHDOG_MS, pins["led"]))
-    return ra, dec, uart, services
+    safety = Safety(pins)
+    return ra, dec, uart, services, safety

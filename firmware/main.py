@@ -45,8 +45,8 @@ def main(loops=-1):
     except ImportError:
         print("no board HAL (hal_rp2) on this board: copy the whole firmware/ with `make flash`; stopping")
         return None
-    ra_hal, dec_hal, uart, services = hal_rp2.build(ra_p, dec_p, BAUD)
-    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us)
+    ra_hal, dec_hal, uart, services, safety = hal_rp2.build(ra_p, dec_p, BAUD)
+    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us, safety)
     link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff,
                 hal_rp2.boot_id())
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
@@ -99,10 +99,12 @@ def maintenance_stop(mount, loop, services, hals=(), brake_ms=15000):
     for s in services:
         if hasattr(s, "release"):
             s.release()
+    mount.hold_drives_off()            # servo off until the reset (docs/safety.md)
     if not _moving(mount.ra) and not _moving(mount.dec):
         for h in hals:
             h.release()
-    print("skyaxis stopped for maintenance: axes at rest, watchdog fed by a timer; machine.reset() restarts")
+    print("skyaxis stopped for maintenance: axes at rest, drives off, watchdog fed by a timer; "
+          "machine.reset() restarts")
     micropython.kbd_intr(3)            # Ctrl-C works again at the REPL
 
 

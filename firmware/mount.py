@@ -12,19 +12,35 @@ Every command returns codes.OK or a codes.ERR_* value; a refused command
 changes nothing.  RA/Dec gotos check both axes before moving either.
 """
 
+try:
+    from micropython import const
+except ImportError:  # CPython (simulator, tests)
+    def const(x):
+        return x
+
 from axis import codes as C
 from axis.axis import Axis
 from axis.sidereal import K_ST_DEN, K_ST_NUM, SiderealClock
 
+_MODE_FAULT = const(7)            # codes.MODE_FAULT / MODE_STOPPING as compile-time constants (tick path)
+_MODE_STOPPING = const(6)
 REV_MAS = 1296000000
 SHIFT_CLOCK_MAX_US = 10000000     # a larger error is a setting, not a correction: set_utc
 _MAS_PER_MDEG = 3600
 
 
 class Mount:
-    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff, ticks_us=None):
+    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff, ticks_us=None, safety=None):
         self.ra = Axis(ra_profile, ra_hal, "ra")
         self.dec = Axis(dec_profile, dec_hal, "dec")
+        # the board's safety I/O (hal_rp2.Safety; None: a board without them): the emergency-stop
+        # loop (estop_open(), debounced) and each axis's drive enable output (drive(axis, on))
+        self.safety = safety
+        self.estop = False               # latched when the loop opened, until closed and cleared
+        self.estop_open = False          # the loop's state at the last tick
+        if safety is not None:           # the drives off from power-up until the first tick decides
+            self.ra.drive_on = self.dec.drive_on = False
+        self.held = False                # the maintenance stop (make flash): drives off for good
         self.clock = SiderealClock()
         self.ticks_diff = ticks_diff
         self.ticks_us = ticks_us           # lets a clock setting between ticks be exact
@@ -312,6 +328,60 @@ class Mount:
             return err
         return self.dec.calibrate()
 
+    def clear_fault(self):
+        """Clear the emergency stop once its loop is closed, and the axes' latched faults."""
+        if self.estop:
+            if self.estop_open:
+                return C.ERR_ESTOP          # the loop is still open: nothing cleared
+            self.estop = False
+            self.ra.clear_estop()
+            self.dec.clear_estop()
+        err = self.ra.clear_fault()
+        err2 = self.dec.clear_fault()
+        if self.safety is not None:
+            self._drives()                  # re-enabled now: the axes re-sync before any command
+        return err if err else err2
+
+    def hold_drives_off(self):
+        """The maintenance stop: the drives stay off (both axes brake to rest first, main.py)."""
+        self.held = True
+        self._drive(self.ra, 0, False)
+        self._drive(self.dec, 1, False)
+
+    # ---- safety I/O: the emergency stop and the drives' enable (docs/safety.md) ----
+
+    def _safety_tick(self):
+        s = self.safety
+        ra, dec = self.ra, self.dec
+        opened = s.estop_open()
+        self.estop_open = opened
+        if opened and not self.estop:
+            self.estop = True
+            ra.emergency_stop()
+            dec.emergency_stop()
+        self._drives()
+
+    def _drives(self):
+        ra, dec = self.ra, self.dec
+        # each axis's drive enabled while it may move: off for a latched E-stop once both axes
+        # stand (stop category 1), for its own latched drive or encoder fault (the other axis
+        # goes on), and in the maintenance stop
+        standing = ra.mode != _MODE_STOPPING and dec.mode != _MODE_STOPPING
+        off = self.held or (self.estop and standing)
+        self._drive(ra, 0, not off and ra.mode != _MODE_FAULT)
+        self._drive(dec, 1, not off and dec.mode != _MODE_FAULT)
+
+    def _drive(self, ax, axis, on):
+        if on == ax.drive_on:
+            return
+        if on and ax.drive_was_on:
+            ax.drives_lost()                # the servo was off: the axis may have been turned
+        ax.drive_on = on
+        if on:
+            ax.drive_was_on = True
+        if self.safety is not None:
+            self.safety.drive(axis, on)
+
     # ---- the control tick ----
 
     def tick(self, now_us):
@@ -324,6 +394,8 @@ class Mount:
             return
         self.ticks = (self.ticks + 1) & 0x3FFFFFFF
         self.clock.tick(dt)
+        if self.safety is not None:
+            self._safety_tick()
         self.ra.tick(dt)
         self.dec.tick(dt)
         if self.ra.seg_pending:

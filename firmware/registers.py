@@ -41,6 +41,7 @@ _HIST = 8                      # command ids whose results the bank keeps for th
 _AXF_BACKLASH = const(256)
 _AXF_CALIBRATED = const(1)
 _AXF_DRIVE_ALARM = const(16)
+_AXF_DRIVE_ON = const(1024)
 _AXF_GUIDING = const(32)
 _AXF_LIMIT_NEG = const(8)
 _AXF_LIMIT_POS = const(4)
@@ -68,6 +69,8 @@ _AX_XD = const(8)
 _AX_XT = const(6)
 _AX_ZERO_MAS = const(18)
 _FLAG_COMM_TIMEOUT = const(16)
+_FLAG_ESTOP = const(32)
+_FLAG_ESTOP_OPEN = const(64)
 _FLAG_CONFIG_DEFAULTS = const(8)
 _FLAG_CONFIG_PENDING = const(2)
 _FLAG_CONFIG_UNLOCKED = const(4)
@@ -214,6 +217,8 @@ class RegisterBank:
             f |= _AXF_BACKLASH
         if ax.lash.taking_up:
             f |= _AXF_TAKING_UP
+        if ax.drive_on:
+            f |= _AXF_DRIVE_ON
         s[base + _AX_FLAGS] = f
         s[base + _AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
         self._put32(base + _AX_X, ax.x)
@@ -260,6 +265,11 @@ class RegisterBank:
             f |= _FLAG_CONFIG_DEFAULTS
         if self.comm_timeout:
             f |= _FLAG_COMM_TIMEOUT
+        if m.estop:
+            f |= _FLAG_ESTOP
+        if m.estop_open:
+            f |= _FLAG_ESTOP_OPEN
+
         s[_IN_FLAGS] = f
         s[_IN_LAST_CMD] = self.last_cmd
         s[_IN_LAST_RESULT] = self.last_result
@@ -532,9 +542,7 @@ class RegisterBank:
         elif cmd == R.CMD_SET_UTC:
             err = m.set_utc(self._s32(a), self._u32(a + 2), _s16(h[a + 4]), self._s32(a + 5))
         elif cmd == R.CMD_CLEAR_FAULT:
-            e1 = m.ra.clear_fault()
-            e2 = m.dec.clear_fault()
-            err = e1 or e2
+            err = m.clear_fault()           # the E-stop (once its loop is closed) and the faults
         elif cmd == R.CMD_SET_KX:
             num = (self._u32(a) << 32) | self._u32(a + 2)
             err = m.set_kx(num, self._u32(a + 4))

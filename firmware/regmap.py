@@ -79,6 +79,8 @@ FLAG_CONFIG_PENDING = const(2)    # a new configuration is stored, active after 
 FLAG_CONFIG_UNLOCKED = const(4)
 FLAG_CONFIG_DEFAULTS = const(8)   # no valid stored configuration: defaults in use
 FLAG_COMM_TIMEOUT = const(16)     # the watchdog stopped a slew since the last status read
+FLAG_ESTOP = const(32)            # the emergency stop is latched (until its loop is closed and cleared)
+FLAG_ESTOP_OPEN = const(64)       # the emergency-stop loop is open now
 
 AXF_CALIBRATED = const(1)
 AXF_TRACKING = const(2)
@@ -90,6 +92,7 @@ AXF_PEC_PLAYING = const(64)       # PEC play on (applied while tracking)
 AXF_PEC_APPLIED = const(128)      # PEC modulating the rate now
 AXF_BACKLASH = const(256)         # backlash take-up configured
 AXF_TAKING_UP = const(512)        # crossing the dead zone now
+AXF_DRIVE_ON = const(1024)        # the axis's drive enable output (servo on) is on
 
 # ---- holding registers (FC 03, 06, 16, 23) ----
 HR_CMD_ID = const(255)        # u16 host-chosen command id, written with the command (1..65535; 0 = none)
@@ -173,7 +176,8 @@ COMMANDS = (
     (CMD_CALIBRATE, "calibrate", (), "power-on calibration from the absolute encoders (seed 000 P0-2)"),
     (CMD_SET_UTC, "set_utc", (("day", "s32"), ("ms", "u32"), ("dut1_ms", "s16"), ("longitude_mas", "s32")),
      "UTC (days since 2000-01-01, ms of day), DUT1 = UT1-UTC, site longitude east +"),
-    (CMD_CLEAR_FAULT, "clear_fault", (), "clear a latched fault once its cause is gone"),
+    (CMD_CLEAR_FAULT, "clear_fault", (), "clear a latched fault once its cause is gone, and the emergency "
+     "stop once its loop is closed"),
     (CMD_SET_KX, "set_kx", (("ppr_num", "u64"), ("ppr_den", "u32")),
      "K_x: RA pulses per revolution as ppr_num/ppr_den (seed 000 eq 19)"),
     (CMD_STOP_SLEW, "stop_slew", (), "stop a slew with normal braking, keep tracking"),
@@ -226,7 +230,8 @@ INPUTS = (
     ("protocol", IN_PROTOCOL, "u16", "", "protocol version (1)"),
     ("firmware", IN_FIRMWARE, "u16", "", "firmware version, major*10000+minor*100+patch"),
     ("tick_seq", IN_TICK_SEQ, "u16", "ticks", "control ticks run, wraps at 65536"),
-    ("flags", IN_FLAGS, "u16", "bits", "1 time set, 2 config pending, 4 config unlocked, 8 defaults in use, 16 comm timeout"),
+    ("flags", IN_FLAGS, "u16", "bits", "1 time set, 2 config pending, 4 config unlocked, 8 defaults in use, 16 comm timeout, "
+     "32 emergency stop latched, 64 emergency-stop loop open"),
     ("last_cmd", IN_LAST_CMD, "u16", "", "last command code"),
     ("last_result", IN_LAST_RESULT, "u16", "", "its result: codes.ERR_* (0 ok)"),
     ("ut1_day", IN_UT1_DAY, "s32", "day", "UT1 days since 2000-01-01"),
@@ -257,7 +262,7 @@ AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),
     ("reason", AX_REASON, "u16", "", "codes.REASON_* of a latched fault/limit/stop"),
     ("flags", AX_FLAGS, "u16", "bits", "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, "
-     "32 guiding, 64 PEC playing, 128 PEC applied now, 256 backlash set, 512 taking up backlash"),
+     "32 guiding, 64 PEC playing, 128 PEC applied now, 256 backlash set, 512 taking up backlash, 1024 drive enabled"),
     ("torque", AX_TORQUE_MNM, "s16", "mN*m", "motor torque reported by the drive"),
     ("x", AX_X, "s32", "pulses", "machine coordinate X"),
     ("xt", AX_XT, "s32", "pulses", "object counter X_t"),

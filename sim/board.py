@@ -18,7 +18,7 @@ from axis import codes as C
 from mount import Mount
 
 from sim.clock import TICKS_PERIOD, VirtualClock
-from sim.hal import SimAxisHal
+from sim.hal import SimAxisHal, SimSafety
 from sim.uart import SimUart
 from sim.pulse_engine import SimPulseEngine
 from sim.sensors import AbsoluteEncoder, LimitSwitches
@@ -100,9 +100,11 @@ class Board:
                                   a.edge_noise_counts, seed * 7919 + i)
             sw = LimitSwitches(a.switch_neg_deg * 3600.0, a.switch_pos_deg * 3600.0)
             self.parts[name] = SimAxisParts(engine, servo, enc, sw, SimAxisHal(engine, servo, enc, sw))
+        # the emergency-stop loop (self.safety.opened) and the drives' enable outputs
+        self.safety = SimSafety(self.clock, [(self.parts[n].servo, self.parts[n].engine) for n in ("ra", "dec")])
         self.mount = Mount(self.ra_sim.profile, self.dec_sim.profile,
                            self.parts["ra"].hal, self.parts["dec"].hal, VirtualClock.ticks_diff,
-                           self.clock.ticks_us)
+                           self.clock.ticks_us, self.safety)
         self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
         self.ticks = 0
         self.observers: list[Callable[["Board"], None]] = []

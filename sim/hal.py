@@ -37,3 +37,25 @@ class SimAxisHal:
 
     def torque_mnm(self) -> int:
         return int(round(self.servo.torque_nm * 1000))
+
+
+class SimSafety:
+    """The board's safety I/O on simulated hardware (firmware/hal_rp2.py's Safety): the
+    emergency-stop loop a test or an operator opens (``opened``), and each axis's drive enable
+    output, which powers that axis's simulated servo. ``log`` keeps (board us, axis, on)."""
+
+    def __init__(self, clock, parts):
+        self.clock = clock
+        self.parts = parts                   # [(servo, engine)] for RA, Dec
+        self.opened = False
+        self.enabled = [False, False]
+        self.log: list = []
+
+    def estop_open(self) -> bool:
+        return self.opened
+
+    def drive(self, axis: int, on: bool) -> None:
+        self.enabled[axis] = on
+        self.log.append((self.clock.t_us, axis, on))
+        servo, engine = self.parts[axis]
+        servo.set_enabled(on, engine.position())

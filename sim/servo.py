@@ -79,6 +79,7 @@ class ServoAxis:
         self.axis_arcsec = mech.start_arcsec   # true axis angle
         self.torque_nm = 0.0
         self.alarm = False
+        self.enabled = True              # the drive's enable input (SON): off, the motor is free
         self._over_s = 0.0
         self._started = False
         self._rev_offset = 0.0           # motor revolutions not explained by the current gear
@@ -88,6 +89,24 @@ class ServoAxis:
         cmd_now = self._rev_offset + pulses_now / self.m.pulses_per_motor_rev
         self.m.egear_j, self.m.egear_k = j, k
         self._rev_offset = cmd_now - pulses_now / self.m.pulses_per_motor_rev
+
+    def set_enabled(self, on: bool, pulses_now: float) -> None:
+        """The drive's enable input: off, the motor stops and ignores pulses; on again, the drive
+        holds where the motor is and counts the pulses from there (no catch-up jump)."""
+        if on and not self.enabled:
+            self._rev_offset = self.motor_rev - pulses_now / self.m.pulses_per_motor_rev
+            self.cmd_rev = self.motor_rev
+        self.enabled = on
+
+    def turn_by_hand(self, axis_arcsec: float) -> None:
+        """Someone turns the axis while its drive is off (the motor and worm follow)."""
+        if self.enabled:
+            raise RuntimeError("a powered servo holds its axis: turn it by hand only with the drive off")
+        d_rev = axis_arcsec / ARCSEC_PER_REV * self.m.total_ratio
+        self.motor_rev += d_rev
+        self.cmd_rev = self.motor_rev
+        self.worm_arcsec += axis_arcsec
+        self.axis_arcsec += axis_arcsec
 
     def pe_arcsec(self, worm_arcsec: float) -> float:
         a = 0.0
@@ -106,7 +125,7 @@ class ServoAxis:
             return
         if dt_s <= 0:
             return
-        if self.alarm:
+        if self.alarm or not self.enabled:
             self.motor_rev_s = 0.0
             self.cmd_rev = cmd
             return

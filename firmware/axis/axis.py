@@ -67,6 +67,7 @@ _REASON_CALIB_FAILED = const(6)
 _REASON_COMM_TIMEOUT = const(8)
 _REASON_DRIVE_ALARM = const(5)
 _REASON_ENCODER = const(7)
+_REASON_ESTOP = const(9)
 _REASON_NONE = const(0)
 _REASON_SOFT_MAX = const(3)
 _REASON_SOFT_MIN = const(4)
@@ -107,6 +108,9 @@ class Axis:
         self.settled = 0
         self.capture = True              # after a disturbance, close to X_d = 0 once before the deadband
         self.track_on = False
+        self.estop = False               # the emergency stop is latched (mount.py): no motion at all
+        self.drive_on = True             # the drive's enable output (mount.py switches it)
+        self.drive_was_on = False        # it has been on since power-up (a re-enable then re-syncs)
         self.track_hz = self.cfg.track_hz
         self.track_frac = 0
         self.track_den = 1
@@ -138,6 +142,8 @@ class Axis:
     # ---- commands (outside the tick; may allocate; return C.OK or C.ERR_*) ----
 
     def _can_move(self):
+        if self.estop:
+            return C.ERR_ESTOP
         if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
         if not self.calibrated:
@@ -220,11 +226,11 @@ class Axis:
         return self.goto_fixed(self.x + dx)
 
     def set_tracking(self, on):
-        """Tracking on: lock onto the sky at the current position; off: stop."""
-        err = self._can_move()
-        if err:
-            return err
+        """Tracking on: lock onto the sky at the current position; off: stop (always allowed)."""
         if on:
+            err = self._can_move()
+            if err:
+                return err
             self.track_on = True
             if self.mode in (_MODE_SLEWING, _MODE_STOPPING, _MODE_TRACKING):
                 return C.OK   # a slew in progress locks on when it ends
@@ -252,6 +258,8 @@ class Axis:
     def pulse_guide(self, direction, duration_ms, channel=0):
         """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1) on guide
         channel 0 or 1 (pulses on different channels run at the same time and add)."""
+        if self.estop:
+            return C.ERR_ESTOP
         if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
         if self.mode != _MODE_TRACKING:
@@ -276,6 +284,8 @@ class Axis:
         """Schedule the next segment: X_t = x + xf/65536 at board time t_ms (UT1 ms of day), then the rate
         hz + frac/den; guide pulses after the host read g_ref (guide_count) are kept on top.
         Replaces a segment not yet started.  Only while tracking (or slewing onto a tracked target)."""
+        if self.estop:
+            return C.ERR_ESTOP
         if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
         if not (self.mode == _MODE_TRACKING or
@@ -316,6 +326,40 @@ class Axis:
             else:
                 self._stop(0, _MODE_IDLE)
         return C.OK
+
+    def emergency_stop(self):
+        """The E-stop loop opened (mount.py): a controlled stop - braked to rest at the normal
+        deceleration, tracking off, a calibration abandoned - and every motion refused until the
+        loop is closed and the stop cleared (IEC 60204-1 stop category 1: the drives' power goes
+        only once they stand, docs/safety.md)."""
+        self.estop = True
+        self.track_on = False
+        self.seg_pending = False
+        mode = self.mode
+        if mode == _MODE_FAULT:
+            return                          # already stopped, its own reason kept
+        if mode != _MODE_LIMIT:             # a limit keeps its switch's reason (motion away, later)
+            self.reason = _REASON_ESTOP
+        if mode == _MODE_CALIBRATING:
+            self.calib.phase = 0
+            self._stop(0, _MODE_UNCALIBRATED)
+        elif mode == _MODE_SLEWING or mode == _MODE_TRACKING or mode == _MODE_STOPPING:
+            self._stop(0, _MODE_IDLE if self.calibrated else _MODE_UNCALIBRATED)
+
+    def clear_estop(self):
+        self.estop = False
+        if self.reason == _REASON_ESTOP:
+            self.reason = _REASON_NONE
+
+    def drives_lost(self):
+        """The drive was disabled (servo off) and is on again: anyone may have turned the axis by
+        hand meanwhile, so X is no longer the axis angle - the calibration is gone."""
+        self.calibrated = False
+        self.enc_watch = False
+        if self.mode != _MODE_FAULT and self.mode != _MODE_CALIBRATING:
+            self.mode = _MODE_UNCALIBRATED
+        self.obj.reset(self.x)
+        self.obj.set_rate(0, 0, 1)
 
     def stop_slew(self, reason):
         """Stop a slew but keep tracking (comm watchdog)."""
@@ -400,6 +444,8 @@ class Axis:
         return self.lash.nco.count + self.pec.nco.count - self.x_bias
 
     def calibrate(self):
+        if self.estop:
+            return C.ERR_ESTOP
         if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
         if self.mode not in (_MODE_UNCALIBRATED, _MODE_IDLE, _MODE_LIMIT):

@@ -38,6 +38,7 @@ ERR_LOCKED = const(10)         # configuration writes need the unlock sequence
 ERR_UNKNOWN_CMD = const(11)    # no such command code
 ERR_INTERNAL = const(12)       # the command raised: a firmware bug, counted and reported
 ERR_STALE_ID = const(13)       # a command id older than the last one run: a late frame, not run
+ERR_ESTOP = const(14)          # the emergency stop is latched: close its loop, then clear it
 
 # reasons of a latched fault or limit state
 REASON_NONE = const(0)
@@ -49,6 +50,7 @@ REASON_DRIVE_ALARM = const(5)      # servo driver reports overload/alarm (seed 0
 REASON_CALIB_FAILED = const(6)     # no encoder edge found within the search travel
 REASON_ENCODER = const(7)          # absolute encoder disagrees with the counter
 REASON_COMM_TIMEOUT = const(8)     # host silent during a slew (stopped, tracking kept)
+REASON_ESTOP = const(9)            # the emergency-stop loop opened: braked to rest, latched
 
 MODE_NAMES = ("uncalibrated", "calibrating", "idle", "slewing", "tracking",
               "parked", "stopping", "fault", "limit")
@@ -56,7 +58,8 @@ ERR_NAMES = ("ok", "value out of range", "target outside the software limits",
              "not calibrated", "parked", "fault latched", "busy",
              "motion toward the tripped limit", "UTC not set", "axis not tracking",
              "configuration locked", "unknown command", "internal error (firmware bug)",
-             "stale command id (a late copy of an earlier request): not run")
+             "stale command id (a late copy of an earlier request): not run",
+             "emergency stop latched (close the E-stop loop, then clear it)")
 REASON_NAMES = ("none", "positive limit switch", "negative limit switch",
                 "upper software limit", "lower software limit", "drive alarm",
-                "calibration failed", "encoder fault", "host silent during slew")
+                "calibration failed", "encoder fault", "host silent during slew", "emergency stop")

@@ -22,7 +22,7 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
-           "skyaxis:link", "skyaxis:sync.rezero", "skyaxis:offset.pulses", "skyaxis:offset.sky"]
+           "skyaxis:link", "skyaxis:sync.rezero", "skyaxis:offset.pulses", "skyaxis:offset.sky", "skyaxis:clear"]
 
 
 def _json(obj) -> str:
@@ -53,6 +53,12 @@ class SkyaxisActions:
             return {"offset_ms": st.time_offset_ms, "uncertainty_ms": st.time_uncertainty_ms}
         if a == "skyaxis:link":
             return self.m.link_health()
+        if a == "skyaxis:clear":
+            # the emergency stop (once its loop is closed) and the latched faults (docs/safety.md)
+            self.m.clear_fault()
+            st = self.m.state()
+            return _json({"estop": st.status.estop, "estop_open": st.status.estop_open, "needs": st.needs,
+                          "faults": list(st.faults)})
         if a == "skyaxis:sync.rezero":
             # a deliberate re-zero on a star however far it is from the model's idea: "RA_h Dec_deg"
             args = p.opt("Parameters").split()

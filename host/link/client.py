@@ -99,6 +99,7 @@ class AxisStatus:
     pec_applied = property(lambda s: bool(s.flags & R.AXF_PEC_APPLIED))
     backlash_set = property(lambda s: bool(s.flags & R.AXF_BACKLASH))
     taking_up = property(lambda s: bool(s.flags & R.AXF_TAKING_UP))
+    drive_on = property(lambda s: bool(s.flags & R.AXF_DRIVE_ON), doc="the axis's drive is enabled (servo on)")
 
     def angle_mas(self, x: Optional[int] = None) -> Fraction:
         """Axis angle of machine coordinate x (default: X now), exact: zero + x * 360 deg / ppr."""
@@ -166,6 +167,9 @@ class Status:
     config_pending = property(lambda s: bool(s.flags & R.FLAG_CONFIG_PENDING))
     config_defaults = property(lambda s: bool(s.flags & R.FLAG_CONFIG_DEFAULTS))
     comm_timeout = property(lambda s: bool(s.flags & R.FLAG_COMM_TIMEOUT))
+    estop = property(lambda s: bool(s.flags & R.FLAG_ESTOP), doc="the emergency stop is latched")
+    estop_open = property(lambda s: bool(s.flags & R.FLAG_ESTOP_OPEN), doc="the E-stop loop is open now")
+    drives_on = property(lambda s: bool(s.flags & R.FLAG_DRIVES_ON), doc="the drives' enable (servo on)")
 
     @classmethod
     def decode(cls, w: Sequence[int]) -> "Status":

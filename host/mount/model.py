@@ -216,6 +216,11 @@ class MountModel:
             if prev is not None:
                 signs = restart_signs(prev, s, self.motion.live(kind="home"),
                                       self.cfg[0].profile["tick_ms"] / 1000, self.speed)
+                if s.estop and not prev.estop:
+                    self.motion.end("aborted", "the emergency stop opened")
+                    self.motion.tracking_owner = None
+                    log.error("EMERGENCY STOP: both axes braked to rest, the drives off; close the loop, "
+                              "then clear it")
                 if signs:
                     self.recovery.restarted(prev, s, signs)
                 elif s.watchdog_trips != prev.watchdog_trips:
@@ -369,6 +374,7 @@ COMMANDS = {
     "offset_sky": "offsets.sky",                       # seed 000 section 5.4: (d_ra_arcsec, d_dec_arcsec, owner)
     "set_site": "sky.set_site", "set_refraction": "sky.set_refraction",
     "limit_report": "limits_watch.report_now",
+    "clear_fault": "park_home.clear_fault",            # the E-stop (its loop closed) and latched faults
 }
 
 

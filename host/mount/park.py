@@ -136,6 +136,13 @@ class ParkHome:
             elif C.MODE_FAULT in (s.ra.mode, s.dec.mode) or C.MODE_LIMIT in (s.ra.mode, s.dec.mode):
                 m.motion.end(I.ABORTED, f"park ended short: RA {s.ra.mode_name}, Dec {s.dec.mode_name}")
 
+    def clear_fault(self) -> None:
+        """Clear the emergency stop once its loop is closed, and the axes' latched faults (the
+        board refuses with the reason while the cause is still there); not a motion."""
+        m = self.m
+        m.command(m.board().clear_fault)
+        m.refresh()
+
     def report(self) -> dict:
         st = self.m.bridge_state
         return {"park_ha_axis_mas": st.park_ha_axis_mas, "park_dec_axis_mas": st.park_dec_axis_mas,

@@ -53,7 +53,10 @@ def restart_signs(prev: Status, s: Status, calibrating: bool, tick_s: float, spe
     if prev.time_set and not s.time_set:
         why.append("the board's clock was set and is not")
     for name, a, b in (("RA", prev.ra, s.ra), ("Dec", prev.dec, s.dec)):
-        if a.calibrated and not b.calibrated and not calibrating and b.mode != C.MODE_CALIBRATING:
+        # a drive that was off (an emergency stop, a drive fault) loses its calibration by design:
+        # the axis may have been turned by hand meanwhile (firmware Axis.drives_lost)
+        if a.calibrated and not b.calibrated and not calibrating and b.mode != C.MODE_CALIBRATING \
+                and a.drive_on and b.drive_on:
             why.append(f"the {name} axis lost its calibration")
     return why
 
@@ -107,6 +110,10 @@ class Recovery:
         """What the mount needs before it can move, in words for the faces, or None."""
         if s is None:
             return None
+        if s.estop:
+            return ("the EMERGENCY STOP is latched" + (" and its loop is open: close it, then clear it"
+                                                       if s.estop_open else ": clear it (action skyaxis:clear)")
+                    + "; the axes must then be calibrated again (FindHome)")
         if not (s.ra.calibrated and s.dec.calibrated) and C.MODE_CALIBRATING not in (s.ra.mode, s.dec.mode):
             return ("the board is not calibrated (it lost power or restarted): FindHome or Unpark runs "
                     "the power-on calibration (the axes move)")

@@ -82,6 +82,11 @@ def faults(m, s: Status) -> tuple:
     """Latched faults and limits, drive alarms, a restart being recovered from, the link's health
     when it is not ok (docs/link.md), a slew the board did not finish."""
     out = []
+    if s.estop:
+        out.append("EMERGENCY STOP latched" + (" - the loop is open" if s.estop_open else
+                                               " - the loop is closed: clear it (skyaxis:clear)"))
+    elif s.estop_open:
+        out.append("EMERGENCY STOP loop open")
     names = m.axes.axis_names
     for n, st in zip(names, (s.ra, s.dec)):
         if st.mode in (C.MODE_FAULT, C.MODE_LIMIT):

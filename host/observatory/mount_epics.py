@@ -17,7 +17,9 @@ instant. Names, with PREFIX given (``--epics TEL:``):
     PREFIX RESTARTS   int                  board restarts seen
 
 Commands (a refused write fails with ECA_PUTFAIL, its reason in PREFIX MSG; the domain's own
-checks, as every face): PREFIX ABORT (1), PREFIX TRACK (0|1), PREFIX PARK (1), PREFIX UNPARK (1).
+checks, as every face): PREFIX ABORT (1), PREFIX TRACK (0|1), PREFIX PARK (1), PREFIX UNPARK (1),
+PREFIX CLEAR (1: the emergency stop once its loop is closed, and latched faults). An emergency stop
+shows in PREFIX FAULTS (MAJOR) and PREFIX NEEDS.
 While the state is older than the link's limit every value PV carries an INVALID/COMM alarm.
 """
 
@@ -116,7 +118,12 @@ class MountEpicsFace:
         async def unpark(v):
             if int(v) == 1:
                 await run_blocking(m.unpark, owner=OWNER)
-        for name, fn in (("ABORT", abort), ("TRACK", track), ("PARK", park), ("UNPARK", unpark)):
+
+        async def clear(v):
+            if int(v) == 1:
+                await run_blocking(m.clear_fault)
+        for name, fn in (("ABORT", abort), ("TRACK", track), ("PARK", park), ("UNPARK", unpark),
+                         ("CLEAR", clear)):
             self._add(name, CommandInteger(fn, msg, value=0, access=self.access, what=self.prefix + name))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):

@@ -58,7 +58,9 @@ class Rp2040:
         node = shutil.which("node")
         if node is None:
             raise RuntimeError("node (Node.js) is needed for the emulated RP2040: make venv installs the npm part")
-        argv = [node, RUNNER, "--uf2", UF2, "--ctl-port", str(self.ctl_port), "--log", self.log_path]
+        # the wiring around the board: the emergency-stop loop closed (GPIO 22 held low)
+        argv = [node, RUNNER, "--uf2", UF2, "--ctl-port", str(self.ctl_port), "--log", self.log_path,
+                "--low", "22"]
         if flash_image:
             argv += ["--flash-image", flash_image]
         self.cdc_out = bytearray()         # everything the board printed on its USB CDC

@@ -27,7 +27,8 @@ pytestmark = pytest.mark.rp2
 
 DEG = Fraction(1, 360)
 RA_X0_DEG, DEC_X0_DEG = 100, 60          # where the axes stand at power-up (encoder angle)
-PIN = {"ra_lim_pos": 7, "dec_lim_neg": 10, "ra_alarm": 11}
+PIN = {"ra_lim_pos": 7, "dec_lim_neg": 10, "ra_alarm": 11, "estop": 22, "ra_enable": 17, "dec_enable": 21}
+HIGH = 1                                 # rp2040js GPIOPinState.High (Low 0; 2.. an input: not driven)
 FAST = {"calib_mdeg_s": 500, "accel_mdeg_s2": 2000}   # the committed configuration (short runs)
 
 
@@ -38,6 +39,11 @@ def _status(b):
 def _run_until(b, cond, emu_s, what, step_s=0.2):
     b.wait_until(lambda: cond(_status(b)), emu_s, step_s=step_s, what=what)
     return _status(b)
+
+
+def _drives(b) -> tuple:
+    """Are the drive enable outputs (SON) driven high now?"""
+    return tuple(b.ctl("gpio", pin=PIN[k])["value"] == HIGH for k in ("ra_enable", "dec_enable"))
 
 
 def _true_x(b, axis):
@@ -111,6 +117,7 @@ def test_a_committed_configuration_survives_a_watchdog_reset(b):
     s = _status(b)
     assert s.config_pending
     boot_id, boots = s.boot_id, b.boots()
+    assert _drives(b) == (True, True)            # the firmware enabled both drives
     # hang the main loop as a firmware bug would: Ctrl-C to the REPL (the maintenance stop),
     # then interrupts off and a busy loop - only the hardware watchdog (2 s) gets out of that
     with open(b.tty, "wb", buffering=0) as tty:
@@ -118,10 +125,15 @@ def test_a_committed_configuration_survives_a_watchdog_reset(b):
         b.run_for(0.3)
         tty.write(b"\x03")
         b.run_for(0.5)
+        assert _drives(b) == (False, False)      # the maintenance stop: the drives off
         tty.write(b'exec("import machine\\nmachine.disable_irq()\\nwhile True:\\n pass")\r')
         b.wait_until(lambda: b.boots() > boots, 5, what="the watchdog resetting the hung board")
+    assert _drives(b) == (False, False)          # from the reset on: not driven (the pull-down holds)
     assert "WATCHDOG/RESET trigger" in b.log()
-    b.wait_until(lambda: b.printed().count("running: Modbus RTU") >= 2, 10, what="the banner after the reset")
+    b.wait_until(lambda: b.printed().count("running: Modbus RTU") >= 2 or any(_drives(b)), 10,
+                 what="the banner after the reset", step_s=0.01)
+    assert b.printed().count("running: Modbus RTU") >= 2, "a drive was enabled before the firmware ran"
+    b.wait_until(lambda: _drives(b) == (True, True), 1, what="the drives enabled by the first tick")
     s = _status(b)
     assert s.boot_id != boot_id and not s.config_pending and not s.config_defaults
     ra_now, dec_now = b.c.read_config()
@@ -289,6 +301,48 @@ def test_a_limit_switch_stops_a_slew_within_braking_distance(b):
     _x_is_pins(b, s)
 
 
+def test_an_emergency_stop_brakes_within_its_distance_latches_and_switches_the_drives_off(b):
+    s = _status(b)
+    assert not s.estop and _drives(b) == (True, True)
+    b.c.goto_axes(s.ra.x + 300_000, s.dec.x, track=False)        # a long RA slew
+    _run_until(b, lambda s: s.ra.mode == C.MODE_SLEWING and abs(s.ra.rate_hz) > 18_000, 5, "the slew at speed",
+               step_s=0.05)
+    ra_p, _ = b.c.read_config()
+    v = abs(float(_status(b).ra.rate_hz))
+    at_open = b.steps()["ra"]["net"]
+    b.set_input(PIN["estop"], True)                  # the loop opens (the red button)
+    s = _run_until(b, lambda s: s.ra.mode != C.MODE_STOPPING and s.ra.rate_hz == 0, 3, "the braked stop",
+                   step_s=0.05)
+    assert s.estop and s.estop_open and s.ra.reason == C.REASON_ESTOP and s.dec.reason == C.REASON_ESTOP
+    travel = b.steps()["ra"]["net"] - at_open
+    accel_hz_s = ra_p["accel_mdeg_s2"] / 360000 * float(s.ra.ppr)
+    braking = v * v / (2 * accel_hz_s)
+    print(f"E-stop at {v:.0f} Hz: stopped in {travel} pulses (braking distance {braking:.0f})")
+    # the braking distance plus one tick, the 1 ms debounce and one slow host read at speed
+    assert 0 < travel <= braking + v * 0.08
+    b.run_for(0.05)
+    assert _drives(b) == (False, False)              # off once both stand (stop category 1)
+    from host.link.errors import CommandRefused
+    with pytest.raises(CommandRefused) as e:
+        b.c.goto_axes(s.ra.x + 1000, s.dec.x)
+    assert e.value.err == C.ERR_ESTOP
+    with pytest.raises(CommandRefused) as e:
+        b.c.clear_fault()                            # the loop still open: nothing cleared
+    assert e.value.err == C.ERR_ESTOP and _status(b).estop
+    b.set_input(PIN["estop"], False)                 # closed again (200 ms debounce) ...
+    b.run_for(0.3)
+    assert _status(b).estop and _drives(b) == (False, False)     # ... still latched
+    b.c.clear_fault()
+    s = _status(b)
+    assert not s.estop and _drives(b) == (True, True) and s.ra.drive_on
+    assert not s.ra.calibrated and s.ra.mode == C.MODE_UNCALIBRATED    # turned by hand? calibrate again
+    b.c.calibrate()
+    s = _run_until(b, lambda s: s.ra.calibrated and s.dec.calibrated and s.ra.mode == C.MODE_IDLE
+                   and s.dec.mode == C.MODE_IDLE, 120, "the calibration after the stop", step_s=0.5)
+    # the new calibration's X against the pins, for the tests after this one
+    b.x_minus_pins = {a: getattr(s, a).x - b.steps()[a]["net"] for a in ("ra", "dec")}
+
+
 def test_a_drive_alarm_is_latched_until_cleared(b):
     b.c.set_tracking(True)
     _run_until(b, lambda s: s.ra.mode == C.MODE_TRACKING, 2, "tracking")
@@ -304,6 +358,14 @@ def test_a_drive_alarm_is_latched_until_cleared(b):
     b.c.clear_fault()
     s = _status(b)
     assert s.ra.mode != C.MODE_FAULT and s.ra.reason == C.REASON_NONE
+    # its drive was off: on again, the RA axis may have been turned - calibrated again, the Dec
+    # axis (its drive stayed on) kept its own
+    assert s.ra.drive_on and s.dec.drive_on and not s.ra.calibrated and s.dec.calibrated
+    b.c.abort()                                      # the Dec axis still tracks: to rest first
+    _run_until(b, lambda s: s.dec.mode == C.MODE_IDLE, 5, "the Dec axis at rest", step_s=0.1)
+    b.c.calibrate()
+    _run_until(b, lambda s: s.ra.calibrated and s.ra.mode == C.MODE_IDLE and s.dec.mode == C.MODE_IDLE, 120,
+               "the RA calibration after the alarm", step_s=0.5)
 
 
 def test_the_rs485_driver_is_released_within_0_2_ms_of_every_reply(b):

@@ -276,14 +276,18 @@ def test_rs485_driver_enable(emu):
 def test_build_uses_the_documented_pins(emu):
     import hal_rp2
     import profiles
-    ra, dec, uart, services = hal_rp2.build(profiles.RA_DEFAULT, profiles.DEC_DEFAULT, 115200)
+    ra, dec, uart, services, safety = hal_rp2.build(profiles.RA_DEFAULT, profiles.DEC_DEFAULT, 115200)
     P = hal_rp2.PINS
     reg = fake_machine.Pin.registry
-    for name in ("ra_step", "ra_dir", "dec_step", "dec_dir", "rs485_de", "led"):
+    for name in ("ra_step", "ra_dir", "dec_step", "dec_dir", "rs485_de", "led", "ra_enable", "dec_enable"):
         assert reg[P[name]].mode == fake_machine.Pin.OUT, name
     for name in ("ra_lim_pos", "ra_lim_neg", "dec_lim_pos", "dec_lim_neg", "ra_alarm", "dec_alarm",
-                 "ra_index", "dec_index"):
+                 "ra_index", "dec_index", "estop"):
         assert reg[P[name]].mode == fake_machine.Pin.IN, name
+    # the drives stay off until the firmware's first tick turns them on
+    assert reg[P["ra_enable"]].value() == 0 and reg[P["dec_enable"]].value() == 0
+    safety.drive(0, True)
+    assert reg[P["ra_enable"]].value() == 1 and reg[P["dec_enable"]].value() == 0
     assert ra.gen.config["sideset_base"] == P["ra_step"] and ra.gen.config["out_base"] == P["ra_dir"]
     assert ra.cnt.config["in_base"] == P["ra_step"] and ra.cnt.config["jmp_pin"] == P["ra_dir"]
     assert dec.gen.config["sideset_base"] == P["dec_step"] and dec.cnt.config["jmp_pin"] == P["dec_dir"]
