@@ -1,7 +1,7 @@
 """RP2040 board HAL (Raspberry Pi Pico): builds the two axes, the RS-485 Modbus UART
 and the board services from the pin table below (docs/wiring.md shows it wired).
 
-``build(ra_profile, dec_profile, baud)`` -> ``(ra_hal, dec_hal, uart, services)``
+``build(ra_profile, dec_profile, baud)`` -> ``(ra_hal, dec_hal, uart, services, safety, inputs)``
 as main.py expects.  Only this file, hal_rp2_axis.py and hal_rp2_pio.py import
 ``machine``/``rp2``; the rest of the firmware receives what they build.
 """
@@ -24,14 +24,18 @@ PINS = {
     # takes its default (SPI0 -> GPIO 19, SPI1 -> GPIO 11, the RA drive alarm!).  SPI1's goes to
     # the free GPIO 15; SPI0's TX can only be GPIO 3, 7 or 19, all taken, so it is GPIO 19 and
     # given straight back to the RA index input (SsiEncoder's reclaim_mosi).
-    "ra_ssi_mosi": 19, "dec_ssi_mosi": 15,
+    "ra_ssi_mosi": 19, "dec_ssi_mosi": 15,        # 15 then goes on to the I/O expander's SCL
     "ra_torque_adc": 26, "dec_torque_adc": 27,
     "ra_index": 19, "dec_index": 20,            # optional PEC index sensors (None: not fitted)
     "led": 25,
     # the emergency-stop loop (normally closed to GND through an optocoupler; open or a cut wire
     # reads high through the pull-up: stop) and the drives' enable output (SON: low from reset,
     # an external pull-down keeps it low through a reset or a watchdog reboot) - docs/wiring.md
-    "estop": 22, "ra_enable": 17, "dec_enable": 21,
+    "estop": 28, "ra_enable": 17, "dec_enable": 21,
+    # the operator inputs - ST-4 guide port, hand pad - on an MCP23017 I/O expander on I2C1
+    # (SDA 22, SCL 15: SPI1 claims GPIO 15 as its unused TX first, the I2C takes it over);
+    # io_addr None: no expander fitted
+    "io_i2c": 1, "io_sda": 22, "io_scl": 15, "io_addr": 0x20,
 }
 
 # Servo-driver timing (configurable per installation; the defaults suit common
@@ -178,12 +182,81 @@ class Safety:
         self.enables[axis].value(1 if on else 0)
 
 
+# MCP23017 registers, IOCON.BANK = 0 (its reset state; datasheet DS20001952C table 3-5)
+_MCP_IODIRA = 0x00
+_MCP_GPPUA = 0x0C
+_MCP_GPIOA = 0x12
+IO_I2C_HZ = 400000             # the MCP23017's fast mode: a 2-byte read is ~115 us of bus time
+IO_I2C_TIMEOUT_US = 2000       # a stuck bus costs the tick at most this (then: unreachable)
+IO_RETRY_TICKS = 100           # an expander that did not answer is tried again once a second
+
+
+class Mcp23017:
+    """A lean MCP23017 driver: all 16 pins inputs with their pull-ups, read as GPIOA and GPIOB in
+    one sequential 2-byte read into a buffer made once (no allocation while it answers)."""
+
+    def __init__(self, i2c, addr):
+        self.i2c = i2c
+        self.addr = addr
+        self.buf = bytearray(2)
+        self.cfg = bytearray(b"\xff\xff")
+        self.ok = False
+        self.wait = 0
+
+    def setup(self):
+        """IODIR all inputs (the reset value, written again after a brown-out of the expander
+        alone) and GPPU all on: True if the expander acknowledged."""
+        try:
+            self.i2c.writeto_mem(self.addr, _MCP_IODIRA, self.cfg)
+            self.i2c.writeto_mem(self.addr, _MCP_GPPUA, self.cfg)
+        except OSError:
+            return False
+        return True
+
+    def read(self):
+        """The 16 pin levels (GPB7..GPA0), or -1 while it does not answer."""
+        if not self.ok:
+            if self.wait > 0:
+                self.wait -= 1
+                return -1
+            self.ok = self.setup()
+            if not self.ok:
+                self.wait = IO_RETRY_TICKS
+                return -1
+        try:
+            self.i2c.readfrom_mem_into(self.addr, _MCP_GPIOA, self.buf)
+        except OSError:
+            self.ok = False
+            return -1
+        b = self.buf
+        return b[0] | (b[1] << 8)
+
+
+class OperatorIo:
+    """The ST-4 guide port and the hand pad for mount.py (guide/inputs.py), on the expander:
+    GPA0-3 ST-4 RA+ RA- Dec+ Dec-, GPA4-7 hand pad W E N S, GPB0 its rate key, every one active
+    low (an ST-4 optocoupler or a key pulls the pin to GND against its pull-up)."""
+
+    def __init__(self, pins=PINS):
+        i2c = machine.I2C(pins["io_i2c"], scl=machine.Pin(pins["io_scl"]), sda=machine.Pin(pins["io_sda"]),
+                          freq=IO_I2C_HZ, timeout=IO_I2C_TIMEOUT_US)
+        self.exp = Mcp23017(i2c, pins["io_addr"])
+
+    def read(self):
+        v = self.exp.read()
+        if v < 0:
+            return -1
+        return ~v & 0x1FF
+
+
 def build(ra_profile, dec_profile, baud, pins=PINS):
-    """(ra, dec, uart, services, safety): the axes' HALs, the Modbus UART, the loop's services and
-    the safety I/O, every pin as docs/wiring.md's table has it."""
+    """(ra, dec, uart, services, safety, inputs): the axes' HALs, the Modbus UART, the loop's
+    services, the safety I/O and the operator inputs (None: no expander), every pin as
+    docs/wiring.md's table has it.  The axes first: SPI1 must claim GPIO 15 before the I2C."""
     ra = _axis("ra", ra_profile, 0, 1, pins)
     dec = _axis("dec", dec_profile, 2, 3, pins)
     uart = Rs485Uart(pins["uart_id"], baud, pins["uart_tx"], pins["uart_rx"], pins["rs485_de"])
     services = (uart, WatchdogService(WATCHDOG_MS, pins["led"]))
     safety = Safety(pins)
-    return ra, dec, uart, services, safety
+    inputs = OperatorIo(pins) if pins.get("io_addr") is not None else None
+    return ra, dec, uart, services, safety, inputs

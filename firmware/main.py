@@ -45,8 +45,8 @@ def main(loops=-1):
     except ImportError:
         print("no board HAL (hal_rp2) on this board: copy the whole firmware/ with `make flash`; stopping")
         return None
-    ra_hal, dec_hal, uart, services, safety = hal_rp2.build(ra_p, dec_p, BAUD)
-    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us, safety)
+    ra_hal, dec_hal, uart, services, safety, inputs = hal_rp2.build(ra_p, dec_p, BAUD)
+    mount = Mount(ra_p, dec_p, ra_hal, dec_hal, time.ticks_diff, time.ticks_us, safety, inputs)
     link = Link(mount, uart, store, ra_p, dec_p, UNIT_ID, BAUD, time.ticks_us, time.ticks_diff,
                 hal_rp2.boot_id())
     loop = RunLoop(mount, ra_p["tick_ms"] * 1000, time.ticks_us, time.ticks_diff, time.ticks_add,
@@ -90,6 +90,8 @@ def maintenance_stop(mount, loop, services, hals=(), brake_ms=15000):
     for s in services:
         if hasattr(s, "keep_fed"):
             s.keep_fed()
+    op = mount.operator
+    mount.set_inputs(False, False, op.pad_rate)   # no ST-4 or hand-pad press starts a move now
     mount.abort()                      # brake to rest, tracking off
     t0 = time.ticks_ms()
     while time.ticks_diff(time.ticks_ms(), t0) < brake_ms:

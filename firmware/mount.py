@@ -21,6 +21,7 @@ except ImportError:  # CPython (simulator, tests)
 from axis import codes as C
 from axis.axis import Axis
 from axis.sidereal import K_ST_DEN, K_ST_NUM, SiderealClock
+from guide.inputs import OperatorInputs
 
 _MODE_FAULT = const(7)            # codes.MODE_FAULT / MODE_STOPPING as compile-time constants (tick path)
 _MODE_STOPPING = const(6)
@@ -30,7 +31,8 @@ _MAS_PER_MDEG = 3600
 
 
 class Mount:
-    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff, ticks_us=None, safety=None):
+    def __init__(self, ra_profile, dec_profile, ra_hal, dec_hal, ticks_diff, ticks_us=None, safety=None,
+                 inputs=None):
         self.ra = Axis(ra_profile, ra_hal, "ra")
         self.dec = Axis(dec_profile, dec_hal, "dec")
         # the board's safety I/O (hal_rp2.Safety; None: a board without them): the emergency-stop
@@ -41,6 +43,9 @@ class Mount:
         if safety is not None:           # the drives off from power-up until the first tick decides
             self.ra.drive_on = self.dec.drive_on = False
         self.held = False                # the maintenance stop (make flash): drives off for good
+        # the ST-4 port and the hand pad (hal_rp2.OperatorIo: read() -> bits; None: not fitted)
+        self.inputs = inputs
+        self.operator = OperatorInputs()
         self.clock = SiderealClock()
         self.ticks_diff = ticks_diff
         self.ticks_us = ticks_us           # lets a clock setting between ticks be exact
@@ -342,6 +347,11 @@ class Mount:
             self._drives()                  # re-enabled now: the axes re-sync before any command
         return err if err else err2
 
+    def set_inputs(self, st4_on, pad_on, pad_rate):
+        """Switch the ST-4 port and the hand pad on or off, and set the pad's rate (0 guide,
+        1 centre, 2 slew); a press held now is not affected until it is released."""
+        return self.operator.set(st4_on, pad_on, pad_rate)
+
     def hold_drives_off(self):
         """The maintenance stop: the drives stay off (both axes brake to rest first, main.py)."""
         self.held = True
@@ -396,6 +406,8 @@ class Mount:
         self.clock.tick(dt)
         if self.safety is not None:
             self._safety_tick()
+        if self.inputs is not None:       # after the E-stop: a press during a stop is refused
+            self.operator.sample(self.inputs.read(), self.ra, self.dec)
         self.ra.tick(dt)
         self.dec.tick(dt)
         if self.ra.seg_pending:

@@ -103,6 +103,17 @@ _IN_UT1_US = const(10)
 _IN_WATCHDOG_TRIPS = const(90)
 _IN_XT_FRAC_DEC = const(85)
 _IN_XT_FRAC_RA = const(84)
+_IN_INPUTS = const(97)
+_IN_INPUT_STATE = const(98)
+_IN_INPUT_REFUSED = const(99)
+_IN_INPUT_LAST = const(100)
+_INS_ST4_ON = const(4)
+_INS_PAD_ON = const(8)
+_INS_PAD_RA = const(16)
+_INS_PAD_DEC = const(32)
+_INS_ST4_RA = const(64)
+_INS_ST4_DEC = const(128)
+_INS_FITTED = const(256)
 _PROTOCOL_VERSION = const(1)
 
 def _s16(v):
@@ -314,6 +325,26 @@ class RegisterBank:
         self._put32(_IN_GUIDE_DEC, m.dec.guide_count())
         s[_IN_GUIDING] = (1 if m.ra.guiding() else 0) | (2 if m.dec.guiding() else 0)
         s[_IN_XT_FRAC_RA] = m.ra.obj.phase16()
+        op = m.operator
+        s[_IN_INPUTS] = op.levels
+        st = op.pad_rate
+        if op.st4_on:
+            st |= _INS_ST4_ON
+        if op.pad_on:
+            st |= _INS_PAD_ON
+        if m.ra.pad_moving():
+            st |= _INS_PAD_RA
+        if m.dec.pad_moving():
+            st |= _INS_PAD_DEC
+        if m.ra.guide.held:
+            st |= _INS_ST4_RA
+        if m.dec.guide.held:
+            st |= _INS_ST4_DEC
+        if m.inputs is not None:
+            st |= _INS_FITTED
+        s[_IN_INPUT_STATE] = st
+        s[_IN_INPUT_REFUSED] = op.refused
+        s[_IN_INPUT_LAST] = op.last_refusal
         s[_IN_XT_FRAC_DEC] = m.dec.obj.phase16()
 
     firmware_code = 0
@@ -592,6 +623,8 @@ class RegisterBank:
             err = m.shift_zero(self._s32(a), self._s32(a + 2))
         elif cmd == R.CMD_SHIFT_CLOCK:
             err = m.shift_clock(self._s32(a))
+        elif cmd == R.CMD_SET_INPUTS:
+            err = m.set_inputs(h[a] != 0, h[a + 1] != 0, h[a + 2])
         elif cmd == R.CMD_NONE:
             err = C.OK
         else:

@@ -47,10 +47,14 @@ IN_TICK_OVERRUNS = const(92)  # u16 control ticks that started a whole period la
 IN_TICK_LATE_MAX_US = const(93)  # u16 the latest a control tick has started, us (65535: or later)
 IN_GUIDING = const(94)        # u16 bit 0: the RA guide engine runs a pulse, bit 1: Dec (a 1-register read)
 IN_UPTIME_TICKS = const(95)   # u32 control ticks since power-up, wraps at 2**30 (124 days at 100 Hz)
+IN_INPUTS = const(97)         # u16 the operator inputs now (INP_*): ST-4 and hand pad, 1 = pressed
+IN_INPUT_STATE = const(98)    # u16 bits 0-1 hand-pad rate (PAD_RATE_*), INS_* flags
+IN_INPUT_REFUSED = const(99)  # u16 presses refused since power-up (slewing, parked, fault, off...), wraps
+IN_INPUT_LAST = const(100)    # u16 the last refusal: input bit number << 8 | codes.ERR_*
 IN_AXIS_RA = const(16)        # first register of the RA axis block
 IN_AXIS_DEC = const(48)       # first register of the Dec axis block
 AXIS_BLOCK = const(32)
-STATUS_COUNT = const(97)      # registers 0..96: the whole status in one read
+STATUS_COUNT = const(101)     # registers 0..100: the whole status in one read
 
 # offsets inside an axis block
 AX_MODE = const(0)            # u16 codes.MODE_*
@@ -81,6 +85,33 @@ FLAG_CONFIG_DEFAULTS = const(8)   # no valid stored configuration: defaults in u
 FLAG_COMM_TIMEOUT = const(16)     # the watchdog stopped a slew since the last status read
 FLAG_ESTOP = const(32)            # the emergency stop is latched (until its loop is closed and cleared)
 FLAG_ESTOP_OPEN = const(64)       # the emergency-stop loop is open now
+
+# IN_INPUTS bits (docs/wiring.md: the I/O expander's pins)
+INP_ST4_RA_POS = const(1)         # ST-4 RA+ (west: +RA axis)
+INP_ST4_RA_NEG = const(2)         # ST-4 RA- (east)
+INP_ST4_DEC_POS = const(4)        # ST-4 Dec+ (+Dec axis)
+INP_ST4_DEC_NEG = const(8)        # ST-4 Dec-
+INP_PAD_RA_POS = const(16)        # hand pad W (+RA axis)
+INP_PAD_RA_NEG = const(32)        # hand pad E
+INP_PAD_DEC_POS = const(64)       # hand pad N (+Dec axis)
+INP_PAD_DEC_NEG = const(128)      # hand pad S
+INP_PAD_RATE = const(256)         # hand pad rate key
+INP_UNREACHABLE = const(0x8000)   # the I/O expander does not answer: all inputs read released
+
+PAD_RATE_GUIDE = const(0)
+PAD_RATE_CENTRE = const(1)
+PAD_RATE_SLEW = const(2)
+PAD_RATE_NAMES = ("guide", "centre", "slew")
+# IN_INPUT_STATE bits above the rate
+INS_ST4_ON = const(4)             # the ST-4 port is switched on
+INS_PAD_ON = const(8)             # the hand pad is switched on
+INS_PAD_RA = const(16)            # the hand pad moves the RA axis (or brakes after the release)
+INS_PAD_DEC = const(32)
+INS_ST4_RA = const(64)            # an ST-4 press guides the RA axis now
+INS_ST4_DEC = const(128)
+INS_FITTED = const(256)           # the board has the operator inputs (an expander was configured)
+INPUT_BIT_NAMES = ("ST-4 RA+", "ST-4 RA-", "ST-4 Dec+", "ST-4 Dec-", "hand pad W", "hand pad E",
+                   "hand pad N", "hand pad S", "hand pad rate key")
 
 AXF_CALIBRATED = const(1)
 AXF_TRACKING = const(2)
@@ -151,6 +182,7 @@ CMD_SEGMENT = const(27)       # axis u16, t_ms u32, x s32, x_frac u16, hz s32, f
 CMD_OFFSET_AXES = const(28)   # dx_ra s32, dx_dec s32: move by pulses (tracking: against the tracked sky)
 CMD_SHIFT_ZERO = const(29)    # d_ha_mas s32, d_dec_mas s32: add to the zero constants (a dated Sync)
 CMD_SHIFT_CLOCK = const(30)   # d_us s32: move the board's UT1 clock by d (|d| <= 10 s), S with it
+CMD_SET_INPUTS = const(31)    # st4 u16, pad u16, pad_rate u16: the operator inputs on/off, the pad's rate
 
 GUIDE_NORTH = const(0)        # + Dec axis
 GUIDE_SOUTH = const(1)        # - Dec axis
@@ -223,6 +255,9 @@ COMMANDS = (
      "move the board's UT1 clock and its sidereal time S by d_us (|d| <= 10 s; the time must be set): the "
      "host's correction of an offset it measured from dated status reads, right however late the request "
      "leaves a stalled host (set_utc is not: its instant is the one the frame arrives at); nothing moves"),
+    (CMD_SET_INPUTS, "set_inputs", (("st4", "u16"), ("pad", "u16"), ("pad_rate", "u16")),
+     "switch the ST-4 guide port (st4) and the hand pad (pad) on (1) or off (0) and set the pad's rate "
+     "(0 guide, 1 centre: 16x the guide rate, 2 slew); a press held now runs on until released; nothing moves"),
 )
 
 # documented inputs: (name, address, type, unit, meaning)
@@ -257,6 +292,13 @@ AFTER_AXES = (
     ("guiding", IN_GUIDING, "u16", "bits", "1 RA guide pulse running, 2 Dec: IsPulseGuiding in a 1-register read"),
     ("uptime_ticks", IN_UPTIME_TICKS, "u32", "ticks", "control ticks since power-up, wraps at 2^30: a host sees a "
      "restart by it going back, even where the boot id repeats"),
+    ("inputs", IN_INPUTS, "u16", "bits", "operator inputs pressed now: 1/2 ST-4 RA+/RA-, 4/8 ST-4 Dec+/Dec-, 16/32 pad "
+     "W/E, 64/128 pad N/S, 256 pad rate key; 32768 the I/O expander does not answer"),
+    ("input_state", IN_INPUT_STATE, "u16", "bits", "bits 0-1 pad rate (0 guide, 1 centre, 2 slew), 4 ST-4 on, 8 pad on, "
+     "16/32 the pad moves RA/Dec, 64/128 an ST-4 press guides RA/Dec, 256 operator inputs fitted"),
+    ("input_refused", IN_INPUT_REFUSED, "u16", "", "ST-4 and hand-pad presses refused since power-up, wraps"),
+    ("input_last", IN_INPUT_LAST, "u16", "", "the last refusal: input bit number (0 ST-4 RA+ .. 8 rate key) << 8 | "
+     "codes.ERR_*"),
 )
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),

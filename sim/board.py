@@ -18,7 +18,7 @@ from axis import codes as C
 from mount import Mount
 
 from sim.clock import TICKS_PERIOD, VirtualClock
-from sim.hal import SimAxisHal, SimSafety
+from sim.hal import SimAxisHal, SimOperatorIo, SimSafety
 from sim.uart import SimUart
 from sim.pulse_engine import SimPulseEngine
 from sim.sensors import AbsoluteEncoder, LimitSwitches
@@ -102,9 +102,11 @@ class Board:
             self.parts[name] = SimAxisParts(engine, servo, enc, sw, SimAxisHal(engine, servo, enc, sw))
         # the emergency-stop loop (self.safety.opened) and the drives' enable outputs
         self.safety = SimSafety(self.clock, [(self.parts[n].servo, self.parts[n].engine) for n in ("ra", "dec")])
+        # the ST-4 guide port and the hand pad (the simulated guide camera drives the ST-4 pins)
+        self.operator_io = SimOperatorIo(self.clock)
         self.mount = Mount(self.ra_sim.profile, self.dec_sim.profile,
                            self.parts["ra"].hal, self.parts["dec"].hal, VirtualClock.ticks_diff,
-                           self.clock.ticks_us, self.safety)
+                           self.clock.ticks_us, self.safety, self.operator_io)
         self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
         self.ticks = 0
         self.observers: list[Callable[["Board"], None]] = []

@@ -13,8 +13,9 @@ equatorial mount, altitude on an alt-az one).
 
 The Alpaca face (host/ascom_bridge/camera.py) drives this through
 ``start``/``stop``/``abort``/``poll``/``image`` and reads its properties; the
-ST-4 port (``pulse_guide``) drives the board's guide input in the axes' own
-sense, as a guide cable from a camera to a mount's ST-4 socket does.
+ST-4 port (``pulse_guide``) pulls the board's ST-4 input pins low for the pulse's
+time, in the axes' own sense, as a guide cable from a camera to a mount's ST-4
+socket does: nothing reaches the firmware but the pins.
 """
 
 from __future__ import annotations
@@ -27,7 +28,12 @@ from typing import Optional
 import numpy as np
 
 from host.ascom_bridge.camera import ERROR, EXPOSING, IDLE, READING
+from axis import codes as C
 from sim.render import CameraModel, render
+
+# ASCOM guide direction -> the ST-4 line the camera's relay closes (regmap.INP_ST4_* bit numbers):
+# north Dec+, south Dec-, east RA-, west RA+
+_ST4_PIN = {0: 2, 1: 3, 2: 1, 3: 0}
 
 MAX_SAMPLES = 48
 AS2R = math.pi / (180 * 3600)
@@ -187,13 +193,20 @@ class SimCamera:
     # ---- the ST-4 port ----
 
     def pulse_guide(self, direction: int, duration_ms: int) -> int:
-        """Direction 0 N (+Dec axis), 1 S, 2 E (-RA axis), 3 W (+RA axis): the board's guide input."""
+        """Direction 0 N (+Dec axis), 1 S, 2 E (-RA axis), 3 W (+RA axis): the camera's relay pulls
+        that ST-4 line low for duration_ms, on the board's ST-4 input pins (sim/hal.py
+        SimOperatorIo; the firmware samples them each tick, firmware/guide/inputs.py)."""
+        if direction not in _ST4_PIN or not 1 <= duration_ms <= 65535:
+            return C.ERR_RANGE
         with self.srv.lock:
-            return self.board.mount.pulse_guide(direction, duration_ms)
+            self.board.operator_io.press(_ST4_PIN[direction], duration_ms * 1000)
+        return C.OK
 
     def is_pulse_guiding(self) -> bool:
+        """The camera's own ST-4 relays still closed (what an ASCOM camera reports)."""
         with self.srv.lock:
-            return self.board.mount.ra.guiding() or self.board.mount.dec.guiding()
+            io = self.board.operator_io
+            return any(io.is_pressed(b) for b in _ST4_PIN.values())
 
 
 def sim_camera_devices(server, sky, utc_now, st4: bool = True, guide_optics: Optional[dict] = None):

@@ -108,6 +108,8 @@ class Axis:
         self.settled = 0
         self.capture = True              # after a disturbance, close to X_d = 0 once before the deadband
         self.track_on = False
+        self.pad_dir = 0                 # +1/-1 while the hand pad moves this axis (guide/handpad.py)
+        self.pad_braking = False         # braking after the pad's key was released
         self.estop = False               # the emergency stop is latched (mount.py): no motion at all
         self.drive_on = True             # the drive's enable output (mount.py switches it)
         self.drive_was_on = False        # it has been on since power-up (a re-enable then re-syncs)
@@ -169,6 +171,8 @@ class Axis:
            (self.reason == _REASON_SWITCH_NEG and not toward_pos):
             return C.ERR_TOWARD_LIMIT
         base_old = self.v_hz
+        self.pad_dir = 0                 # a command takes the axis from the hand pad
+        self.pad_braking = False
         self.follow.reset()
         self.seg_pending = False
         self.obj.reset_phase(x_target, phase16)
@@ -244,7 +248,7 @@ class Axis:
         if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
             return C.ERR_RANGE
         self.track_hz, self.track_frac, self.track_den = hz, frac, den
-        if self.mode == _MODE_TRACKING:
+        if self.mode == _MODE_TRACKING and not self.pad_dir:   # the pad's move keeps its rate
             self.u_hz += self.obj.hz - hz
             self.obj.set_rate(hz, frac, den)
         return C.OK
@@ -255,20 +259,89 @@ class Axis:
             return C.ERR_BUSY
         return self.goto(self.x, hz, frac, den, _MODE_TRACKING)
 
-    def pulse_guide(self, direction, duration_ms, channel=0):
-        """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1) on guide
-        channel 0 or 1 (pulses on different channels run at the same time and add)."""
+    def _guide_error(self):
+        """Why a guide pulse would be refused now (C.ERR_*), or C.OK: it needs the position loop
+        locked on the sky (tracking), no slew or hand-pad move, no fault, no E-stop."""
         if self.estop:
             return C.ERR_ESTOP
         if self.mode == _MODE_FAULT:
             return C.ERR_FAULT
-        if self.mode != _MODE_TRACKING:
-            return C.ERR_BUSY if self.mode in (_MODE_SLEWING, _MODE_STOPPING) else C.ERR_NOT_TRACKING
+        if self.mode != _MODE_TRACKING or self.pad_dir:
+            return C.ERR_BUSY if self.mode in (_MODE_SLEWING, _MODE_STOPPING) or self.pad_dir \
+                else C.ERR_NOT_TRACKING
+        return C.OK
+
+    def pulse_guide(self, direction, duration_ms, channel=0):
+        """Seed 000 §4.4: move the target by guide rate x duration (direction +1/-1) on guide
+        channel 0 or 1 (pulses on different channels run at the same time and add)."""
+        err = self._guide_error()
+        if err:
+            return err
         g = self.guide if channel == 0 else (self.guide2 if channel == 1 else None)
         if g is None or not g.start(direction, duration_ms):
             return C.ERR_RANGE
         self.capture = True
         return C.OK
+
+    def guide_hold(self, direction):
+        """An ST-4 input asserted (guide/inputs.py): guide on channel 0 until it is released,
+        refused as a Modbus pulse would be."""
+        err = self._guide_error()
+        if err:
+            return err
+        if not self.guide.hold(direction):
+            return C.ERR_RANGE
+        self.capture = True
+        return C.OK
+
+    def pad_hz(self, rate):
+        """The hand pad's speed, pulses/s: 0 the guide rate, 1 centring (16x it: 8x sidereal at
+        the default 0.5x guide rate, LX200's centring rate), 2 the slewing speed."""
+        g = self.guide
+        if rate == 0:
+            return g.rate_hz
+        if rate == 1:
+            return 16 * g.rate_hz + 16 * g.rate_frac // g.rate_den
+        return self.cfg.slew_hz
+
+    def pad_move(self, direction, rate):
+        """A hand-pad key pressed: move at pad_hz(rate) in direction (+1/-1), on top of the sky's
+        rate when tracking, as a MoveAxis would - limits and the reference point respected by the
+        position loop.  Refused while a commanded slew runs (the host's move is not taken over)."""
+        err = self._can_move()
+        if err:
+            return err
+        mode = self.mode
+        if (mode == _MODE_SLEWING or mode == _MODE_STOPPING) and not self.pad_moving():
+            return C.ERR_BUSY
+        hz = direction * self.pad_hz(rate)
+        frac, den = 0, 1
+        if self.track_on:
+            hz += self.track_hz
+            frac, den = self.track_frac, self.track_den
+        self.guide.stop()
+        self.guide2.stop()
+        err = self.goto(self.x, hz, frac, den, _MODE_TRACKING)
+        if err == C.OK:
+            self.pad_dir = direction
+        return err
+
+    def pad_release(self):
+        """The key released: brake to the sky's rate (tracking on) or to rest, no return to where
+        it was released (the operator steers by eye)."""
+        if not self.pad_dir:
+            return
+        self.pad_dir = 0
+        if self.mode == _MODE_SLEWING or self.mode == _MODE_TRACKING:
+            self.pad_braking = True
+            if self.track_on:
+                self._stop(self.track_hz, _MODE_TRACKING)
+            else:
+                self._stop(0, _MODE_IDLE)
+
+    def pad_moving(self):
+        """The hand pad moves this axis, or it brakes after the pad's key was released."""
+        return self.pad_dir != 0 or (self.pad_braking and self.mode == _MODE_STOPPING)
 
     def guide_channel(self, channel):
         return self.guide if channel == 0 else (self.guide2 if channel == 1 else None)
@@ -291,6 +364,8 @@ class Axis:
         if not (self.mode == _MODE_TRACKING or
                 (self.mode == _MODE_SLEWING and self.after == _MODE_TRACKING)):
             return C.ERR_NOT_TRACKING
+        if self.pad_dir:
+            return C.ERR_BUSY                # the hand pad steers this axis now
         if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536 or \
                 xf < 0 or xf > 65535:
             return C.ERR_RANGE
@@ -319,6 +394,7 @@ class Axis:
     def abort(self):
         """Stop any motion with normal braking; tracking off."""
         self.track_on = False
+        self.pad_dir = 0
         if self.mode in (_MODE_SLEWING, _MODE_TRACKING, _MODE_STOPPING, _MODE_CALIBRATING):
             if self.mode == _MODE_CALIBRATING:
                 self.calib.phase = 0
@@ -362,8 +438,9 @@ class Axis:
         self.obj.set_rate(0, 0, 1)
 
     def stop_slew(self, reason):
-        """Stop a slew but keep tracking (comm watchdog)."""
-        if self.mode == _MODE_SLEWING:
+        """Stop a slew but keep tracking (comm watchdog: not the hand pad's move - the operator
+        at the telescope steers it, with or without a host)."""
+        if self.mode == _MODE_SLEWING and not (self.pad_dir and reason == _REASON_COMM_TIMEOUT):
             self.reason = reason
             if self.track_on:
                 self._stop(self.track_hz, _MODE_TRACKING)

@@ -39,6 +39,7 @@ ERR_UNKNOWN_CMD = const(11)    # no such command code
 ERR_INTERNAL = const(12)       # the command raised: a firmware bug, counted and reported
 ERR_STALE_ID = const(13)       # a command id older than the last one run: a late frame, not run
 ERR_ESTOP = const(14)          # the emergency stop is latched: close its loop, then clear it
+ERR_INPUT_OFF = const(15)      # an ST-4 or hand-pad press while that input is switched off
 
 # reasons of a latched fault or limit state
 REASON_NONE = const(0)
@@ -59,7 +60,8 @@ ERR_NAMES = ("ok", "value out of range", "target outside the software limits",
              "motion toward the tripped limit", "UTC not set", "axis not tracking",
              "configuration locked", "unknown command", "internal error (firmware bug)",
              "stale command id (a late copy of an earlier request): not run",
-             "emergency stop latched (close the E-stop loop, then clear it)")
+             "emergency stop latched (close the E-stop loop, then clear it)",
+             "input switched off (set_inputs)")
 REASON_NAMES = ("none", "positive limit switch", "negative limit switch",
                 "upper software limit", "lower software limit", "drive alarm",
                 "calibration failed", "encoder fault", "host silent during slew", "emergency stop")

@@ -7,6 +7,10 @@ pulse ending mid-tick contributes only its part of that tick), so the
 target moves by the commanded amount and the position loop carries the axis
 after it.  Whole pulses are handed over each tick; the sub-pulse phase is
 kept between guide pulses, so a long series of guide pulses loses nothing.
+
+An ST-4 press (guide/st4.py) is a pulse held open: ``hold`` starts it with the
+longest duration a Modbus pulse may have, ``release`` ends it at the tick that
+sees the pin released, so the counters treat both alike.
 """
 
 from axis.nco import Nco
@@ -21,6 +25,7 @@ class GuideEngine:
         self.remaining_us = 0
         self.direction = 0          # +1, -1 while a pulse runs, else 0
         self.pulses_total = 0       # guide pulses issued since start (diagnostics)
+        self.held = False           # the pulse running is an ST-4 press (ends on release)
         self._handed = 0
 
     def set_rate(self, hz, frac, den):
@@ -44,11 +49,25 @@ class GuideEngine:
         self.direction = direction
         self.remaining_us = duration_ms * 1000
         self.pulses_total += 1
+        self.held = False
         return True
+
+    def hold(self, direction):
+        """An ST-4 input asserted: guide until release(), at most 65.535 s (a stuck input ends)."""
+        if not self.start(direction, 65535):
+            return False
+        self.held = True
+        return True
+
+    def release(self):
+        """The ST-4 input released: end the press (a Modbus pulse that replaced it runs on)."""
+        if self.held:
+            self.stop()
 
     def stop(self):
         self.remaining_us = 0
         self.direction = 0
+        self.held = False
 
     def advance(self, dt_us):
         """Advance by dt_us; return the whole pulses to add to the object counter."""
@@ -59,6 +78,7 @@ class GuideEngine:
         self.remaining_us -= d
         if self.remaining_us <= 0:
             self.direction = 0
+            self.held = False
         c = self.nco.count
         delta = c - self._handed
         self._handed = c

@@ -22,7 +22,8 @@ ACTIONS = ["skyaxis:timeoffset", "skyaxis:status", "skyaxis:pointing", "skyaxis:
            "skyaxis:pointing.plot", "skyaxis:ephemeris", "skyaxis:fieldrotation",
            "skyaxis:pec", "skyaxis:pec.record", "skyaxis:pec.learn", "skyaxis:pec.play", "skyaxis:pec.clear",
            "skyaxis:pec.save", "skyaxis:pec.load", "skyaxis:pec.plot", "skyaxis:backlash", "skyaxis:limits",
-           "skyaxis:link", "skyaxis:sync.rezero", "skyaxis:offset.pulses", "skyaxis:offset.sky", "skyaxis:clear"]
+           "skyaxis:link", "skyaxis:sync.rezero", "skyaxis:offset.pulses", "skyaxis:offset.sky", "skyaxis:clear",
+           "skyaxis:padrate"]
 
 
 def _json(obj) -> str:
@@ -59,6 +60,14 @@ class SkyaxisActions:
             st = self.m.state()
             return _json({"estop": st.status.estop, "estop_open": st.status.estop_open, "needs": st.needs,
                           "faults": list(st.faults)})
+        if a == "skyaxis:padrate":
+            # the hand pad's rate (docs/wiring.md): guide, centre or slew; no parameter: the rate now
+            arg = p.opt("Parameters").strip()
+            if arg:
+                self.m.set_pad_rate(arg)
+            st = self.m.state()
+            return _json({"rate": st.pad_rate, "moving": st.pad_moving, "st4_guiding": st.st4_guiding,
+                          "last_refusal": st.inputs_note})
         if a == "skyaxis:sync.rezero":
             # a deliberate re-zero on a star however far it is from the model's idea: "RA_h Dec_deg"
             args = p.opt("Parameters").split()

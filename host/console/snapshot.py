@@ -60,6 +60,8 @@ def snapshot(mount, seq: int = 0) -> Optional[dict]:
                   "rate_dec_arcsec_s": st.guide_rate_dec_deg_s * 3600, "recent": pulses},
         "pec_playing": s.ra.pec_playing,
         "time_offset_ms": st.time_offset_ms, "time_uncertainty_ms": st.time_uncertainty_ms,
+        "hand_pad": {"rate": st.pad_rate, "moving": st.pad_moving, "st4_guiding": st.st4_guiding,
+                     "last_refusal": st.inputs_note},
         "moving_object": st.moving_object, "link": st.link, "needs": st.needs,
         "faults": list(st.faults) + ([st.needs] if st.needs else []), "board_restarts": st.restarts,
     })

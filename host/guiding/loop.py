@@ -75,9 +75,12 @@ class GuideError(RuntimeError):
 
 class AlpacaGuider:
     def __init__(self, camera, telescope, settings: Optional[GuideSettings] = None,
-                 progress: Callable[[str], None] = lambda s: None, *, clock):
+                 progress: Callable[[str], None] = lambda s: None, *, clock, on_camera: bool = False):
         self.cam = camera
         self.tel = telescope
+        # PHD2's "On-camera" mount: the pulses go out of the camera's ST-4 port (a cable to the
+        # mount's ST-4 socket), not to the mount's PulseGuide; the same Alpaca calls on the camera
+        self.port = camera if on_camera else telescope
         self.s = settings or GuideSettings()
         self.progress = progress
         self.clock = clock                  # monotonic(), sleep(), utc(): handed in (host/wiring.py)
@@ -166,11 +169,11 @@ class AlpacaGuider:
         if ms <= 0:
             return
         from alpaca.telescope import GuideDirections
-        self.tel.PulseGuide(GuideDirections(direction), int(ms))
+        self.port.PulseGuide(GuideDirections(direction), int(ms))
 
     def _wait_pulses(self) -> None:
         t_end = self.clock.monotonic() + self.s.timeout_s
-        while self.tel.IsPulseGuiding:
+        while self.port.IsPulseGuiding:
             if self.clock.monotonic() > t_end:
                 raise GuideError("the mount still pulse-guides long after the pulse")
             self.sleep(0.01)

@@ -148,6 +148,10 @@ class Status:
     tick_overruns: int = 0     # control ticks a whole period late
     tick_late_max_us: int = 0
     uptime_ticks: int = 0      # control ticks since power-up (wraps at 2**30): goes back at a restart
+    inputs: int = 0            # the operator inputs pressed now (regmap.INP_*)
+    input_state: int = 0       # the pad's rate and what the inputs do now (regmap.INS_*)
+    input_refused: int = 0     # presses refused since power-up (wraps at 65536)
+    input_last: int = 0        # the last refusal: input bit << 8 | codes.ERR_*
     tx_s: float = 0.0          # host clock (monotonic) when the request went out ...
     rx_s: float = 0.0          # ... and when the reply's last byte came in
     wire_reply_s: float = 0.0  # the reply's own wire time
@@ -169,7 +173,24 @@ class Status:
     comm_timeout = property(lambda s: bool(s.flags & R.FLAG_COMM_TIMEOUT))
     estop = property(lambda s: bool(s.flags & R.FLAG_ESTOP), doc="the emergency stop is latched")
     estop_open = property(lambda s: bool(s.flags & R.FLAG_ESTOP_OPEN), doc="the E-stop loop is open now")
-    drives_on = property(lambda s: bool(s.flags & R.FLAG_DRIVES_ON), doc="the drives' enable (servo on)")
+    # the operator inputs (ST-4 port, hand pad: firmware/guide/inputs.py)
+    pad_rate = property(lambda s: s.input_state & 3, doc="the hand pad's rate: regmap.PAD_RATE_*")
+    pad_moving = property(lambda s: bool(s.input_state & (R.INS_PAD_RA | R.INS_PAD_DEC)),
+                          doc="the hand pad moves an axis (or brakes after its release)")
+    st4_guiding = property(lambda s: bool(s.input_state & (R.INS_ST4_RA | R.INS_ST4_DEC)),
+                           doc="an ST-4 press guides an axis now")
+    inputs_unreachable = property(lambda s: bool(s.inputs & R.INP_UNREACHABLE),
+                                  doc="the I/O expander of the ST-4 port and hand pad does not answer")
+
+    @property
+    def last_input_refusal(self) -> str:
+        """The last ST-4 or hand-pad press the board refused, in words ("" if none)."""
+        if not self.input_refused:
+            return ""
+        bit, err = self.input_last >> 8, self.input_last & 0xFF
+        name = R.INPUT_BIT_NAMES[bit] if bit < len(R.INPUT_BIT_NAMES) else f"input {bit}"
+        why = C.ERR_NAMES[err] if err < len(C.ERR_NAMES) else f"error {err}"
+        return f"{name} refused: {why}"
 
     @classmethod
     def decode(cls, w: Sequence[int]) -> "Status":
@@ -188,6 +209,8 @@ class Status:
             watchdog_trips=w[R.IN_WATCHDOG_TRIPS], dup_cmds=w[R.IN_DUP_CMDS],
             tick_overruns=w[R.IN_TICK_OVERRUNS], tick_late_max_us=w[R.IN_TICK_LATE_MAX_US],
             uptime_ticks=_u32(w, R.IN_UPTIME_TICKS),
+            inputs=w[R.IN_INPUTS], input_state=w[R.IN_INPUT_STATE], input_refused=w[R.IN_INPUT_REFUSED],
+            input_last=w[R.IN_INPUT_LAST],
         )
 
 
@@ -537,6 +560,12 @@ class BoardClient:
         """Move the board's UT1 clock (and its sidereal time) by d_us microseconds, |d| <= 10 s."""
         _check_range("d_us", d_us, -10_000_000, 10_000_000, "us")
         self.command(R.CMD_SHIFT_CLOCK, d_us)
+
+    def set_inputs(self, st4: bool, pad: bool, pad_rate: int) -> None:
+        """Switch the board's ST-4 port and hand pad on or off and set the pad's rate
+        (regmap.PAD_RATE_*: 0 guide, 1 centre, 2 slew)."""
+        _check_range("pad_rate", pad_rate, R.PAD_RATE_GUIDE, R.PAD_RATE_SLEW, "")
+        self.command(R.CMD_SET_INPUTS, 1 if st4 else 0, 1 if pad else 0, pad_rate)
 
     # ---- configuration (profile values, behind the unlock sequence) ----
 

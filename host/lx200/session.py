@@ -344,6 +344,15 @@ class Lx200Session:
 
     # ---- manual motion and guiding ----
 
+    def _pad_rate(self, rate: str) -> str:
+        """A Meade hand box's rate keys set its own keys' rate too: so does this the board's hand
+        pad (guide, centre - find also -, slew); the :M moves keep the session's rate either way."""
+        try:
+            self.m.set_pad_rate(rate)
+        except E.MountError as e:
+            log.info("LX200 rate select: the hand pad's rate stays as it was: %s", e)
+        return ""
+
     def _rate_deg_s(self) -> float:
         m = self.m
         vmax = m.max_rate_deg_s()
@@ -396,25 +405,25 @@ class Lx200Session:
     def _qw(self):
         return self._move("w", False)
 
-    @cmd("RG", "nothing", "select guide rate for :M moves (the mount's guide rate, 0.5x sidereal default)")
+    @cmd("RG", "nothing", "select guide rate for :M moves and the hand pad (the mount's guide rate, 0.5x sidereal default)")
     def _rg(self):
         self.rate = "G"
-        return ""
+        return self._pad_rate("guide")
 
-    @cmd("RC", "nothing", "select centering rate (8x sidereal)")
+    @cmd("RC", "nothing", "select centering rate (8x sidereal; the hand pad: centre)")
     def _rc(self):
         self.rate = "C"
-        return ""
+        return self._pad_rate("centre")
 
-    @cmd("RM", "nothing", "select find rate (0.25 deg/s)")
+    @cmd("RM", "nothing", "select find rate (0.25 deg/s; the hand pad: centre)")
     def _rm(self):
         self.rate = "M"
-        return ""
+        return self._pad_rate("centre")
 
-    @cmd("RS", "nothing", "select slew rate (the profile's maximum, 1 deg/s on MTM-500)")
+    @cmd("RS", "nothing", "select slew rate (the profile's maximum, 1 deg/s on MTM-500; the hand pad: slew)")
     def _rs(self):
         self.rate = "S"
-        return ""
+        return self._pad_rate("slew")
 
     @cmd("Mg", "nothing", "timed guide pulse: Mgn/Mgs/Mge/Mgw + DDDD milliseconds (0..9999) at the guide rate",
              arg=True)

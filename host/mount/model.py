@@ -41,6 +41,7 @@ from host.mount import errors as E
 from host.mount.board_clock import BoardClock
 from host.mount.bridge_state import BridgeState
 from host.mount.intent import Motion
+from host.mount.hand_controls import HandControls
 from host.mount.limit_watch import LimitWatch
 from host.mount.offsets import Offsets
 from host.mount.park import ParkHome
@@ -114,6 +115,7 @@ class MountModel:
         self.park_home = ParkHome(self)
         self.offsets = Offsets(self)
         self.limits_watch = LimitWatch(self)
+        self.hand_controls = HandControls(self)
         self.pec = PecState(self, pec_path, backlash_arcsec, backlash_rate_arcsec_s, pec_parts)
         self.reference_az = math.pi          # centre of the azimuth axis's travel (cable wrap)
         self.seq = 0
@@ -156,6 +158,7 @@ class MountModel:
             self.syncs.since_connect = 0
             self.poller.health = type(self.poller.health)(since_utc=self.clock.utc().isoformat())
             s = self.refresh()
+            self.hand_controls.apply(s.pad_rate)        # the ST-4 port (off on alt-az), the pad's rate
             self.board_clock.sync()
             if s.ra.tracking:
                 self.motion.tracking_owner = "connect"     # a client connected to a tracking mount
@@ -375,6 +378,7 @@ COMMANDS = {
     "set_site": "sky.set_site", "set_refraction": "sky.set_refraction",
     "limit_report": "limits_watch.report_now",
     "clear_fault": "park_home.clear_fault",            # the E-stop (its loop closed) and latched faults
+    "set_pad_rate": "hand_controls.set_rate",          # the hand pad's rate: guide, centre, slew
 }
 
 

@@ -95,6 +95,13 @@ class ParkHome:
         s = m.fresh()
         if any(st.mode in (C.MODE_SLEWING, C.MODE_STOPPING) for st in (s.ra, s.dec)):
             raise E.InvalidOperation("FindHome refused: the mount is slewing; AbortSlew first")
+        if C.MODE_CALIBRATING in (s.ra.mode, s.dec.mode):
+            # the board calibrates already - a FindHome whose answer the line lost, asked again:
+            # this one joins it (the board would refuse a second start as busy)
+            live = m.motion.live_intent()
+            if live is None or live.kind != I.HOME:
+                m.motion.started(m.motion.begin(I.HOME, owner, s.boot_id))
+            return
         it = m.motion.begin(I.HOME, owner, s.boot_id)
         m.motion.tracking_owner = None
         self.at_home = False

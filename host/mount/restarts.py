@@ -86,6 +86,7 @@ class Recovery:
         if was is None:
             m.motion.interrupted = None          # nothing was running: nothing to report
         m.on_board_lost()
+        m.hand_controls.remember(prev)           # the pad's rate before it: restored below
         self.step = "time"
         log.warning("the board restarted (%s): its time, calibration, park position, limits, PEC and "
                     "Sync are gone; restoring them without moving the mount%s. The next Sync re-zeroes.",
@@ -135,6 +136,7 @@ class Recovery:
                 self.step = "restore"
         if self.step == "restore":
             self.restore(s)
+            m.hand_controls.apply()
             self.step = None
             log.info("recovered from the board restart%s", "" if s.ra.calibrated and s.dec.calibrated
                      else " (not calibrated: waiting for FindHome or Unpark)")

@@ -17,6 +17,7 @@ import datetime as dt
 from dataclasses import dataclass, field
 from typing import Optional
 
+import regmap as R
 from axis import codes as C
 from host.link.client import Status
 from host.mount.sky import PIER_UNKNOWN, Pointing
@@ -65,6 +66,10 @@ class MountState:
     time_uncertainty_ms: Optional[float] = None
     moving_object: Optional[str] = None
     settle_s: int = 0
+    pad_rate: str = ""                    # the hand pad's rate: guide, centre, slew
+    pad_moving: bool = False              # the hand pad moves an axis (Slewing then)
+    st4_guiding: bool = False             # an ST-4 press guides an axis now
+    inputs_note: str = ""                 # the last ST-4 / hand-pad press the board refused
     extra: dict = field(default_factory=dict)
 
     def age_s(self, now_s: float) -> float:
@@ -73,6 +78,8 @@ class MountState:
 
 def _moving(s: Status, intent) -> str:
     busy = [f"{n} axis {st.mode_name}" for n, st in (("RA", s.ra), ("Dec", s.dec)) if st.mode in MOVING_MODES]
+    if s.pad_moving:                      # the hand pad (its move may be locked on: mode tracking)
+        busy.insert(0, f"the hand pad ({R.PAD_RATE_NAMES[s.pad_rate]} rate)")
     if intent is not None:
         busy.insert(0, MOTION_NAMES.get(intent.kind, intent.kind))
     return ", ".join(busy)
@@ -93,6 +100,8 @@ def faults(m, s: Status) -> tuple:
             out.append(f"{n} axis {st.mode_name}: {st.reason_name}")
         if st.drive_alarm:
             out.append(f"{n} drive alarm")
+    if s.inputs_unreachable and s.input_state & R.INS_FITTED:
+        out.append("the ST-4 port and hand pad do not answer (their I/O expander on I2C1: docs/wiring.md)")
     if m.limits_watch.latched:
         out.append(f"tracking stopped at a limit: {m.limits_watch.latched}")
     if m.recovery.step:
@@ -131,4 +140,6 @@ def compose(m, seq: int) -> MountState:
         tracking=s.ra.tracking, guiding=(s.ra.guiding, s.dec.guiding),
         at_park=s.ra.mode == C.MODE_PARKED and s.dec.mode == C.MODE_PARKED,
         pier_side=pt.side, calibrated=s.ra.calibrated and s.dec.calibrated,
-        faults=faults(m, s), needs=m.recovery.needs(s))
+        faults=faults(m, s), needs=m.recovery.needs(s),
+        pad_rate=R.PAD_RATE_NAMES[s.pad_rate] if s.pad_rate < len(R.PAD_RATE_NAMES) else "",
+        pad_moving=s.pad_moving, st4_guiding=s.st4_guiding, inputs_note=s.last_input_refusal)

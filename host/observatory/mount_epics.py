@@ -15,10 +15,13 @@ instant. Names, with PREFIX given (``--epics TEL:``):
     PREFIX FAULTS     text                 latched faults, limits, link trouble (MAJOR while any)
     PREFIX NEEDS      text                 what the mount needs before it can move (MINOR while any)
     PREFIX RESTARTS   int                  board restarts seen
+    PREFIX PAD        text                 the hand pad: its rate, "moving" while it moves an axis
+    PREFIX INPUTS     text                 the last ST-4 / hand-pad press the board refused
 
 Commands (a refused write fails with ECA_PUTFAIL, its reason in PREFIX MSG; the domain's own
 checks, as every face): PREFIX ABORT (1), PREFIX TRACK (0|1), PREFIX PARK (1), PREFIX UNPARK (1),
-PREFIX CLEAR (1: the emergency stop once its loop is closed, and latched faults). An emergency stop
+PREFIX CLEAR (1: the emergency stop once its loop is closed, and latched faults), PREFIX PADRATE
+(0 guide, 1 centre, 2 slew: the hand pad's rate). An emergency stop
 shows in PREFIX FAULTS (MAJOR) and PREFIX NEEDS.
 While the state is older than the link's limit every value PV carries an INVALID/COMM alarm.
 """
@@ -66,6 +69,8 @@ def values(st) -> dict:
         "NEEDS": (st.needs or "", AlarmSeverity.MINOR_ALARM if st.needs else ok,
                   AlarmStatus.STATE if st.needs else none),
         "RESTARTS": (st.restarts, ok, none),
+        "PAD": (st.pad_rate + (", moving" if st.pad_moving else ""), ok, none),
+        "INPUTS": (st.inputs_note, ok, none),
     }
 
 
@@ -93,7 +98,7 @@ class MountEpicsFace:
             self._add(name, ChannelEnum(value=states[0], enum_strings=states))
         for name, unit in (("RA", "h"), ("DEC", "deg"), ("ALT", "deg"), ("AZ", "deg"), ("AGE", "s")):
             self._add(name, ChannelDouble(value=0.0, precision=6, units=unit))
-        for name in ("MOVING", "FAULTS", "NEEDS"):
+        for name in ("MOVING", "FAULTS", "NEEDS", "PAD", "INPUTS"):
             self._add(name, text_pv(""))
         self._add("RESTARTS", ChannelInteger(value=0))
         msg = self._add("MSG", text_pv(""))
@@ -122,8 +127,10 @@ class MountEpicsFace:
         async def clear(v):
             if int(v) == 1:
                 await run_blocking(m.clear_fault)
+        async def padrate(v):
+            await run_blocking(m.set_pad_rate, int(v))
         for name, fn in (("ABORT", abort), ("TRACK", track), ("PARK", park), ("UNPARK", unpark),
-                         ("CLEAR", clear)):
+                         ("CLEAR", clear), ("PADRATE", padrate)):
             self._add(name, CommandInteger(fn, msg, value=0, access=self.access, what=self.prefix + name))
 
     async def _set(self, name: str, value, severity=AlarmSeverity.NO_ALARM, status=AlarmStatus.NO_ALARM):

@@ -77,9 +77,15 @@ class Reduced:
     n_det: int
 
 
+SHARP_PEAK_FRACTION = 0.6   # a source with this much of its flux in its peak pixel is not a star
+
+
 def reduce_frame(f: Frame, refcat: RefCat, sigma: float = 6.0) -> Reduced:
+    # a star or the object spreads its light over the seeing disc; a hot pixel or a cosmic-ray hit
+    # keeps nearly all of it in one pixel (peak/flux ~ 1, a 2 px FWHM image ~ 0.2), however many
+    # of its neighbours the noise lifts above the threshold: never an object candidate
     stars = [s for s in detect(f.img, sigma=sigma, radius=5, saturation=0.97 * f.saturation_adu, max_stars=300)
-             if s.pixels >= 3]
+             if s.pixels >= 3 and (s.saturated or s.peak < SHARP_PEAK_FRACTION * s.flux)]
     w, h = f.img.shape
     cx, cy = (w - 1) / 2, (h - 1) / 2
     xy = np.array([[s.x - cx, s.y - cy] for s in stars]) if stars else np.zeros((0, 2))

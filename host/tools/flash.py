@@ -39,7 +39,8 @@ ENTRY = "main.py"
 # tracking both axes 4.4 ms in bytecode, 1.9 ms with this set; native code is loaded into RAM,
 # 74 KB of heap stay free)
 NATIVE = ("axis/axis.py", "axis/nco.py", "axis/brake.py", "axis/follow.py", "axis/lash.py", "axis/pec.py",
-          "axis/sine.py", "axis/sidereal.py", "guide/pulse.py", "mount.py", "runloop.py", "hal_rp2_axis.py")
+          "axis/sine.py", "axis/sidereal.py", "guide/pulse.py", "guide/inputs.py", "mount.py", "runloop.py",
+          "hal_rp2_axis.py")
 NATIVE_ARCH = "armv6m"
 
 

@@ -74,3 +74,44 @@ def test_altaz_following_with_segments_and_overlapping_pulses_allocates_nothing(
     assert not az.seg_pending and not alt.seg_pending
     assert az.mode == C.MODE_TRACKING and alt.mode == C.MODE_TRACKING
     assert abs(az.xd) <= 3 and abs(alt.xd) <= 3
+
+
+class _Inputs:
+    """The operator inputs' HAL (hal_rp2.OperatorIo): the pressed bits, as regmap.INP_*."""
+
+    def __init__(self):
+        self.bits = 0
+
+    def read(self):
+        return self.bits
+
+
+def test_st4_presses_and_hand_pad_moves_in_the_tick_allocate_nothing():
+    """The inputs act inside the control tick: an ST-4 press and release on each axis, a hand-pad
+    press, reversal and release, the rate key, an unreachable expander - under the heap lock."""
+    m, clock, hals = tracking_mount()
+    io = _Inputs()
+    m.inputs = io
+    # pressed bits, one per 30 ticks: ST-4 RA+, both RA lines, Dec-, released; pad W, E, rate key,
+    # released; the expander silent (-1); all released
+    script = (1, 3, 8, 0, 16, 32, 256, 0, -1, 0)
+
+    def run():
+        for bits in script:
+            io.bits = bits
+            step(m, clock, hals, 30)
+    if not hasattr(gc, "mem_alloc"):
+        run()
+    else:
+        import micropython
+        gc.collect()
+        micropython.heap_lock()
+        try:
+            run()
+        finally:
+            micropython.heap_unlock()
+    op = m.operator
+    assert op.refused == 0 and op.pad_rate == 2          # the rate key: centre -> slew
+    assert m.ra.mode == C.MODE_TRACKING or m.ra.mode == C.MODE_STOPPING or m.ra.mode == C.MODE_SLEWING
+    step(m, clock, hals, 500)
+    assert m.ra.mode == C.MODE_TRACKING and not m.ra.pad_moving() and not m.ra.guide.held

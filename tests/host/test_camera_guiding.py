@@ -22,19 +22,20 @@ from sim.vstack import VAlpaca, vstack
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 
 
-def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
-    sky = Sky(Site(), MountErrors.none())
-    # the default mechanics: periodic error 1" at 55 s plus the worm's, Dec backlash 4"
-    vs = vstack(tmp_path, board=fast_board(seed=21, clean_mechanics=False), seed=21, utc0=UTC0)
-    b, mount = vs.board, vs.mount
-    t = VAlpaca(TelescopeDevice(mount))
+def _on_a_star(vs):
+    """The mount tracking an hour east of the meridian at Dec +35, the guide camera connected."""
+    t = VAlpaca(TelescopeDevice(vs.mount))
     t.Tracking = True
-    ra = (mount.astro.last_rad(mount.clock.now()) * 12 / math.pi + 1.0) % 24
+    ra = (vs.mount.astro.last_rad(vs.mount.clock.now()) * 12 / math.pi + 1.0) % 24
     t.SlewToCoordinatesAsync(ra, 35.0)
     assert vs.until(lambda: not t.Slewing, 120)
-    cam = VAlpaca(vs.cameras(sky)[0])
+    cam = VAlpaca(vs.cameras(Sky(Site(), MountErrors.none()))[0])
     cam.Connected = True
-    g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=vs.polled_clock())
+    return t, cam
+
+
+def _calibrated(g, t):
+    """Calibrate: each axis's rate on the sensor is the guide rate's, within 10 %."""
     cal = g.calibrate()
     # 0.5x sidereal; an hour-angle rate moves the sky cos(Dec) times as fast
     ra_px_s = t.GuideRateRightAscension * 3600 * math.cos(math.radians(t.Declination)) / g.scale
@@ -43,6 +44,16 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
     # the periodic error (up to 0.11"/s against the 7.5"/s guide rate) and the servo's settling run
     # on during the ~30 s of each axis's calibration, as at a real mount: within 10 %
     assert ra_s == pytest.approx(ra_px_s, rel=0.1) and dec_s == pytest.approx(dec_px_s, rel=0.1), (ra_s, dec_s)
+    return cal
+
+
+def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
+    # the default mechanics: periodic error 1" at 55 s plus the worm's, Dec backlash 4"
+    vs = vstack(tmp_path, board=fast_board(seed=21, clean_mechanics=False), seed=21, utc0=UTC0)
+    b = vs.board
+    t, cam = _on_a_star(vs)
+    g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=vs.polled_clock())
+    cal = _calibrated(g, t)
     between = (cal.angle_deg("dec") - cal.angle_deg("ra")) % 360
     assert min(abs(between - 90), abs(between - 270)) < 5
     # a drift the guider must take out, as from a polar misalignment: 0.05"/s in Dec and in RA
@@ -73,3 +84,44 @@ def test_guiding_from_camera_frames_calibrates_and_holds_the_star(tmp_path):
     sec = guidelog.run(p.parse_args([str(path), "--section", "1"]))["sections"][0]
     assert sec["ra_rms_arcsec"] == pytest.approx(res["ra_rms_arcsec"], rel=0.02)
     assert sec["dec_rms_arcsec"] == pytest.approx(res["dec_rms_arcsec"], rel=0.02)
+
+
+def test_on_camera_guiding_sends_its_pulses_through_the_boards_st4_pins(tmp_path):
+    """PHD2's "On-camera" mount: the guider pulses the camera's ST-4 port, whose relays pull the
+    board's ST-4 input pins low (sim/hal.py SimOperatorIo); the firmware samples them each tick.
+    Nothing reaches the board as a Modbus guide pulse."""
+    vs = vstack(tmp_path, board=fast_board(seed=22), seed=22, utc0=UTC0)
+    b = vs.board
+    modbus_pulses = []
+    for name in ("pulse_guide", "pulse_axis"):
+        real = getattr(b.mount, name)
+        setattr(b.mount, name, lambda *a, _real=real, _n=name: modbus_pulses.append(_n) or _real(*a))
+    t, cam = _on_a_star(vs)
+    g0 = (b.ra.guide_count(), b.dec.guide_count())
+    g = AlpacaGuider(cam, t, GuideSettings(exposure_s=2.0), clock=vs.polled_clock(), on_camera=True)
+    _calibrated(g, t)
+    t.DeclinationRate = 0.05                          # a drift to take out
+    res = g.guide(10)
+    print("on-camera guided:", res)
+    assert res["frames"] == 10 and res["ra_rms_arcsec"] < 1.5 and res["dec_rms_arcsec"] < 1.5, res
+    assert modbus_pulses == []                        # every pulse came in on the pins
+    # the pin edges: each press a pair (pressed, released) on one ST-4 line, as long as the pulse
+    edges = b.operator_io.edges
+    presses = {}
+    widths = {bit: [] for bit in range(4)}
+    for t_us, bit, down in edges:
+        if down:
+            presses[bit] = t_us
+        else:
+            widths[bit].append(t_us - presses.pop(bit))
+    # calibration: west then east, north (and back south if the guider needs it)
+    assert not presses and widths[0] and widths[1] and (widths[2] or widths[3]), widths
+    print("ST-4 pin edges:", len(edges), "first:", edges[:4],
+          "press widths ms:", {bit: sorted(set(w // 1000 for w in ws))[:6] for bit, ws in widths.items()})
+    # the guide counters moved by the guide rate x the time each line was held: to a pulse a press
+    for axis, (pos, neg), g_start in ((b.ra, (0, 1), g0[0]), (b.dec, (2, 3), g0[1])):
+        gd = axis.guide
+        rate = gd.rate_hz + gd.rate_frac / gd.rate_den
+        want = rate * (sum(widths[pos]) - sum(widths[neg])) / 1e6
+        n = len(widths[pos]) + len(widths[neg])
+        assert abs((axis.guide_count() - g_start) - want) <= max(1.0, 0.5 * n ** 0.5 + 1), (axis.name, want)

@@ -189,23 +189,30 @@ def test_faults_an_observer_must_see():
         return NS(axes=NS(axis_names=("azimuth", "altitude") if altaz else ("RA", "Dec")), limits_watch=NS(latched=limit_latched), recovery=NS(step=recovering),
                   poller=NS(health=health or good), motion=NS(interrupted=interrupted))
     good = NS(state="ok")
+    io = dict(inputs_unreachable=False, input_state=0)   # the ST-4 port and hand pad answer
     quiet = mount()
-    ok = NS(ra=axis(C.MODE_TRACKING), dec=axis(C.MODE_TRACKING), estop=False, estop_open=False)
+    ok = NS(ra=axis(C.MODE_TRACKING), dec=axis(C.MODE_TRACKING), estop=False, estop_open=False, **io)
     assert faults(quiet, ok) == ()
     bad = NS(ra=axis(C.MODE_FAULT, C.REASON_DRIVE_ALARM, alarm=True), dec=axis(C.MODE_LIMIT, C.REASON_SWITCH_POS),
-             estop=False, estop_open=False)
+             estop=False, estop_open=False, **io)
     out = faults(mount(limit_latched="horizon at az 120", recovering="calibrating"), bad)
     assert out[0] == f"RA axis fault: {C.REASON_NAMES[C.REASON_DRIVE_ALARM]}" and out[1] == "RA drive alarm"
     assert out[2] == f"Dec axis limit: {C.REASON_NAMES[C.REASON_SWITCH_POS]}"
     assert "horizon at az 120" in out[3] and "calibrating" in out[4] and len(out) == 5
     assert faults(mount(altaz=True), bad)[0].startswith("azimuth axis fault")
     # the emergency stop comes first, and says what the operator must do next
-    stopped = NS(ra=axis(C.MODE_LIMIT, C.REASON_ESTOP), dec=axis(C.MODE_LIMIT, C.REASON_ESTOP), estop=True, estop_open=True)
+    stopped = NS(ra=axis(C.MODE_LIMIT, C.REASON_ESTOP), dec=axis(C.MODE_LIMIT, C.REASON_ESTOP), estop=True, estop_open=True, **io)
     out = faults(quiet, stopped)
     assert out[0] == "EMERGENCY STOP latched - the loop is open" and "emergency stop" in out[1].lower()
     stopped.estop_open = False
     assert "clear it" in faults(quiet, stopped)[0]
-    assert faults(quiet, NS(ra=ok.ra, dec=ok.dec, estop=False, estop_open=True)) == ("EMERGENCY STOP loop open",)
+    assert faults(quiet, NS(ra=ok.ra, dec=ok.dec, estop=False, estop_open=True, **io)) == ("EMERGENCY STOP loop open",)
+    # the operator inputs' expander silent: named, only where one is fitted
+    lost = NS(ra=ok.ra, dec=ok.dec, estop=False, estop_open=False, inputs_unreachable=True, input_state=256)
+    assert faults(quiet, lost) == ("the ST-4 port and hand pad do not answer (their I/O expander on I2C1: "
+                                   "docs/wiring.md)",)
+    lost.input_state = 0
+    assert faults(quiet, lost) == ()
     down = NS(state="down", since_utc="2026-12-13T20:00:00", last_error="LinkDown: board 1 silent")
     out = faults(mount(health=down, interrupted="the slew was interrupted: the board restarted"), ok)
     assert out[0].startswith("board link down since 2026-12-13T20:00:00: LinkDown") and "interrupted" in out[1]

@@ -102,6 +102,18 @@ def _start(vs, T, act, rng):
         T.FindHome()
 
 
+def _asking_again(vs, ask) -> None:
+    """What a user does when the faulty line fails a request: ask again, at most 5 times."""
+    for attempt in range(5):
+        try:
+            ask()
+            return
+        except E.MountError as e:
+            if "not answering" not in str(e) and "unreachable" not in str(e) or attempt == 4:
+                raise
+            vs.poll(1.0)
+
+
 @pytest.mark.parametrize("seed", [36, 37, 38, 39])
 def test_200_restarts_at_random_moments_move_nothing_until_a_client_asks(tmp_path, seed):
     """50 restarts a seed, four seeds (the 200 in parallel lanes)."""
@@ -114,15 +126,7 @@ def test_200_restarts_at_random_moments_move_nothing_until_a_client_asks(tmp_pat
     tally = {"cold": 0, "warm": 0, "same id": 0, "interrupted": 0, "calibrated by the client": 0}
     for k in range(50):
         act = rng.choice(("goto", "goto", "park", "move", "altaz", "guide", "home"))
-        for attempt in range(5):               # the faulty line may fail a request: asked again
-            try:
-                _ready(vs, T, rng)
-                _start(vs, T, act, rng)
-                break
-            except E.MountError as e:
-                if "not answering" not in str(e) and "unreachable" not in str(e):
-                    raise
-                vs.poll(1.0)
+        _asking_again(vs, lambda: (_ready(vs, T, rng), _start(vs, T, act, rng)))
         vs.poll(rng.uniform(0.05, 4.0))
         running = m.motion.live_intent()
         owner = running.owner if running is not None else None
@@ -159,7 +163,7 @@ def test_200_restarts_at_random_moments_move_nothing_until_a_client_asks(tmp_pat
         if cold:
             # the client asks: the calibration's command leaves now, and only now
             n1 = len(sniff.frames)
-            _ready(vs, T, rng)
+            _asking_again(vs, lambda: _ready(vs, T, rng))
             assert any(c[0] == R.CMD_CALIBRATE for c in moves_of(sniff.frames[n1:]))
             tally["calibrated by the client"] += 1
     print(f"\n50 restarts: {tally}; {len(sniff.frames)} frames written, line faults {sum(vs.line.counts.values())}")

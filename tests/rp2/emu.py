@@ -38,7 +38,7 @@ RUNNER = os.path.join(HERE, "runner", "runner.mjs")
 # RP2040 GPIO function select values (datasheet 2.19.2, IO_BANK0 GPIOx_CTRL.FUNCSEL)
 UTC0 = dt.datetime(2026, 12, 16, 20, 0, tzinfo=dt.timezone.utc)   # the emulated host clock's start
 
-FUNCSEL = {1: "SPI", 2: "UART", 5: "SIO", 6: "PIO0", 7: "PIO1", 31: "NULL"}
+FUNCSEL = {1: "SPI", 2: "UART", 3: "I2C", 5: "SIO", 6: "PIO0", 7: "PIO1", 31: "NULL"}
 
 
 def _free_port() -> int:
@@ -58,9 +58,9 @@ class Rp2040:
         node = shutil.which("node")
         if node is None:
             raise RuntimeError("node (Node.js) is needed for the emulated RP2040: make venv installs the npm part")
-        # the wiring around the board: the emergency-stop loop closed (GPIO 22 held low)
+        # the wiring around the board: the emergency-stop loop closed (GPIO 28 held low)
         argv = [node, RUNNER, "--uf2", UF2, "--ctl-port", str(self.ctl_port), "--log", self.log_path,
-                "--low", "22"]
+                "--low", "28"]
         if flash_image:
             argv += ["--flash-image", flash_image]
         self.cdc_out = bytearray()         # everything the board printed on its USB CDC

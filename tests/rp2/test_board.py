@@ -27,7 +27,7 @@ pytestmark = pytest.mark.rp2
 
 DEG = Fraction(1, 360)
 RA_X0_DEG, DEC_X0_DEG = 100, 60          # where the axes stand at power-up (encoder angle)
-PIN = {"ra_lim_pos": 7, "dec_lim_neg": 10, "ra_alarm": 11, "estop": 22, "ra_enable": 17, "dec_enable": 21}
+PIN = {"ra_lim_pos": 7, "dec_lim_neg": 10, "ra_alarm": 11, "estop": 28, "ra_enable": 17, "dec_enable": 21}
 HIGH = 1                                 # rp2040js GPIOPinState.High (Low 0; 2.. an input: not driven)
 FAST = {"calib_mdeg_s": 500, "accel_mdeg_s2": 2000}   # the committed configuration (short runs)
 
@@ -305,7 +305,7 @@ def test_an_emergency_stop_brakes_within_its_distance_latches_and_switches_the_d
     s = _status(b)
     assert not s.estop and _drives(b) == (True, True)
     b.c.goto_axes(s.ra.x + 300_000, s.dec.x, track=False)        # a long RA slew
-    _run_until(b, lambda s: s.ra.mode == C.MODE_SLEWING and abs(s.ra.rate_hz) > 18_000, 5, "the slew at speed",
+    _run_until(b, lambda s: s.ra.mode == C.MODE_SLEWING and abs(s.ra.rate_hz) >= 20_000, 5, "the slew at 20 kHz",
                step_s=0.05)
     ra_p, _ = b.c.read_config()
     v = abs(float(_status(b).ra.rate_hz))
@@ -317,9 +317,13 @@ def test_an_emergency_stop_brakes_within_its_distance_latches_and_switches_the_d
     travel = b.steps()["ra"]["net"] - at_open
     accel_hz_s = ra_p["accel_mdeg_s2"] / 360000 * float(s.ra.ppr)
     braking = v * v / (2 * accel_hz_s)
-    print(f"E-stop at {v:.0f} Hz: stopped in {travel} pulses (braking distance {braking:.0f})")
-    # the braking distance plus one tick, the 1 ms debounce and one slow host read at speed
-    assert 0 < travel <= braking + v * 0.08
+    # the braking distance of the tick-wise ramp (v^2/2a + v dt/2) plus one tick until the loop is
+    # sampled and the 1 ms debounce, at full speed
+    tick_s = ra_p["tick_ms"] / 1000
+    ramp = braking + v * tick_s / 2
+    print(f"E-stop at {v:.0f} Hz: stopped in {travel} pulses (braking distance {ramp:.0f} + one tick "
+          f"{v * tick_s:.0f} + debounce {v * 0.001:.0f})")
+    assert 0 < travel <= ramp + v * (tick_s + 0.001) + 2
     b.run_for(0.05)
     assert _drives(b) == (False, False)              # off once both stand (stop category 1)
     from host.link.errors import CommandRefused
@@ -341,6 +345,71 @@ def test_an_emergency_stop_brakes_within_its_distance_latches_and_switches_the_d
                    and s.dec.mode == C.MODE_IDLE, 120, "the calibration after the stop", step_s=0.5)
     # the new calibration's X against the pins, for the tests after this one
     b.x_minus_pins = {a: getattr(s, a).x - b.steps()[a]["net"] for a in ("ra", "dec")}
+
+
+ST4_RA_POS, PAD_W = 1 << 0, 1 << 4       # the expander's GPA0 (ST-4 RA+) and GPA4 (hand pad W)
+
+
+def test_an_st4_input_held_2_s_moves_guide_rate_times_2_s_through_the_expander(b):
+    """The ST-4 RA+ pin of the I/O expander held low for 2.000 emulated s: the firmware reads it
+    over I2C1 every tick and guides, counted as a Modbus pulse - to the pulse on the STEP pin."""
+    e = b.ctl("expander")
+    assert e["iodir"] == [0xFF, 0xFF] and e["gppu"] == [0xFF, 0xFF]     # all inputs, pulled up
+    b.c.set_tracking(True)
+    _run_until(b, lambda s: s.ra.mode == C.MODE_TRACKING and s.dec.mode == C.MODE_TRACKING, 3, "tracking")
+    b.c.set_guide_rate(0, Fraction(50))
+    b.run_for(0.5)
+    s0 = _status(b)
+    assert s0.inputs == 0 and s0.input_state & R.INS_FITTED and s0.input_state & R.INS_ST4_ON
+    # a first press, read while it is held: the status says what the pin does
+    b.ctl("expander", low=ST4_RA_POS)
+    b.run_for(0.3)
+    s = _status(b)
+    assert s.inputs == R.INP_ST4_RA_POS and s.st4_guiding and s.ra.guiding
+    b.ctl("expander", low=0)
+    s0 = _run_until(b, lambda s: not s.ra.guiding and not s.st4_guiding, 1, "the first press ending")
+    # the measured one: 2.000 emulated s between the pin's two edges
+    reads0 = b.ctl("expander")["reads"]
+    b.ctl("expander", low=ST4_RA_POS, for_us=2_000_000)     # released by the emulator's own clock
+    s = _run_until(b, lambda s: not s.ra.guiding and not s.st4_guiding, 3, "the ST-4 press ending")
+    e = b.ctl("expander")
+    held_s = (e["released_ns"] - e["pressed_ns"]) / 1e9
+    reads = e["reads"] - reads0
+    moved = s.guide_ra - s0.guide_ra
+    print(f"ST-4 RA+ held {held_s:.6f} s: guide counter {moved} pulses (want {50 * held_s:.2f}); "
+          f"{reads} expander port reads")
+    assert abs(held_s - 2.0) < 1e-6
+    assert abs(moved - 50 * held_s) <= 1.0                # within one pulse
+    assert reads / 2 >= 0.95 * held_s * 100               # sampled every 10 ms tick (2 ports a read)
+    # the STEP pin: the pins' count is X, whatever the guide moved (below, at rest)
+    # on the pin: the sky's 100 Hz plus the guide pulses, X still the pin count
+    _x_is_pins(b, _at_rest(b))
+
+
+def test_a_hand_pad_press_moves_and_its_release_brakes_to_rest(b):
+    _at_rest(b)
+    b.c.set_inputs(True, True, R.PAD_RATE_CENTRE)
+    x0 = b.steps()["ra"]["net"]
+    b.ctl("expander", low=PAD_W)
+    s = _run_until(b, lambda s: s.pad_moving and s.ra.rate_hz > 0, 1, "the pad's move", step_s=0.05)
+    b.run_for(1.0)
+    s = _status(b)
+    assert s.pad_moving and s.pad_rate == R.PAD_RATE_CENTRE and s.ra.mode in (C.MODE_SLEWING, C.MODE_TRACKING)
+    v = float(s.ra.rate_hz)
+    at_release = b.steps()["ra"]["net"]
+    b.ctl("expander", low=0)
+    s = _run_until(b, lambda s: not s.pad_moving and s.ra.mode == C.MODE_IDLE and s.ra.rate_hz == 0, 2,
+                   "braked to rest", step_s=0.05)
+    over = b.steps()["ra"]["net"] - at_release
+    ra_p, _ = b.c.read_config()
+    braking = v * v / (2 * ra_p["accel_mdeg_s2"] / 360000 * float(s.ra.ppr))
+    print(f"hand pad W at {v:.0f} Hz: moved {at_release - x0} pulses, braked in {over} "
+          f"(braking distance {braking:.0f})")
+    assert at_release - x0 > 1.0 * v * 0.9 and 0 <= over <= braking + v * 0.08
+    rises = b.steps()["ra"]["rises"]
+    b.run_for(0.3)
+    assert b.steps()["ra"]["rises"] == rises              # at rest: no return, no creep
+    _x_is_pins(b, _status(b))
 
 
 def test_a_drive_alarm_is_latched_until_cleared(b):

@@ -150,7 +150,9 @@ function onFrame(f) {
     $(`angle-${i + 1}`).textContent = `${ang.toFixed(4)}° · X ${a.x}`;
   });
   $("state").textContent = [f.slewing ? "slewing" : "", f.tracking ? "tracking" : "not tracking",
-    f.parked ? "parked" : "", f.at_home ? "at home" : "", f.pec_playing ? "PEC playing" : ""].filter(Boolean).join(" · ");
+    f.parked ? "parked" : "", f.at_home ? "at home" : "", f.pec_playing ? "PEC playing" : "",
+    f.hand_pad && f.hand_pad.moving ? "hand pad moving" : "", f.hand_pad && f.hand_pad.st4_guiding ? "ST-4 guiding" : "",
+    f.hand_pad && f.hand_pad.rate ? `hand pad: ${f.hand_pad.rate} rate` : ""].filter(Boolean).join(" · ");
   $("tracking").checked = f.tracking;
   $("track-rate").value = String(f.tracking_rate);
   $("faults").innerHTML = "";

@@ -24,6 +24,7 @@ def reset():
     Pin.registry = {}
     UART.instances = []
     SPI.instances = {}
+    I2C.instances = {}
     ADC.values = {}
     WDT.instances = []
     Timer.instances = []
@@ -144,6 +145,58 @@ class SPI:
             for b in bits[8 * i:8 * i + 8]:
                 v = (v << 1) | b
             buf[i] = v
+
+
+class I2C:
+    """machine.I2C with devices attached by address (``devices[addr]``: read(reg, n) -> bytes,
+    write(reg, data)); a missing device NACKs as the rp2 port reports it: OSError(ENODEV)."""
+    instances = {}
+
+    def __init__(self, i2c_id, scl=None, sda=None, freq=400000, timeout=50000):
+        self.cfg = dict(id=i2c_id, scl=scl.id, sda=sda.id, freq=freq, timeout=timeout)
+        FUNCTIONS[scl.id] = FUNCTIONS[sda.id] = "I2C"
+        self.devices = {}
+        I2C.instances[i2c_id] = self
+
+    def _dev(self, addr):
+        dev = self.devices.get(addr)
+        if dev is None:
+            raise OSError(19)
+        return dev
+
+    def writeto_mem(self, addr, reg, buf):
+        self._dev(addr).write(reg, bytes(buf))
+
+    def readfrom_mem_into(self, addr, reg, buf):
+        data = self._dev(addr).read(reg, len(buf))
+        for i, b in enumerate(data):
+            buf[i] = b
+
+
+class Mcp23017:
+    """The expander as its datasheet has it, IOCON.BANK = 0: registers from 0x00, sequential
+    access, GPIOA/GPIOB (0x12/0x13) read the pins; ``low`` is the pins pulled to GND outside."""
+
+    def __init__(self):
+        self.regs = bytearray(0x16)
+        self.regs[0] = self.regs[1] = 0xFF          # IODIR: inputs after reset
+        self.low = 0
+
+    def write(self, reg, data):
+        for i, b in enumerate(data):
+            self.regs[reg + i] = b
+
+    def read(self, reg, n):
+        out = []
+        for r in range(reg, reg + n):
+            if r in (0x12, 0x13):
+                port = r - 0x12
+                pull = self.regs[0x0C + port]
+                low = (self.low >> (8 * port)) & 0xFF
+                out.append(pull & ~low & 0xFF)      # pulled up unless held low (floating reads 0)
+            else:
+                out.append(self.regs[r])
+        return bytes(out)
 
 
 class ADC:

@@ -271,12 +271,34 @@ def test_rs485_driver_enable(emu):
     assert emu.level[2] == 0 and u.late_releases == 0
 
 
+def test_the_io_expander_reads_the_st4_port_and_hand_pad_active_low(emu):
+    """The MCP23017 of the operator inputs: all pins inputs with their pull-ups, both ports in
+    one read, a pin held low reads pressed; a silent expander reads -1 and is tried again only
+    once a second (IO_RETRY_TICKS reads later), then read as before."""
+    import hal_rp2
+    io = hal_rp2.OperatorIo()
+    bus = fake_machine.I2C.instances[hal_rp2.PINS["io_i2c"]]
+    assert io.read() == -1                            # nothing on the bus yet: unreachable
+    chip = fake_machine.Mcp23017()
+    chip.regs[0x0C] = chip.regs[0x0D] = 0            # pull-ups off after its own power-on reset
+    bus.devices[hal_rp2.PINS["io_addr"]] = chip
+    for _ in range(hal_rp2.IO_RETRY_TICKS):
+        assert io.read() == -1                        # not asked again before its time
+    assert io.read() == 0                             # set up now: nothing pressed
+    assert list(chip.regs[0x00:0x02]) == [0xFF, 0xFF] and list(chip.regs[0x0C:0x0E]) == [0xFF, 0xFF]
+    for pins, bits in ((0x0001, 1), (0x000C, 12), (0x0010, 16), (0x0100, 256), (0x0200, 0), (0xFFFF, 0x1FF)):
+        chip.low = pins                               # GPA0 ST-4 RA+ ... GPB0 the rate key, GPB1 a spare
+        assert io.read() == bits, hex(pins)
+    del bus.devices[hal_rp2.PINS["io_addr"]]          # the cable pulled
+    assert io.read() == -1 and io.read() == -1
+
+
 # ---- the whole board ----
 
 def test_build_uses_the_documented_pins(emu):
     import hal_rp2
     import profiles
-    ra, dec, uart, services, safety = hal_rp2.build(profiles.RA_DEFAULT, profiles.DEC_DEFAULT, 115200)
+    ra, dec, uart, services, safety, inputs = hal_rp2.build(profiles.RA_DEFAULT, profiles.DEC_DEFAULT, 115200)
     P = hal_rp2.PINS
     reg = fake_machine.Pin.registry
     for name in ("ra_step", "ra_dir", "dec_step", "dec_dir", "rs485_de", "led", "ra_enable", "dec_enable"):
@@ -293,7 +315,10 @@ def test_build_uses_the_documented_pins(emu):
     assert dec.gen.config["sideset_base"] == P["dec_step"] and dec.cnt.config["jmp_pin"] == P["dec_dir"]
     assert {ra.gen.sm_id, ra.cnt.sm_id, dec.gen.sm_id, dec.cnt.sm_id} == {0, 1, 2, 3}
     assert fake_machine.WDT.instances[0].timeout == hal_rp2.WATCHDOG_MS
-    used = [v for k, v in P.items() if not k.endswith(("_id", "_spi", "_ssi_mosi"))]
+    # the expander's bus: I2C1 on SDA 22, SCL 15 (taken over from SPI1's unused TX), fast mode
+    bus = fake_machine.I2C.instances[P["io_i2c"]]
+    assert (bus.cfg["sda"], bus.cfg["scl"], bus.cfg["freq"]) == (P["io_sda"], P["io_scl"], hal_rp2.IO_I2C_HZ)
+    used = [v for k, v in P.items() if not k.endswith(("_id", "_spi", "_ssi_mosi", "_i2c", "_addr"))]
     assert len(used) == len(set(used)), "a GPIO is assigned twice"
     # every pin's function select, once built, is docs/wiring.md's (the rp2 port's default SPI
     # TX pins included: left out, SPI1 would take GPIO 11, the RA drive alarm)
@@ -353,6 +378,9 @@ def test_ctrl_c_stops_for_maintenance_without_a_reset(emu, tmp_path, monkeypatch
     assert micropython.kbd_intr_calls == [-1, 3]
     from axis import codes as C
     assert loop.mount.ra.mode != C.MODE_TRACKING and not loop.mount.ra.track_on
+    # no ST-4 or hand-pad press starts a move in the stop, and the drives are off
+    op = loop.mount.operator
+    assert not op.st4_on and not op.pad_on and not loop.mount.ra.drive_on and not loop.mount.dec.drive_on
     wdt = fake_machine.WDT.instances[0]
     timer = fake_machine.Timer.instances[-1]
     assert timer.mode == fake_machine.Timer.PERIODIC and timer.period < wdt.timeout

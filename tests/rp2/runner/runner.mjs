@@ -122,6 +122,40 @@ let uartBaud = 115200;
 // encoders: per SPI bus
 const encoders = [null, null];
 
+// the MCP23017 I/O expander on I2C1 (docs/wiring.md: the ST-4 port and the hand pad), as its
+// datasheet has it with IOCON.BANK = 0: a register pointer set by the first byte written,
+// sequential reads and writes; GPIOA/GPIOB (0x12/0x13) read each input pin pulled up (GPPU)
+// unless held low outside (op 'expander': low = the pins held low, for_us = for that long, then
+// `then`; present = false: no answer).
+// Kept across a reset of the RP2040: the expander has its own power-on reset.
+const expander = { addr: 0x20, present: true, regs: new Uint8Array(0x16), ptr: 0, first: false, low: 0, reads: 0,
+  pressedNs: null, releasedNs: null };
+expander.regs[0] = expander.regs[1] = 0xff;
+function attachExpander(i2c) {
+  const e = expander;
+  i2c.onStart = () => i2c.completeStart();
+  i2c.onConnect = (addr, mode) => {
+    e.first = mode === 0; // I2CMode.Write: the next byte is the register pointer
+    i2c.completeConnect(e.present && addr === e.addr);
+  };
+  i2c.onWriteByte = (v) => {
+    if (e.first) { e.ptr = v % 0x16; e.first = false; } else { e.regs[e.ptr] = v; e.ptr = (e.ptr + 1) % 0x16; }
+    i2c.completeWrite(true);
+  };
+  i2c.onReadByte = () => {
+    const r = e.ptr;
+    let v = e.regs[r];
+    if (r === 0x12 || r === 0x13) {
+      const port = r - 0x12;
+      v = e.regs[0x0c + port] & ~(e.low >> (8 * port)) & 0xff;
+      e.reads++;
+    }
+    e.ptr = (r + 1) % 0x16;
+    i2c.completeRead(v);
+  };
+  i2c.onStop = () => i2c.completeStop();
+}
+
 // USB CDC input queue (stdin -> device)
 const cdcQueue = [];
 let cdcConnected = false;
@@ -185,6 +219,7 @@ function boot() {
   };
   mcu.uart[0].onBaudRateChange = (baud) => { uartBaud = baud; log('uart0 baud', baud); };
   mcu.uart[1].onByteTimed = (b) => { log('uart1 tx', b); };
+  attachExpander(mcu.i2c[1]);
   // SPI encoders
   [0, 1].forEach((bus) => {
     const spi = mcu.spi[bus];
@@ -525,6 +560,19 @@ async function handle(req) {
       extInputs.set(req.pin, !!req.value);
       mcu.gpio[req.pin].setInputValue(!!req.value);
       return { ok: true };
+    case 'expander':
+      if (req.low !== undefined) {
+        expander.low = req.low;
+        expander.pressedNs = emuNanos();
+        if (req.for_us) {
+          // a timed press: released by an alarm of the emulated clock, for_us to the nanosecond
+          const alarm = clock.createAlarm(() => { expander.low = req.then || 0; expander.releasedNs = emuNanos(); });
+          alarm.schedule(req.for_us * 1000);
+        }
+      }
+      if (req.present !== undefined) expander.present = !!req.present;
+      return { ns: emuNanos(), low: expander.low, reads: expander.reads, pressed_ns: expander.pressedNs,
+               released_ns: expander.releasedNs, iodir: [expander.regs[0], expander.regs[1]], gppu: [expander.regs[0x0c], expander.regs[0x0d]] };
     case 'peek':
       return { value: mcu.readUint32(req.addr) >>> 0 };
     case 'gpio': {
