@@ -252,6 +252,8 @@ def start_bridge(srv, args):
     lx = start_lx200(mount, args, host, server.access)
     from host.observatory.mount_epics import start_mount_epics
     lx += start_mount_epics(mount, args, host, server.access)
+    from host.indi.server import start_indi
+    lx += start_indi(mount, args, host, server.access)
     return mount, server, lx
 
 

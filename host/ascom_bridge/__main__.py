@@ -126,6 +126,8 @@ def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
     add_lx200_arguments(ap)
     from host.observatory.mount_epics import add_epics_arguments
     add_epics_arguments(ap)
+    from host.indi.server import add_indi_arguments
+    add_indi_arguments(ap)
     from host.access import add_access_arguments
     add_access_arguments(ap)
 
@@ -156,6 +158,8 @@ def main(argv=None) -> int:
     lx = start_lx200(mount, args, listen_host(args), server.access)
     from host.observatory.mount_epics import start_mount_epics
     lx += start_mount_epics(mount, args, listen_host(args), server.access)
+    from host.indi.server import start_indi
+    lx += start_indi(mount, args, listen_host(args), server.access)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())

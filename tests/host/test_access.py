@@ -169,6 +169,14 @@ def epics(net, track: int) -> dict:
     return json.loads(r.stdout.decode().strip().splitlines()[-1])
 
 
+def indi(net, *specs, set_=False) -> str:
+    """indi_getprop (or indi_setprop) from a network against the bridge's INDI face."""
+    tool = ["indi_setprop", "-t", "5"] if set_ else ["indi_getprop", "-1", "-t", "3"]
+    r = net.run(["timeout", "10"] + tool + ["-h", BRIDGE_IP[id(net)], "-p", "7624", *specs], check=False,
+                timeout=30)
+    return r.stdout.decode().strip()
+
+
 def discover(net) -> list:
     r = net.run([sys.executable, "-c", "from alpaca import discovery; print(sorted(discovery.search_ipv4("
                  "numquery=1, timeout=1)))"], cwd=ROOT, timeout=60)
@@ -227,6 +235,12 @@ def test_control_read_and_refused_networks_on_every_face(site):
     assert "error" not in e and 0 <= e["ra"] < 24 and e["track_put"] == "ECA_NOWTACCESS", e
     assert "may only read" in e["msg"]
     outcome["read: EPICS caget"], outcome["read: EPICS caput"] = "answered", "ECA_NOWTACCESS"
+    ra = indi(rd, "skyaxis.EQUATORIAL_EOD_COORD.RA")
+    assert ra and 0 <= float(ra) < 24, ra
+    for spec in ("skyaxis.TELESCOPE_TRACK_STATE.TRACK_ON=On", "skyaxis.TELESCOPE_PARK.PARK=On",
+                 "skyaxis.TELESCOPE_TIMED_GUIDE_WE.TIMED_GUIDE_W;TIMED_GUIDE_E=900;0"):
+        indi(rd, spec, set_=True)
+    outcome["read: INDI getProperties"], outcome["read: INDI new*Vector"] = "answered", "Alert, not executed"
     assert discover(rd) == ["10.78.2.1:11111"]
     time.sleep(1.0)
     assert counters(ctl) == before, "a reader's attempt moved the mount"
@@ -242,10 +256,11 @@ def test_control_read_and_refused_networks_on_every_face(site):
     assert http(far, "GET", "/api/v1/telescope/0/rightascension") is None
     assert http(far, "GET", "/console/api/config") is None
     assert lx200(far, b":GR#") == b""
+    assert indi(far, "skyaxis.EQUATORIAL_EOD_COORD.RA") == ""
     e = epics(far, 1)
     assert "error" in e, e
     assert discover(far) == []
-    outcome["refused: HTTP, LX200, EPICS, discovery"] = "closed / no answer"
+    outcome["refused: HTTP, LX200, EPICS, INDI, discovery"] = "closed / no answer"
     # the log names the refused clients, once a minute each, not once per attempt
     text = open(tmp / "bridge.log").read()
     reader_lines = [ln for ln in text.splitlines() if "refused" in ln and "10.78.2.2" in ln]

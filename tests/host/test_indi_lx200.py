@@ -12,7 +12,6 @@ within one pulse.  The same driver also connects over a serial pseudo-terminal.
 import datetime as dt
 import math
 import os
-import shutil
 import subprocess
 import time
 
@@ -21,46 +20,17 @@ import pytest
 from axis import codes as C
 from host.lx200.server import Lx200SerialServer, Lx200Server
 from hostutil import alpaca_stack, wait
+from indi_tools import IndiTools, indi_mark
 import netns
 
 DEV = "Standard LX200"
 
 
-def _why_not():
-    if not shutil.which("indiserver") or not shutil.which("indi_lx200generic"):
-        return "INDI (Debian indi-bin) is not installed"
-    if not netns.available():
-        return "no private network namespace here (needs root, unshare, nsenter, ip)"
-    return None
+pytestmark = indi_mark("indiserver", "indi_lx200generic", "indi_getprop", "indi_setprop", need_netns=True)
 
 
-_reason = _why_not()
-if _reason and os.environ.get("SKYAXIS_REQUIRE_INDI") == "1":
-    raise RuntimeError(f"SKYAXIS_REQUIRE_INDI=1 but {_reason}")
-pytestmark = pytest.mark.skipif(_reason is not None, reason=_reason or "")
-
-
-class Indi:
-    """indi_setprop / indi_getprop against an indiserver in the namespace, always under timeout."""
-
-    def __init__(self, net, port, home):
-        self.net, self.port = net, str(port)
-        self.env = dict(os.environ, HOME=str(home))
-
-    def set(self, spec):
-        r = self.net.run(["timeout", "15", "indi_setprop", "-p", self.port, "-t", "10", spec],
-                         check=False, env=self.env)
-        assert r.returncode == 0, f"indi_setprop {spec}: {r.stderr.decode()}"
-
-    def get(self, spec, default=None):
-        r = self.net.run(["timeout", "10", "indi_getprop", "-p", self.port, "-1", "-t", "3", spec],
-                         check=False, env=self.env)
-        out = r.stdout.decode().strip()
-        return out if r.returncode == 0 and out else default
-
-    def number(self, spec):
-        v = self.get(spec)
-        return None if v is None else float(v)
+def Indi(net, port, home):
+    return IndiTools(port, home, run=net.run)
 
 
 def start_indiserver(net, port, home, driver="indi_lx200generic"):

@@ -165,8 +165,9 @@ class Rp2040:
     def steps(self, times: bool = False, reset: bool = False) -> dict:
         return self.ctl("steps", times=times, reset=reset)
 
-    def set_input(self, pin: int, level: bool) -> None:
-        self.ctl("input", pin=pin, value=bool(level))
+    def set_input(self, pin: int, level: bool) -> dict:
+        """Drive an input pin; answers the emulated ns and each axis's STEP net count at that instant."""
+        return self.ctl("input", pin=pin, value=bool(level))
 
     def funcsel(self, pin: int) -> str:
         v = self.ctl("gpio", pin=pin)["funcsel"]

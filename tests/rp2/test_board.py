@@ -309,8 +309,7 @@ def test_an_emergency_stop_brakes_within_its_distance_latches_and_switches_the_d
                step_s=0.05)
     ra_p, _ = b.c.read_config()
     v = abs(float(_status(b).ra.rate_hz))
-    at_open = b.steps()["ra"]["net"]
-    b.set_input(PIN["estop"], True)                  # the loop opens (the red button)
+    at_open = b.set_input(PIN["estop"], True)["net"]["ra"]     # the loop opens (the red button)
     s = _run_until(b, lambda s: s.ra.mode != C.MODE_STOPPING and s.ra.rate_hz == 0, 3, "the braked stop",
                    step_s=0.05)
     assert s.estop and s.estop_open and s.ra.reason == C.REASON_ESTOP and s.dec.reason == C.REASON_ESTOP
@@ -396,8 +395,7 @@ def test_a_hand_pad_press_moves_and_its_release_brakes_to_rest(b):
     s = _status(b)
     assert s.pad_moving and s.pad_rate == R.PAD_RATE_CENTRE and s.ra.mode in (C.MODE_SLEWING, C.MODE_TRACKING)
     v = float(s.ra.rate_hz)
-    at_release = b.steps()["ra"]["net"]
-    b.ctl("expander", low=0)
+    at_release = b.ctl("expander", low=0)["net"]["ra"]      # the count at the release itself
     s = _run_until(b, lambda s: not s.pad_moving and s.ra.mode == C.MODE_IDLE and s.ra.rate_hz == 0, 2,
                    "braked to rest", step_s=0.05)
     over = b.steps()["ra"]["net"] - at_release
@@ -405,7 +403,9 @@ def test_a_hand_pad_press_moves_and_its_release_brakes_to_rest(b):
     braking = v * v / (2 * ra_p["accel_mdeg_s2"] / 360000 * float(s.ra.ppr))
     print(f"hand pad W at {v:.0f} Hz: moved {at_release - x0} pulses, braked in {over} "
           f"(braking distance {braking:.0f})")
-    assert at_release - x0 > 1.0 * v * 0.9 and 0 <= over <= braking + v * 0.08
+    # the braking distance of the tick-wise ramp, plus the tick that sees the release
+    tick_s = ra_p["tick_ms"] / 1000
+    assert at_release - x0 > 1.0 * v * 0.9 and 0 <= over <= braking + v * tick_s * 1.5 + 2
     rises = b.steps()["ra"]["rises"]
     b.run_for(0.3)
     assert b.steps()["ra"]["rises"] == rises              # at rest: no return, no creep

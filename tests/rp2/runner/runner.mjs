@@ -559,7 +559,9 @@ async function handle(req) {
     case 'input':
       extInputs.set(req.pin, !!req.value);
       mcu.gpio[req.pin].setInputValue(!!req.value);
-      return { ok: true };
+      // the STEP counts at the very instant the level changed (the emulator runs on between two
+      // control requests: a count read by a separate request is late by a loaded host's delay)
+      return { ok: true, ns: emuNanos(), net: { ra: axes.ra.net, dec: axes.dec.net } };
     case 'expander':
       if (req.low !== undefined) {
         expander.low = req.low;
@@ -571,7 +573,8 @@ async function handle(req) {
         }
       }
       if (req.present !== undefined) expander.present = !!req.present;
-      return { ns: emuNanos(), low: expander.low, reads: expander.reads, pressed_ns: expander.pressedNs,
+      return { ns: emuNanos(), net: { ra: axes.ra.net, dec: axes.dec.net }, low: expander.low, reads: expander.reads,
+               pressed_ns: expander.pressedNs,
                released_ns: expander.releasedNs, iodir: [expander.regs[0], expander.regs[1]], gppu: [expander.regs[0x0c], expander.regs[0x0d]] };
     case 'peek':
       return { value: mcu.readUint32(req.addr) >>> 0 };
