@@ -104,3 +104,11 @@ def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=No
         server.stop()
         mount.disconnect()
         srv.stop()
+
+
+def goto_miss_arcsec(mount, ra_h: float, dec_deg: float) -> tuple:
+    """How far the mount's pointing is from a goto's target: (RA on the sky, Dec), arcsec."""
+    import math
+    p = mount.pointing()
+    d_ra = ((math.degrees(p.ra_app) / 15 - ra_h + 12) % 24 - 12) * 54000 * math.cos(math.radians(dec_deg))
+    return d_ra, (math.degrees(p.dec_app) - dec_deg) * 3600

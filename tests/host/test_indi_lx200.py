@@ -19,7 +19,7 @@ import pytest
 
 from axis import codes as C
 from host.lx200.server import Lx200SerialServer, Lx200Server
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, goto_miss_arcsec, wait
 from indi_tools import IndiTools, indi_mark
 import netns
 
@@ -101,9 +101,7 @@ def test_goto_lands_within_one_arcsec(indi_tcp):
     dec = 42.25
     _goto(indi, ra, dec)
     assert wait(lambda: _settled(b, srv), 10)
-    p = mount.pointing()
-    d_ra = ((math.degrees(p.ra_app) / 15 - ra + 12) % 24 - 12) * 54000 * math.cos(math.radians(dec))
-    d_dec = (math.degrees(p.dec_app) - dec) * 3600
+    d_ra, d_dec = goto_miss_arcsec(mount, ra, dec)
     print(f"\nINDI goto landed {d_ra:+.3f}\" in RA (on the sky), {d_dec:+.3f}\" in Dec")
     assert abs(d_ra) <= 1.0 and abs(d_dec) <= 1.0
 

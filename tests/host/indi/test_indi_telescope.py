@@ -16,7 +16,7 @@ import pytest
 
 from axis import codes as C
 from host.indi.server import IndiServer
-from hostutil import alpaca_stack, wait
+from hostutil import alpaca_stack, goto_miss_arcsec, wait
 from indi_tools import IndiTools as Tools, indi_mark
 import netns
 
@@ -86,9 +86,7 @@ def test_a_goto_is_busy_then_ok_and_lands_within_one_arcsec(indi):
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")     # asked again: accepted, the Alert goes
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Ok", 90, 0.3), "never Ok"
     assert wait(lambda: _settled(b, srv), 10)
-    p = mount.pointing()
-    d_ra = ((math.degrees(p.ra_app) / 15 - ra + 12) % 24 - 12) * 54000 * math.cos(math.radians(dec))
-    d_dec = (math.degrees(p.dec_app) - dec) * 3600
+    d_ra, d_dec = goto_miss_arcsec(mount, ra, dec)
     print(f"\nINDI goto landed {d_ra:+.3f}\" in RA (on the sky), {d_dec:+.3f}\" in Dec")
     assert abs(d_ra) <= 1.0 and abs(d_dec) <= 1.0
     assert t.get(f"{DEV}.TELESCOPE_TRACK_STATE.TRACK_ON") == "On"
