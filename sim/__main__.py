@@ -253,7 +253,8 @@ def start_bridge(srv, args):
     from host.observatory.mount_epics import start_mount_epics
     lx += start_mount_epics(mount, args, host, server.access)
     from host.indi.server import start_indi
-    lx += start_indi(mount, args, host, server.access)
+    cams = [("skyaxis guide camera", server.devices[("camera", 0)].c), ("skyaxis finder", server.devices[("camera", 1)].c)]
+    lx += start_indi(mount, args, host, server.access, cameras=cams)
     return mount, server, lx
 
 

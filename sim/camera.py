@@ -27,7 +27,7 @@ from typing import Optional
 
 import numpy as np
 
-from host.ascom_bridge.camera import ERROR, EXPOSING, IDLE, READING
+from host.camera.camera import ERROR, EXPOSING, IDLE, READING
 from axis import codes as C
 from sim.render import CameraModel, render
 

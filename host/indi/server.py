@@ -33,6 +33,7 @@ class _Client:
     def __init__(self, writer, cls: str, peer: str):
         self.writer, self.cls, self.peer = writer, cls, peer
         self.wants: Optional[set] = None     # device names asked for (None: not yet; "*" in it: all)
+        self.blobs: dict = {}                # device -> enableBLOB's Never (default), Also or Only
 
     def wanted(self, device: str) -> bool:
         return self.wants is not None and ("*" in self.wants or device in self.wants)
@@ -40,7 +41,7 @@ class _Client:
 
 class IndiServer:
     def __init__(self, mount, host: str = "127.0.0.1", port: int = 7624, access=None, period_s: float = 0.1,
-                 max_clients: int = 32, device: str = "skyaxis", sock=None):
+                 max_clients: int = 32, device: str = "skyaxis", sock=None, cameras=()):
         self.m = mount
         self.sock = sock                     # a listening socket made elsewhere (e.g. in a network namespace)
         self.host, self.port = host, port
@@ -48,6 +49,9 @@ class IndiServer:
         self.period_s = period_s
         self.max_clients = max_clients
         self.devices = {device: IndiTelescope(mount, device)}
+        from host.indi.ccd import IndiCcd
+        for name, camera in cameras:       # (INDI device name, host.camera.Camera)
+            self.devices[name] = IndiCcd(camera, name, mount)
         self.clients: set = set()
         self.loop: Optional[asyncio.AbstractEventLoop] = None
         self.thread: Optional[threading.Thread] = None
@@ -103,25 +107,35 @@ class IndiServer:
 
     async def _update_loop(self) -> None:
         while True:
-            self._refresh_all()
+            await self._refresh_all()
             await asyncio.sleep(self.period_s)
 
-    def _refresh_all(self) -> None:
-        now = self.m.clock.utc()
+    async def _refresh_all(self) -> None:
+        loop = asyncio.get_running_loop()
         for name, dev in self.devices.items():
-            try:
-                dev.refresh(self.m.clock.monotonic())
+            try:                                 # off the loop: a camera renders its frame here
+                await loop.run_in_executor(None, dev.refresh, self.m.clock.monotonic())
             except Exception:                    # a face must go on whatever one refresh hits
                 log.exception("INDI device %s: refresh failed", name)
                 continue
+            now = self.m.clock.utc()
             out = "".join(v.update(name, now) for v in dev.v.values() if v.sent is not None and v.changed())
             if out:
                 self._broadcast(name, out)
+            take = getattr(dev, "take_blob", None)
+            data = take() if take is not None else None
+            if data is not None:
+                vec = dev.v["CCD1"]
+                vec.state = "Ok"
+                text = (await loop.run_in_executor(None, vec.blob, name, now, "CCD1", data, ".fits")).encode()
+                for c in list(self.clients):
+                    if c.blobs.get(name, "Never") != "Never" and c.wanted(name):
+                        self._send(c, text)
 
     def _broadcast(self, device: str, text: str, only=None) -> None:
         data = text.encode()
         for c in list(self.clients) if only is None else [only]:
-            if c.wanted(device) or only is not None:
+            if (c.wanted(device) and c.blobs.get(device) != "Only") or only is not None:
                 self._send(c, data)
 
     def _send(self, c: _Client, data: bytes) -> None:
@@ -186,7 +200,11 @@ class IndiServer:
             await self._new(c, el)
         elif tag == "newBLOBVector":
             self._send(c, message(el.get("device") or "", "no BLOB is taken in by skyaxis", self.m.clock.utc()).encode())
-        # enableBLOB, pingRequest/pingReply and the rest: nothing to do (no BLOBs are sent yet)
+        elif tag == "enableBLOB":
+            policy = (el.text or "").strip()
+            if policy in ("Never", "Also", "Only") and el.get("device"):
+                c.blobs[el.get("device")] = policy
+        # pingRequest/pingReply and the rest: nothing to do
 
     async def _new(self, c: _Client, el) -> None:
         dname, name = el.get("device"), el.get("name")
@@ -228,7 +246,7 @@ def add_indi_arguments(ap) -> None:
     g.add_argument("--indi-max-clients", type=int, default=32, help="INDI connections at once (default 32)")
 
 
-def start_indi(mount, args, host: str, access=None) -> list:
+def start_indi(mount, args, host: str, access=None, cameras=()) -> list:
     """The INDI face unless --indi-port -1 (a list of what to stop: [] or [server])."""
     import sys
     port = getattr(args, "indi_port", 7624)
@@ -236,11 +254,12 @@ def start_indi(mount, args, host: str, access=None) -> list:
         return []
     try:
         srv = IndiServer(mount, host=host, port=port, access=access, device=getattr(args, "indi_device", "skyaxis"),
-                         max_clients=getattr(args, "indi_max_clients", 32)).start()
+                         max_clients=getattr(args, "indi_max_clients", 32), cameras=cameras).start()
     except OSError as e:
         print(f"INDI server not started on port {port}: {e}", file=sys.stderr)
         return []
     dev = next(iter(srv.devices))
-    print(f"INDI server at {srv.host}:{srv.port}: device {dev!r} (KStars/Ekos: add a remote INDI host; "
+    others = "".join(f", {n!r}" for n in list(srv.devices)[1:])
+    print(f"INDI server at {srv.host}:{srv.port}: devices {dev!r}{others} (KStars/Ekos: add a remote INDI host; "
           f"indiserver chaining: indiserver {dev}@{srv.host}:{srv.port})", flush=True)
     return [srv]

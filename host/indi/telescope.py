@@ -12,10 +12,10 @@ here as INDI drivers keep them.
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import regmap as R
-from host.indi.vectors import ALERT, BUSY, IDLE, OFF, OK, ON, lights, numbers, switches, texts
+from host.indi.device import IndiDevice, base_vectors
+from host.indi.vectors import ALERT, BUSY, IDLE, OK, lights, numbers, switches, texts
 from host.mount import errors as E
 from host.mount.sky import PIER_EAST, PIER_WEST
 from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S, SIDEREAL_PER_SOLAR
@@ -33,12 +33,7 @@ DRIVER_INTERFACE = 1 | 4           # INDI::BaseDevice TELESCOPE_INTERFACE | GUID
 
 
 def _vectors() -> dict:
-    vs = [
-        switches("CONNECTION", "Connection", MAIN, "rw", (("CONNECT", "Connect"), ("DISCONNECT", "Disconnect")),
-                 on="DISCONNECT"),
-        texts("DRIVER_INFO", "Driver Info", "Connection", "ro",
-              (("DRIVER_NAME", "Name"), ("DRIVER_EXEC", "Exec"), ("DRIVER_VERSION", "Version"),
-               ("DRIVER_INTERFACE", "Interface"))),
+    vs = base_vectors() + [
         numbers("EQUATORIAL_EOD_COORD", "Eq. Coordinates", MAIN, "rw",
                 (("RA", "RA (hh:mm:ss)", 0.0, "%010.6m", 0, 24, 0), ("DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))),
         switches("ON_COORD_SET", "On Set", MAIN, "rw", (("TRACK", "Track"), ("SLEW", "Slew"), ("SYNC", "Sync")),
@@ -95,15 +90,15 @@ def _vectors() -> dict:
     return {v.name: v for v in vs}
 
 
-class IndiTelescope:
+class IndiTelescope(IndiDevice):
     def __init__(self, mount, name: str = "skyaxis"):
+        super().__init__()
         self.m = mount
         self.name = name
         self.v = _vectors()
         self.v["DRIVER_INFO"].set(DRIVER_NAME="skyaxis", DRIVER_EXEC="skyaxis-bridge", DRIVER_VERSION=VERSION,
                                   DRIVER_INTERFACE=str(DRIVER_INTERFACE))
         self.v["TELESCOPE_MOUNT_TYPE"].select("ALTAZ" if mount.altaz else "EQ_GEM")
-        self.alerts: dict = {}             # vector -> the refusal's text, until the next write succeeds
 
     # ---- from the published state ----
 
@@ -149,13 +144,7 @@ class IndiTelescope:
             mv.state = self._state(name, BUSY if moving else IDLE, st)
         # a written pulse is Busy until the domain knows it ended (acknowledged pulses run their
         # whole duration; then the first status dated past their end: host/mount/pulse_guiding.py)
-        pulsing = m.is_pulse_guiding()
-        for name in ("TELESCOPE_TIMED_GUIDE_WE", "TELESCOPE_TIMED_GUIDE_NS"):
-            g = v[name]
-            if g.state == BUSY and not pulsing:
-                g.set(OK, **{mm.name: 0.0 for mm in g.members})
-            if name in self.alerts:
-                g.state = ALERT
+        self.guide_vectors_done(m.is_pulse_guiding())
         v["GUIDE_RATE"].set(self._state("GUIDE_RATE", OK, st),
                             GUIDE_RATE_WE=st.guide_rate_ra_deg_s * 3600 / SIDEREAL_ARCSEC_S,
                             GUIDE_RATE_NS=st.guide_rate_dec_deg_s * 3600 / SIDEREAL_ARCSEC_S)
@@ -192,52 +181,9 @@ class IndiTelescope:
 
     def _state(self, name: str, state: str, st) -> str:
         """A refusal's Alert stays until the next accepted write of that vector."""
-        return ALERT if name in self.alerts else state
+        return self.alert_state(name, state)
 
     # ---- a client's write: one domain call ----
-
-    def handle(self, name: str, values: dict) -> Optional[str]:
-        """Run a client's new*Vector (member name -> text). Refusals raise the domain's errors."""
-        v, m = self.v, self.m
-        if name not in v or v[name].perm == "ro":
-            raise E.InvalidOperation(f"{self.name}.{name} cannot be written")
-        vec = v[name]
-        unknown = [k for k in values if k not in {mm.name for mm in vec.members}]
-        if unknown:
-            raise E.InvalidValue(f"{name} has no member {', '.join(unknown)}")
-        try:
-            msg = getattr(self, "_" + name.lower())(vec, values)
-        except E.MountError as e:
-            self.alerts[name] = str(e)
-            raise
-        self.alerts.pop(name, None)
-        return msg
-
-    def _num(self, vec, values, member) -> float:
-        if member in values:
-            text = values[member]
-        else:
-            return vec.member(member).value
-        try:
-            x = float(_sexagesimal(text))
-        except ValueError:
-            raise E.InvalidValue(f"{vec.name}.{member} = {text!r}: not a number") from None
-        if not math.isfinite(x):
-            raise E.InvalidValue(f"{vec.name}.{member} = {text!r}: not a finite number")
-        return x
-
-    @staticmethod
-    def _switch_on(vec, values) -> list:
-        bad = [f"{k}={t!r}" for k, t in values.items() if t not in (ON, OFF)]
-        if bad:
-            raise E.InvalidValue(f"{vec.name}: a switch is On or Off, not {', '.join(bad)}")
-        return [k for k, t in values.items() if t == ON]
-
-    def _one_of(self, vec, values) -> Optional[str]:
-        on = self._switch_on(vec, values)
-        if len(on) > 1:
-            raise E.InvalidValue(f"{vec.name}: one of {', '.join(mm.name for mm in vec.members)} at a time")
-        return on[0] if on else None
 
     def _connection(self, vec, values):
         what = self._one_of(vec, values)
@@ -265,10 +211,7 @@ class IndiTelescope:
         return f"slewing to RA {ra:.5f} h, Dec {dec:+.4f} deg" + ("" if mode == "TRACK" else ", tracking there")
 
     def _on_coord_set(self, vec, values):
-        what = self._one_of(vec, values)
-        if what is not None:
-            vec.select(what)
-        vec.state = OK
+        self._select(vec, values)
         return None
 
     def _horizontal_coord(self, vec, values):
@@ -348,29 +291,13 @@ class IndiTelescope:
         return self._motion(vec, values, 0, "MOTION_WEST", "MOTION_EAST")
 
     def _telescope_slew_rate(self, vec, values):
-        what = self._one_of(vec, values)
+        what = self._select(vec, values)
         if what is not None:
-            vec.select(what)
-            vec.state = OK
             self.m.set_pad_rate(dict((n, p) for n, _, p in SLEW_RATES)[what])   # the hand pad's too
         return None
 
-    def _guide(self, vec, values, plus, minus, d_plus, d_minus):
-        a, b = self._num(vec, values, plus), self._num(vec, values, minus)
-        if a < 0 or b < 0 or a > 60000 or b > 60000:
-            raise E.InvalidValue(f"{vec.name}: pulse lengths 0..60000 ms")
-        if a and b:
-            raise E.InvalidValue(f"{vec.name}: one direction a pulse")
-        if a or b:
-            self.m.pulse_guide(d_plus if a else d_minus, int(round(a or b)))
-            vec.set(BUSY, **{plus: a, minus: b})
-        return None
-
-    def _telescope_timed_guide_ns(self, vec, values):
-        return self._guide(vec, values, "TIMED_GUIDE_N", "TIMED_GUIDE_S", 0, 1)
-
-    def _telescope_timed_guide_we(self, vec, values):
-        return self._guide(vec, values, "TIMED_GUIDE_W", "TIMED_GUIDE_E", 3, 2)
+    def pulse(self, direction: int, duration_ms: int) -> None:
+        self.m.pulse_guide(direction, duration_ms)
 
     def _guide_rate(self, vec, values):
         for member, axis in (("GUIDE_RATE_WE", 0), ("GUIDE_RATE_NS", 1)):
@@ -435,17 +362,3 @@ class IndiTelescope:
             self.m.set_pad_rate(what.lower())
         return None
 
-
-def _sexagesimal(text: str) -> float:
-    """INDI numbers may come as "12:30:00" or "12 30 00" as well as "12.5" (libindi's f_scansexa)."""
-    t = text.strip()
-    if ":" not in t and " " not in t.strip():
-        return float(t)
-    parts = t.replace(":", " ").split()
-    if not 1 <= len(parts) <= 3:
-        raise ValueError(text)
-    sign = -1.0 if parts[0].startswith("-") else 1.0
-    vals = [abs(float(parts[0]))] + [float(p) for p in parts[1:]]
-    if any(v < 0 for v in vals[1:]):
-        raise ValueError(text)
-    return sign * sum(v / 60 ** i for i, v in enumerate(vals))

@@ -62,11 +62,21 @@ class Vector:
         for m in self.members:
             m.value = ON if m.name == name else OFF
 
+    def blob(self, device: str, when: dt.datetime, member: str, data: bytes, fmt: str) -> str:
+        """A setBLOBVector carrying data (base64) as member, format e.g. ".fits"."""
+        import base64
+        text = base64.b64encode(data).decode("ascii")
+        one = element("oneBLOB", {"name": member, "size": len(data), "format": fmt}, text=text)
+        return element("setBLOBVector", {"device": device, "name": self.name, "state": self.state,
+                                         "timeout": self.timeout, "timestamp": timestamp(when)}, one) + "\n"
+
     def _text(self, m: Member) -> str:
         if self.kind == "Number":
             return number_text(m.value if m.value is not None else 0.0)
         if self.kind == "Switch":
             return m.value or OFF
+        if self.kind == "BLOB":
+            return ""
         if self.kind == "Light":
             return m.value or IDLE
         return "" if m.value is None else str(m.value)
@@ -103,7 +113,7 @@ class Vector:
         return (self.state, vals)
 
     def changed(self) -> bool:
-        return self.sent != self._snapshot()
+        return self.kind != "BLOB" and self.sent != self._snapshot()
 
 
 def numbers(name, label, group, perm, members, state=IDLE) -> Vector:
@@ -123,3 +133,7 @@ def texts(name, label, group, perm, members) -> Vector:
 
 def lights(name, label, group, members) -> Vector:
     return Vector("Light", name, label, group, "ro", [Member(n, lab, IDLE) for n, lab in members])
+
+
+def blobs(name, label, group, members) -> Vector:
+    return Vector("BLOB", name, label, group, "ro", [Member(n, lab, None) for n, lab in members])

@@ -22,6 +22,16 @@ from host.platesolve.solver import Hint, NotSolved, Solution
 def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float,
                focal_mm: float, ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None,
                saturate_adu: Optional[float] = None) -> str:
+    fits_hdu(img, exposure_s, mid_utc, pixel_um, focal_mm, ra_hint_deg, dec_hint_deg,
+             saturate_adu).writeto(path, overwrite=True)
+    return path
+
+
+def fits_hdu(img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float, focal_mm: float,
+             ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None,
+             saturate_adu: Optional[float] = None, extra: Optional[dict] = None):
+    """A frame ([x, y] as the cameras give it) as a FITS primary HDU: rows are y. extra: more
+    header cards, key -> value or (value, comment)."""
     from astropy.io import fits
     data = np.ascontiguousarray(np.asarray(img).T)
     if data.min() >= 0 and data.max() <= 65535:
@@ -39,8 +49,9 @@ def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.dateti
     if ra_hint_deg is not None:
         h["RA"] = (float(ra_hint_deg), "deg, the mount's belief (apparent)")
         h["DEC"] = (float(dec_hint_deg), "deg")
-    fits.PrimaryHDU(data, header=h).writeto(path, overwrite=True)
-    return path
+    for k, v in (extra or {}).items():
+        h[k] = v
+    return fits.PrimaryHDU(data, header=h)
 
 
 def expose(camera, seconds: float, *, clock, timeout_s: float = 120.0) -> tuple[np.ndarray, dt.datetime]:

@@ -10,7 +10,6 @@ rate x duration within one pulse; tracking, park and the pier side follow the mo
 import math
 import os
 import subprocess
-import time
 
 import pytest
 
@@ -38,6 +37,11 @@ def indi(tmp_path_factory):
             face.stop()
 
 
+def _connect(t):
+    t.set(f"{DEV}.CONNECTION.CONNECT=On")
+    assert wait(lambda: t.get(f"{DEV}.CONNECTION.CONNECT") == "On", 20, 0.2), "never connected"
+
+
 def _settled(b, srv):
     with srv.lock:
         busy = (C.MODE_SLEWING, C.MODE_STOPPING)
@@ -61,8 +65,7 @@ def test_the_standard_telescope_vectors_are_offered_and_connect_works(indi):
                  "SKYAXIS_STATUS.FAULTS", "SKYAXIS_HEALTH.ESTOP", "SKYAXIS_PAD_RATE.SLEW"):
         assert f"{DEV}.{name}" in props, name
     assert props[f"{DEV}.DRIVER_INFO.DRIVER_INTERFACE"] == "5"           # telescope | guider
-    t.set(f"{DEV}.CONNECTION.CONNECT=On")
-    assert wait(lambda: t.get(f"{DEV}.CONNECTION.CONNECT") == "On", 10, 0.2)
+    _connect(t)
     site = mount.astro.site
     assert abs(t.number(f"{DEV}.GEOGRAPHIC_COORD.LAT") - site.latitude_deg) < 1e-6
     assert abs(t.number(f"{DEV}.GEOGRAPHIC_COORD.LONG") - site.longitude_deg % 360) < 1e-6
@@ -73,7 +76,7 @@ def test_the_standard_telescope_vectors_are_offered_and_connect_works(indi):
 
 def test_a_goto_is_busy_then_ok_and_lands_within_one_arcsec(indi):
     b, srv, mount, face, t = indi
-    t.set(f"{DEV}.CONNECTION.CONNECT=On")
+    _connect(t)
     ra, dec = (_lst_h(mount) - 0.7) % 24, 38.5
     t.set(f"{DEV}.ON_COORD_SET.TRACK=On")
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")
@@ -97,7 +100,7 @@ def test_a_goto_is_busy_then_ok_and_lands_within_one_arcsec(indi):
 
 def test_a_timed_guide_pulse_moves_guide_rate_times_duration(indi):
     b, srv, mount, face, t = indi
-    t.set(f"{DEV}.CONNECTION.CONNECT=On")
+    _connect(t)
     assert wait(lambda: _settled(b, srv), 90)
     if not mount.fresh().ra.tracking:
         t.set(f"{DEV}.TELESCOPE_TRACK_STATE.TRACK_ON=On")
@@ -118,7 +121,7 @@ def test_a_timed_guide_pulse_moves_guide_rate_times_duration(indi):
 
 def test_tracking_park_and_the_hand_pad_rate_follow_the_mount(indi):
     b, srv, mount, face, t = indi
-    t.set(f"{DEV}.CONNECTION.CONNECT=On")
+    _connect(t)
     assert wait(lambda: _settled(b, srv), 90)
     t.set(f"{DEV}.TELESCOPE_SLEW_RATE.SLEW_MAX=On")                  # the hand pad's rate too
     assert wait(lambda: mount.state().pad_rate == "slew", 5, 0.1)

@@ -1,0 +1,1 @@
+"""The cameras as a protocol-neutral domain: settings, rules and exposures every face shares."""
