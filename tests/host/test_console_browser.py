@@ -198,6 +198,13 @@ def test_panels_and_the_other_controls(tmp_path, browser):
         page.select_option("#track-rate", "0")
         assert wait(lambda: T.TrackingRate == 0, 5)
 
+        # the board's hand-pad rate, from the page (the Alpaca action underneath), shown back by the frames
+        page.select_option("#pad-rate", "slew")
+        assert wait(lambda: "hand-pad rate slew" in page.text_content("#message"), 10), page.text_content("#message")
+        assert json.loads(T.Action("skyaxis:padrate", ""))["rate"] == "slew"
+        page.wait_for_function("document.querySelector('#state').textContent.includes('hand pad: slew rate')",
+                               timeout=5000)
+
         page.click("#btn-park")
         page.wait_for_function("window.skyaxis.last.parked", timeout=60000)
         assert "parked" in page.text_content("#state") and T.AtPark

@@ -97,6 +97,13 @@ function wireControls() {
       return `tracking rate ${name}`;
     });
   };
+  $("pad-rate").onchange = e => {
+    const rate = e.target.value;
+    act("hand-pad rate", async () => {
+      await alpaca("PUT", "action", { Action: "skyaxis:padrate", Parameters: rate });
+      return `hand-pad rate ${rate}`;
+    });
+  };
   for (const b of document.querySelectorAll("button.guide")) {
     b.onclick = () => act("PulseGuide", async () => {
       await alpaca("PUT", "pulseguide", { Direction: b.dataset.dir, Duration: $("guide-ms").value });
@@ -155,6 +162,7 @@ function onFrame(f) {
     f.hand_pad && f.hand_pad.rate ? `hand pad: ${f.hand_pad.rate} rate` : ""].filter(Boolean).join(" · ");
   $("tracking").checked = f.tracking;
   $("track-rate").value = String(f.tracking_rate);
+  if (f.hand_pad && f.hand_pad.rate && document.activeElement !== $("pad-rate")) $("pad-rate").value = f.hand_pad.rate;
   $("faults").innerHTML = "";
   for (const x of f.faults) { const li = document.createElement("li"); li.textContent = x; $("faults").appendChild(li); }
   // guide graph: following error X_t - X of each axis, and the guide displacement each frame

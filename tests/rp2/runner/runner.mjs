@@ -105,7 +105,7 @@ const axes = {
 const MAX_TIMES = 200000;
 // external input levels we drive (pin -> bool); default low (limits closed, no alarm); --low
 // PIN,PIN... holds pins low from power-up against their pull-ups (the board's wiring: a closed
-// emergency-stop loop pulls GPIO 22 down through its optocoupler)
+// emergency-stop loop pulls GPIO 28 down through its optocoupler)
 const extInputs = new Map();
 for (const p of String(args.low || '').split(',').filter((x) => x !== '')) extInputs.set(Number(p), false);
 // pin change trace (pins -> count of changes)
