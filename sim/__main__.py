@@ -254,7 +254,8 @@ def start_bridge(srv, args):
     lx += start_mount_epics(mount, args, host, server.access)
     from host.indi.server import start_indi
     cams = [("skyaxis guide camera", server.devices[("camera", 0)].c), ("skyaxis finder", server.devices[("camera", 1)].c)]
-    lx += start_indi(mount, args, host, server.access, cameras=cams)
+    lx += start_indi(mount, args, host, server.access, cameras=cams,
+                     dome=("skyaxis dome", server.devices[("dome", 0)].dm))
     return mount, server, lx
 
 

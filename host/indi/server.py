@@ -41,7 +41,7 @@ class _Client:
 
 class IndiServer:
     def __init__(self, mount, host: str = "127.0.0.1", port: int = 7624, access=None, period_s: float = 0.1,
-                 max_clients: int = 32, device: str = "skyaxis", sock=None, cameras=()):
+                 max_clients: int = 32, device: str = "skyaxis", sock=None, cameras=(), dome=None):
         self.m = mount
         self.sock = sock                     # a listening socket made elsewhere (e.g. in a network namespace)
         self.host, self.port = host, port
@@ -52,6 +52,9 @@ class IndiServer:
         from host.indi.ccd import IndiCcd
         for name, camera in cameras:       # (INDI device name, host.camera.Camera)
             self.devices[name] = IndiCcd(camera, name, mount)
+        if dome is not None:               # (INDI device name, host.dome.model.DomeModel)
+            from host.indi.dome import IndiDome
+            self.devices[dome[0]] = IndiDome(dome[1], dome[0])
         self.clients: set = set()
         self.loop: Optional[asyncio.AbstractEventLoop] = None
         self.thread: Optional[threading.Thread] = None
@@ -246,7 +249,7 @@ def add_indi_arguments(ap) -> None:
     g.add_argument("--indi-max-clients", type=int, default=32, help="INDI connections at once (default 32)")
 
 
-def start_indi(mount, args, host: str, access=None, cameras=()) -> list:
+def start_indi(mount, args, host: str, access=None, cameras=(), dome=None) -> list:
     """The INDI face unless --indi-port -1 (a list of what to stop: [] or [server])."""
     import sys
     port = getattr(args, "indi_port", 7624)
@@ -254,7 +257,8 @@ def start_indi(mount, args, host: str, access=None, cameras=()) -> list:
         return []
     try:
         srv = IndiServer(mount, host=host, port=port, access=access, device=getattr(args, "indi_device", "skyaxis"),
-                         max_clients=getattr(args, "indi_max_clients", 32), cameras=cameras).start()
+                         max_clients=getattr(args, "indi_max_clients", 32), cameras=cameras,
+                         dome=dome).start()
     except OSError as e:
         print(f"INDI server not started on port {port}: {e}", file=sys.stderr)
         return []
