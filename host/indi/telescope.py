@@ -65,6 +65,7 @@ def _vectors() -> dict:
         switches("TELESCOPE_PARK", "Parking", MAIN, "rw", (("PARK", "Park(ed)"), ("UNPARK", "UnPark(ed)"))),
         switches("TELESCOPE_PARK_OPTION", "Park Options", SITE, "rw", (("PARK_CURRENT", "Current"),), rule="AtMostOne"),
         switches("TELESCOPE_HOME", "Home", MAIN, "rw", (("FIND", "Find"),), rule="AtMostOne"),
+        switches("PEC", "PEC Playback", MOTION, "rw", (("PEC OFF", "PEC OFF"), ("PEC ON", "PEC ON")), on="PEC OFF"),
         switches("TELESCOPE_PIER_SIDE", "Pier Side", MAIN, "ro", (("PIER_WEST", "West (pointing east)"),
                                                                   ("PIER_EAST", "East (pointing west)"))),
         switches("TELESCOPE_MOUNT_TYPE", "Mount Type", MOTION, "ro", (("ALTAZ", "ALTAZ"), ("EQ_GEM", "GEM"))),
@@ -156,6 +157,9 @@ class IndiTelescope(IndiDevice):
         homing = st.intent is not None and st.intent.get("kind") == "home"
         home.select("FIND" if homing else None)
         home.state = self._state(home.name, BUSY if homing else (OK if st.at_home else IDLE), st)
+        pec = v["PEC"]
+        pec.select("PEC ON" if st.status.ra.pec_playing else "PEC OFF")
+        pec.state = self._state(pec.name, OK if st.status.ra.pec_playing else IDLE, st)
         side = {PIER_WEST: "PIER_WEST", PIER_EAST: "PIER_EAST"}.get(st.pier_side)
         v["TELESCOPE_PIER_SIDE"].select(side)
         v["TELESCOPE_PIER_SIDE"].state = OK if side else IDLE
@@ -325,6 +329,14 @@ class IndiTelescope(IndiDevice):
     def _telescope_home(self, vec, values):
         if self._one_of(vec, values) == "FIND":
             self.m.find_home(owner=OWNER)
+        return None
+
+    def _pec(self, vec, values):
+        """PEC playback of the learned model (docs/pec.md; recording and learning: Alpaca's
+        skyaxis:pec.* actions or python -m host.tools pec)."""
+        what = self._one_of(vec, values)
+        if what is not None:
+            self.m.call(self.m.pec.set_play, what == "PEC ON")
         return None
 
     def _time_utc(self, vec, values):

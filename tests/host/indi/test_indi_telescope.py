@@ -129,6 +129,9 @@ def test_tracking_park_and_the_hand_pad_rate_follow_the_mount(indi):
     t.set(f"{DEV}.TELESCOPE_TRACK_MODE.TRACK_LUNAR=On")
     assert wait(lambda: mount.state().tracking_rate == 1, 5, 0.1)
     t.set(f"{DEV}.TELESCOPE_TRACK_MODE.TRACK_SIDEREAL=On")
+    # PEC playback with no model learned: refused with the domain's words, Alert
+    t.set(f"{DEV}.PEC.PEC ON=On")
+    assert wait(lambda: t.get(f"{DEV}.PEC._STATE") == "Alert", 5, 0.1) and t.get(f"{DEV}.PEC.PEC OFF") == "On"
     t.set(f"{DEV}.TELESCOPE_PARK.PARK=On")
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_PARK._STATE") == "Busy", 5, 0.1)
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_PARK.PARK") == "On" and
