@@ -163,9 +163,11 @@ def test_the_pad_stops_at_the_software_limit_and_a_silent_host_does_not_stop_it(
     assert b.mount.goto_axes(ra.cfg.x_max - 600_000, b.dec.x, False) == C.OK
     b.run_until(lambda bd: bd.ra.mode == C.MODE_IDLE, 600)
     b.operator_io.press(PAD_W)                           # toward the upper limit, held
-    b.mount.ra.stop_slew(C.REASON_COMM_TIMEOUT)          # the comms watchdog: not the pad's move
     b.run(1.0)
-    assert ra.pad_moving() and ra.v_hz > 0
+    assert ra.pad_moving() and ra.mode == C.MODE_SLEWING
+    b.mount.ra.stop_slew(C.REASON_COMM_TIMEOUT)          # the comms watchdog: not the pad's move
+    b.step()
+    assert ra.pad_moving() and ra.mode == C.MODE_SLEWING and ra.v_hz > 0
     b.run(60.0)
     assert ra.x <= ra.cfg.x_max and ra.v_hz == 0
     b.operator_io.release(PAD_W)
