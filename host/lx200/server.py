@@ -65,7 +65,10 @@ class Lx200Server:
 
     @property
     def clients(self) -> int:
-        return len(self._active)
+        # under the lock: an admission evicts one connection and adds another, and a reader
+        # between the two would count one short
+        with self._count_lock:
+            return len(self._active)
 
     def start(self) -> "Lx200Server":
         threading.Thread(target=self._accept, name="lx200-accept", daemon=True).start()
@@ -93,9 +96,9 @@ class Lx200Server:
                 _hang_up(conn)
                 continue
             with self._count_lock:
+                now = self._now()        # read before the count shows: a reader of it sees this moment
                 self.accepted += 1
                 if len(self._active) >= self.max_clients:
-                    now = self._now()
                     oldest = min(self._active, key=self._active.get)
                     if now - self._active[oldest] >= self.evict_idle_s:
                         del self._active[oldest]
@@ -107,7 +110,7 @@ class Lx200Server:
                         log.warning("LX200: refusing %s: %d clients already, all active", peer, self.max_clients)
                         _hang_up(conn)
                         continue
-                self._active[conn] = self._now()
+                self._active[conn] = now
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             conn.settimeout(self.idle_timeout_s)
             threading.Thread(target=self._serve, args=(conn, peer), name="lx200-client", daemon=True).start()
