@@ -2,7 +2,7 @@
 (SIGSTOP) and a kill -9 + restart of the board under a running bridge, and the poller's rate.
 
 Real processes on this machine: the virtual board (python -m sim --no-bridge, RTU over TCP), the bridge
-(python -m host.ascom_bridge) on it, and a client here asking GET slewing, rightascension and
+(python -m host.bridge) on it, and a client here asking GET slewing, rightascension and
 ispulseguiding ten times a second over one keep-alive connection. Prints, per phase, the worst and
 the 99th-percentile answer time and how the answers went (ok, 0x500 "board unreachable"), and the
 bridge's poll rate.
@@ -78,7 +78,7 @@ def run(pause_s: float) -> dict:
     tcp, alpaca = free_port(), free_port()
     board = start_board(tcp, os.path.join(work, "board"))
     wait_port(tcp)
-    bridge = subprocess.Popen([PY, "-m", "host.ascom_bridge", "--tcp", f"127.0.0.1:{tcp}", "--alpaca-port", str(alpaca),
+    bridge = subprocess.Popen([PY, "-m", "host.bridge", "--tcp", f"127.0.0.1:{tcp}", "--alpaca-port", str(alpaca),
                                "--no-discovery", "--no-console", "--lx200-port", "-1", "--state", os.path.join(work, "b.json"),
                                "--pointing-model", os.path.join(work, "p.json"), "--pec-model", os.path.join(work, "pec.json")],
                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -1,8 +1,8 @@
-"""Host side (CPython): Modbus link, ASCOM Alpaca and LX200 bridges, tools.
+"""Host side (CPython): Modbus link, the mount domain, its faces (Alpaca, LX200, INDI, EPICS, console), tools.
 
 The host imports the firmware's single sources of truth (register map, codes,
 profiles, AxisConfig), so firmware/ goes on the import path here, once, for
-every entry point (`python -m host.ascom_bridge`, `python -m host.tools`).
+every entry point (`python -m host.bridge`, `python -m host.tools`).
 """
 
 import os as _os

@@ -1,8 +1,8 @@
 """The one place that builds what the host runs on: its clock and its ports to boards.
 
-It also builds the bridge itself (``build_bridge``) from its configuration -- the options of
-``python -m host.ascom_bridge`` and of ``python -m sim``, the same ones, from the command line or
-a TOML file (host/config.py) -- on a board link and a clock it is given.
+It also builds the mount domain (``build_mount``) from the bridge's configuration -- the options of
+``skyaxis-bridge`` and of ``python -m sim``, the same ones, from the command line or a TOML file
+(host/config.py) -- on a board link and a clock it is given; host/bridge.py puts the faces on it.
 
 Every other host module is handed a clock (``monotonic()``, ``sleep()``,
 ``wait(event, s)``, ``utc()``) and a board link (``host.link.BoardClient`` on a port) and never
@@ -66,13 +66,9 @@ def board_client(path: Optional[str] = None, tcp: Optional[tuple[str, int]] = No
     return BoardClient(board_port(path, tcp, baudrate), clock or WallClock(), unit_id=unit_id, **kw)
 
 
-def build_bridge(args, link: BoardClient, clock, devices=None):
-    """The bridge from its configuration: the site and its air, the limits and horizon, the mount
-    model on this link and clock, the Alpaca server with the telescope (and devices(mount)'s
-    further devices: a dome, cameras), the web console.  Returns (mount, server), not started;
-    the LX200 servers are started by host.lx200.server.start_lx200(mount, args, host)."""
-    from host.ascom_bridge.alpaca import AlpacaServer
-    from host.ascom_bridge.telescope import TelescopeDevice
+def build_mount(args, link: BoardClient, clock):
+    """The mount domain from the bridge's options (host/bridge.py): the site and its air, the limits
+    and horizon, the mount model on this link and clock (not connected)."""
     from host.astro.astrometry import Site
     from host.mount.limits import Horizon, Limits
     from host.mount.model import MountModel
@@ -84,26 +80,14 @@ def build_bridge(args, link: BoardClient, clock, devices=None):
                     max_alt_deg=args.max_alt, meridian_past_deg=args.meridian_past,
                     meridian_before_deg=args.meridian_before)
     limits.validate()
-    mount = MountModel(link, clock, site=site, state_path=args.state,
-                       auto_calibrate=getattr(args, "auto_calibrate", False), min_altitude_deg=args.min_alt,
-                       pointing_path=args.pointing_model,
-                       track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
-                                         else args.track_correction), mount_type=args.mount_type,
-                       pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
-                       backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits,
-                       sync_radius_deg=args.sync_radius, time_check_s=args.time_check)
-    web = None
-    if not args.no_console:
-        from host.console.app import ConsoleApp
-        web = ConsoleApp(mount, hz=args.console_hz)
-    devs = {("telescope", 0): TelescopeDevice(mount)}
-    if devices is not None:
-        devs.update(devices(mount))
-    from host.access import AccessPolicy
-    access = AccessPolicy.from_args(args, clock)
-    server = AlpacaServer(devs, host=listen_host(args), port=args.alpaca_port,
-                          discovery_port=None if args.no_discovery else args.discovery_port, web=web, access=access)
-    return mount, server
+    return MountModel(link, clock, site=site, state_path=args.state,
+                      auto_calibrate=getattr(args, "auto_calibrate", False), min_altitude_deg=args.min_alt,
+                      pointing_path=args.pointing_model,
+                      track_correction=("full" if args.mount_type == "altaz" and args.track_correction == "off"
+                                        else args.track_correction), mount_type=args.mount_type,
+                      pec_path=args.pec_model, backlash_arcsec=(args.backlash_ra, args.backlash_dec),
+                      backlash_rate_arcsec_s=args.backlash_rate, pec_parts=args.pec_parts, limits=limits,
+                      sync_radius_deg=args.sync_radius, time_check_s=args.time_check)
 
 
 def listen_host(args) -> str:

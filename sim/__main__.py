@@ -20,7 +20,6 @@ import argparse
 import datetime as dt
 import os
 import sys
-import time
 
 from sim.board import Board
 from sim.serve import VirtualBoardServer
@@ -100,8 +99,8 @@ def main(argv=None) -> int:
                    help="the guide scope's own blur, FWHM arcsec (default 0)")
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
-    # the bridge's own options, the same as python -m host.ascom_bridge's (host/wiring.py builds both)
-    from host.ascom_bridge.__main__ import add_bridge_arguments
+    # the bridge's own options, the same as skyaxis-bridge's (host/bridge.py composes both)
+    from host.bridge import add_bridge_arguments
     from host import config
     add_bridge_arguments(ap)
     ap.set_defaults(state=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
@@ -192,10 +191,7 @@ def main(argv=None) -> int:
         interrupted = True
     finally:
         if bridge is not None:
-            mount_, alpaca_, lx_ = bridge
-            for srv_ in [alpaca_] + lx_:
-                srv_.stop()
-            mount_.disconnect()
+            bridge.stop()
         srv.stop()
         if interrupted:
             print("\nstopped", flush=True)
@@ -203,12 +199,14 @@ def main(argv=None) -> int:
 
 
 def start_bridge(srv, args):
-    """The Alpaca bridge on the virtual board's pty, in this process (its own threads), built by
-    host/wiring.py from the same options as python -m host.ascom_bridge, with the simulated dome and
-    cameras (the guide camera and the finder see the simulated sky through the mount's true pointing)."""
+    """The bridge on the virtual board's pty, in this process (its own threads), composed by
+    host/bridge.py from the same options as skyaxis-bridge, with the simulated dome and cameras as
+    its equipment (the guide camera and the finder see the simulated sky through the mount's true
+    pointing)."""
+    from host import bridge as composition
     from host import wiring
-    from host.ascom_bridge.dome import DomeDevice, DomeModel
-    from sim.camera import sim_camera_devices
+    from host.dome.model import DomeModel
+    from sim.camera import sim_cameras
     from sim.dome import SimDome
     from sim.serve import SimUtcClock
     from sim.sky import Sky
@@ -217,21 +215,19 @@ def start_bridge(srv, args):
                   aperture_mm=args.guide_aperture, focal_mm=args.guide_focal,
                   aberration_fwhm_arcsec=args.guide_aberration)
 
-    def devices(mount):
+    def equipment(mount):
         sky = Sky(mount.astro.site, mount="altaz" if args.altaz else "equatorial")
-        cams = sim_camera_devices(srv, sky, SimUtcClock(srv, clock.utc()).now, st4=not args.altaz,
-                                  guide_optics=optics)
-        out = {("dome", 0): DomeDevice(DomeModel(mount, SimDome()))}
-        out.update({("camera", i): c for i, c in enumerate(cams)})
-        return out
+        cams = sim_cameras(srv, sky, SimUtcClock(srv, clock.utc()).now, st4=not args.altaz, guide_optics=optics)
+        dome = DomeModel(mount, SimDome(), name="skyaxis dome (simulated)", short_name="skyaxis dome")
+        return composition.Equipment(cameras=cams, domes=[dome])
     try:
-        mount, server = wiring.build_bridge(args, wiring.board_client(srv.pty_path, clock=clock), clock, devices)
-        server.start()
+        bridge = composition.build(args, wiring.board_client(srv.pty_path, clock=clock), clock, equipment)
+        bridge.start_alpaca()
     except (OSError, ValueError) as e:
         print(f"cannot start the Alpaca bridge on port {args.alpaca_port}: {e} "
               "(another bridge running? use --alpaca-port or --no-bridge)", file=sys.stderr)
         return None
-    host = wiring.listen_host(args)
+    server = bridge.alpaca
     where = "every interface (LAN exposed!)" if args.lan else "127.0.0.1 only"
     print(f"ASCOM Alpaca dome (simulated, slavable) at http://127.0.0.1:{server.port}/api/v1/dome/0", flush=True)
     print(f"ASCOM Alpaca cameras (simulated, images follow the mount): guide camera "
@@ -247,16 +243,8 @@ def start_bridge(srv, args):
     if server.web is not None:
         print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/",
               flush=True)
-    from host.lx200.server import start_lx200
-    print(server.access.describe(args.lan), flush=True)
-    lx = start_lx200(mount, args, host, server.access)
-    from host.observatory.mount_epics import start_mount_epics
-    lx += start_mount_epics(mount, args, host, server.access)
-    from host.indi.server import start_indi
-    cams = [("skyaxis guide camera", server.devices[("camera", 0)].c), ("skyaxis finder", server.devices[("camera", 1)].c)]
-    lx += start_indi(mount, args, host, server.access, cameras=cams,
-                     dome=("skyaxis dome", server.devices[("dome", 0)].dm))
-    return mount, server, lx
+    print(bridge.access.describe(args.lan), flush=True)
+    return bridge.start_faces()
 
 
 if __name__ == "__main__":

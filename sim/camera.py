@@ -209,14 +209,15 @@ class SimCamera:
             return any(io.is_pressed(b) for b in _ST4_PIN.values())
 
 
-def sim_camera_devices(server, sky, utc_now, st4: bool = True, guide_optics: Optional[dict] = None):
-    """The Alpaca camera devices of the virtual observatory: 0 the guide camera, 1 the finder.
-    guide_optics: CameraModel fields for the guide camera (seeing_fwhm_arcsec, focus_offset_mm,
-    aperture_mm, focal_mm, aberration_fwhm_arcsec), from the command line."""
+def sim_cameras(server, sky, utc_now, st4: bool = True, guide_optics: Optional[dict] = None):
+    """The cameras of the virtual observatory as domains every face shares (host/camera): 0 the
+    guide camera, 1 the finder. guide_optics: CameraModel fields for the guide camera
+    (seeing_fwhm_arcsec, focus_offset_mm, aperture_mm, focal_mm, aberration_fwhm_arcsec), from the
+    command line."""
     from dataclasses import replace
-    from host.ascom_bridge.camera import CameraDevice
+    from host.camera.camera import Camera
     guide = replace(guide_camera(), **(guide_optics or {}))
-    return [CameraDevice(SimCamera(server, sky, guide, utc_now, st4=st4, seed=5),
-                         "skyaxis guide camera (simulated)"),
-            CameraDevice(SimCamera(server, sky, finder_camera(), utc_now, st4=False, seed=6),
-                         "skyaxis finder camera (simulated)")]
+    return [Camera(SimCamera(server, sky, guide, utc_now, st4=st4, seed=5),
+                   "skyaxis guide camera (simulated)", "skyaxis guide camera"),
+            Camera(SimCamera(server, sky, finder_camera(), utc_now, st4=False, seed=6),
+                   "skyaxis finder camera (simulated)", "skyaxis finder")]

@@ -25,7 +25,6 @@ from fractions import Fraction
 from alpaca.telescope import GuideDirections, Telescope
 
 from axis import codes as C
-from host.lx200.server import Lx200Server
 from sim.board import Board
 from sim.serve import VirtualBoardServer  # noqa: F401  (in the board process)
 
@@ -126,18 +125,18 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
     board.start()
     pty_path = bout.get(timeout=600)
     from host import wiring
-    from host.ascom_bridge.__main__ import bridge_options
+    from host.bridge import bridge_options, build
     import tempfile
     files = tempfile.mkdtemp(prefix="skyaxis-soak-")
     args = bridge_options(["--state", tmp_state or os.path.join(files, "bridge.json"),
                            "--pointing-model", os.path.join(files, "pointing.json"),
                            "--pec-model", os.path.join(files, "pec.json"), "--alpaca-port", "0",
                            "--discovery-port", "0", "--no-console", "--time-check", "0",
-                           "--track-correction", "off"])     # the exact reference is the sidereal rate
+                           "--track-correction", "off",      # the exact reference is the sidereal rate
+                           "--lx200-port", "0", "--indi-port", "-1"])
     clock = wiring.WallClock()
-    mount, server = wiring.build_bridge(args, wiring.board_client(pty_path, clock=clock), clock)
-    server.start()
-    lx = Lx200Server(mount, port=0).start()
+    bridge = build(args, wiring.board_client(pty_path, clock=clock), clock).start()
+    server, lx = bridge.alpaca, bridge.lx200[0]
     stop = threading.Event()
     T = Telescope(f"127.0.0.1:{server.port}", 0)
     T.Connected = True
@@ -233,9 +232,7 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
         res.rss_mb.append((res.sim_s / 3600, _rss_mb()))
         res.py_heap_mb.append((res.sim_s / 3600, tracemalloc.get_traced_memory()[0] / 2**20))
         tracemalloc.stop()
-        lx.stop()
-        server.stop()
-        mount.disconnect()                     # the bridge goes first: the board keeps tracking
+        bridge.stop()                          # the bridge goes first: the board keeps tracking
         import shutil
         shutil.rmtree(files, ignore_errors=True)
         bcmd.put("check")

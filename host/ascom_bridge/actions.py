@@ -127,10 +127,7 @@ class SkyaxisActions:
     def _pointing_op(self, a, arg):
         ps = self.m.pstate
         if a == "skyaxis:pointing.terms":
-            try:
-                ps.set_terms(arg.replace(",", " ").split() or ps.model.requested)
-            except ValueError as e:
-                raise E.InvalidValue(str(e)) from None
+            ps.set_terms_checked(arg.replace(",", " ").split() or ps.model.requested)
         elif a == "skyaxis:pointing.clear":
             ps.clear()
         elif a == "skyaxis:pointing.remove":
@@ -141,11 +138,7 @@ class SkyaxisActions:
             except ValueError as e:
                 raise E.InvalidValue(str(e)) from None
         elif a == "skyaxis:pointing.syncmode":
-            if arg not in ("model", "zero"):
-                raise E.InvalidValue(f"sync mode {arg!r}: 'model' (Syncs add points) or 'zero' "
-                                     "(Syncs re-zero the board)")
-            ps.sync_mode = arg
-            ps.save()
+            ps.set_sync_mode(arg)
         elif a == "skyaxis:pointing.import":
             try:
                 ps.import_points(arg)

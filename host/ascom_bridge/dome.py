@@ -9,7 +9,7 @@ shutter altitude no (CanSetAltitude false: Altitude and SlewToAltitude raise not
 from __future__ import annotations
 
 from host.ascom_bridge.alpaca import DeviceCommon, Params, member_function
-from host.dome.model import DomeModel  # noqa: F401  (the dome domain, by its old name here too)
+from host.dome.model import DomeModel
 from host.mount import errors as E
 
 STATIC = {"connected", "connect", "disconnect", "connecting", "description", "driverinfo", "driverversion",
@@ -20,9 +20,9 @@ STATIC = {"connected", "connect", "disconnect", "connecting", "description", "dr
 class DomeDevice(DeviceCommon):
     device_type = "Dome"
 
-    def __init__(self, model: DomeModel, name: str = "skyaxis dome (simulated)"):
+    def __init__(self, model: DomeModel, name: str = ""):
         self.dm = model
-        self.name = name
+        self.name = name or model.name
         self.connecting = False
 
     def handle(self, method: str, member: str, p: Params):

@@ -27,9 +27,12 @@ SETPOINT_C = (-40.0, 40.0)
 
 
 class Camera:
-    def __init__(self, driver, name: str):
+    def __init__(self, driver, name: str, short_name: str = ""):
+        """name: the camera's full name (Alpaca's device name); short_name: where a protocol wants a
+        short one (INDI's device name), the full name if not given."""
         self.driver = driver
         self.name = name
+        self.short_name = short_name or name
         self.connected = False
         self.lock = threading.RLock()
         m = driver.model

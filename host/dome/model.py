@@ -26,11 +26,14 @@ log = logging.getLogger("skyaxis.dome")
 
 class DomeModel:
     def __init__(self, mount, driver, geometry: Optional[DomeGeometry] = None,
-                 home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2, thread: bool = True):
+                 home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2, thread: bool = True,
+                 name: str = "skyaxis dome", short_name: str = ""):
         """driver: the dome's motor and shutter (the simulated one, sim/dome.py, handed in by the
         wiring; a real dome's driver has the same methods).  thread: connecting starts the control
-        thread ticking every tick_s; False leaves tick() to the caller (a run in virtual time)."""
+        thread ticking every tick_s; False leaves tick() to the caller (a run in virtual time).
+        name: the full name (Alpaca's device name); short_name: INDI's device name (name if not given)."""
         self.m = mount
+        self.name, self.short_name = name, short_name or name      # Alpaca's device name, INDI's
         self.geometry = geometry or DomeGeometry(latitude_deg=mount.astro.site.latitude_deg,
                                                  dec_offset_m=0.0 if mount.altaz else 0.6)
         self.d = driver

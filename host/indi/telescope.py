@@ -24,6 +24,7 @@ from version import VERSION  # noqa: E402  (firmware/version.py: one version for
 OWNER = "indi"
 MAIN, MOTION, SITE, GUIDE, STATUS, OPTIONS = "Main Control", "Motion Control", "Site Management", "Guide", \
     "Status", "Options"
+PEC_TAB, POINTING_TAB, LIMITS_TAB = "PEC", "Pointing Model", "Limits"
 TRACK_MODES = (("TRACK_SIDEREAL", "Sidereal", 0), ("TRACK_SOLAR", "Solar", 2), ("TRACK_LUNAR", "Lunar", 1),
                ("TRACK_KING", "King", 3), ("TRACK_CUSTOM", "Custom", None))
 # INDI's slew rates -> the rate of a motion key (deg/s from the mount) and the hand pad's rate
@@ -63,7 +64,9 @@ def _vectors() -> dict:
         numbers("GUIDE_RATE", "Guiding Rate", MOTION, "rw",
                 (("GUIDE_RATE_WE", "W/E Rate", 0.5, "%.2f", 0, 1, 0.1), ("GUIDE_RATE_NS", "N/E Rate", 0.5, "%.2f", 0, 1, 0.1))),
         switches("TELESCOPE_PARK", "Parking", MAIN, "rw", (("PARK", "Park(ed)"), ("UNPARK", "UnPark(ed)"))),
-        switches("TELESCOPE_PARK_OPTION", "Park Options", SITE, "rw", (("PARK_CURRENT", "Current"),), rule="AtMostOne"),
+        switches("TELESCOPE_PARK_OPTION", "Park Options", SITE, "rw",
+                 (("PARK_CURRENT", "Current"), ("PARK_DEFAULT", "Default"), ("PARK_WRITE_DATA", "Write Data"),
+                  ("PARK_PURGE_DATA", "Purge Data")), rule="AtMostOne"),
         switches("TELESCOPE_HOME", "Home", MAIN, "rw", (("FIND", "Find"),), rule="AtMostOne"),
         switches("PEC", "PEC Playback", MOTION, "rw", (("PEC OFF", "PEC OFF"), ("PEC ON", "PEC ON")), on="PEC OFF"),
         switches("TELESCOPE_PIER_SIDE", "Pier Side", MAIN, "ro", (("PIER_WEST", "West (pointing east)"),
@@ -87,8 +90,43 @@ def _vectors() -> dict:
         switches("SKYAXIS_CLEAR", "Clear E-stop/faults", STATUS, "rw", (("CLEAR", "Clear"),), rule="AtMostOne"),
         switches("SKYAXIS_PAD_RATE", "Hand pad rate", MOTION, "rw",
                  [(n.upper(), n) for n in R.PAD_RATE_NAMES]),
+        # periodic-error correction beyond INDI's PEC playback switch (docs/pec.md)
+        switches("SKYAXIS_PEC", "PEC record/learn", PEC_TAB, "rw",
+                 (("RECORD_START", "Record"), ("RECORD_STOP", "Stop recording"), ("LEARN", "Learn and play"),
+                  ("CLEAR", "Clear model")), rule="AtMostOne"),
+        texts("SKYAXIS_PEC_STATUS", "PEC", PEC_TAB, "ro",
+              (("RECORDING", "Recording"), ("SAMPLES", "Record samples"), ("SPAN_S", "Record span (s)"),
+               ("MODEL", "Model"), ("LEARNED", "Last learned (arcsec RMS in -> out)"))),
+        # the pointing model (docs/pointing.md): every Sync adds a point in model mode
+        texts("SKYAXIS_POINTING", "Pointing model", POINTING_TAB, "ro",
+              (("POINTS", "Sync points"), ("RMS", "Fit RMS (arcsec)"), ("TERMS", "Fitted terms"),
+               ("NEEDS_REZERO", "Needs a re-zeroing Sync"))),
+        texts("SKYAXIS_POINTING_TERMS", "Terms to fit", POINTING_TAB, "rw", (("TERMS", "Terms (comma separated)"),)),
+        switches("SKYAXIS_SYNC_MODE", "A Sync", POINTING_TAB, "rw",
+                 (("MODEL", "adds a model point"), ("ZERO", "re-zeroes the board")), on="MODEL"),
+        switches("SKYAXIS_POINTING_CLEAR", "Clear the model", POINTING_TAB, "rw", (("CLEAR", "Clear"),),
+                 rule="AtMostOne"),
+        # the limits in force (set by the bridge's options or TOML file: docs/limits.md)
+        texts("SKYAXIS_LIMITS", "Limits", LIMITS_TAB, "ro",
+              (("MIN_ALT", "Minimum altitude (deg)"), ("MAX_ALT", "Overhead limit (deg)"),
+               ("MERIDIAN_PAST", "Past the meridian (deg of HA)"), ("MERIDIAN_BEFORE", "Before the meridian (deg of HA)"),
+               ("HORIZON", "Horizon profile"), ("LATCHED", "Tracking stopped at"))),
     ]
     return {v.name: v for v in vs}
+
+
+def _limit_text(x) -> str:
+    return "none" if x is None else f"{x:g}"
+
+
+def _park_position(altaz: bool):
+    """INDI's TELESCOPE_PARK_POSITION as its PARK_HA_DEC (German) or PARK_AZ_ALT (alt-az) type."""
+    if altaz:
+        members = (("PARK_AZ", "AZ D:M:S", 0.0, "%10.6m", 0, 360, 0), ("PARK_ALT", "Alt  D:M:S", 0.0, "%10.6m", -90, 90, 0))
+    else:
+        members = (("PARK_HA", "HA (hh:mm:ss)", 0.0, "%010.6m", -12, 12, 0),
+                   ("PARK_DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))
+    return numbers("TELESCOPE_PARK_POSITION", "Park Position", SITE, "rw", members)
 
 
 class IndiTelescope(IndiDevice):
@@ -100,6 +138,8 @@ class IndiTelescope(IndiDevice):
         self.v["DRIVER_INFO"].set(DRIVER_NAME="skyaxis", DRIVER_EXEC="skyaxis-bridge", DRIVER_VERSION=VERSION,
                                   DRIVER_INTERFACE=str(DRIVER_INTERFACE))
         self.v["TELESCOPE_MOUNT_TYPE"].select("ALTAZ" if mount.altaz else "EQ_GEM")
+        pp = _park_position(mount.altaz)
+        self.v[pp.name] = pp
 
     # ---- from the published state ----
 
@@ -182,6 +222,48 @@ class IndiTelescope(IndiDevice):
         pr.select(st.pad_rate.upper() if st.pad_rate else None)
         pr.state = self._state(pr.name, OK, st)
         v["SKYAXIS_CLEAR"].state = self._state("SKYAXIS_CLEAR", IDLE, st)
+        self._refresh_extras(st)
+
+    def _refresh_extras(self, st) -> None:
+        """Park position, PEC, the pointing model and the limits, from the published state."""
+        v = self.v
+        pp, pos = v["TELESCOPE_PARK_POSITION"], st.park_position
+        if pos is None:
+            pp.state = self._state(pp.name, IDLE, st)
+        elif self.m.altaz:
+            pp.set(self._state(pp.name, OK, st), PARK_AZ=pos["az_deg"], PARK_ALT=pos["alt_deg"])
+        else:
+            pp.set(self._state(pp.name, OK, st), PARK_HA=pos["ha_h"], PARK_DEC=pos["dec_deg"])
+        v["TELESCOPE_PARK_OPTION"].state = self._state("TELESCOPE_PARK_OPTION", IDLE, st)
+        pec = st.pec
+        if pec:
+            learned = ("" if pec["learned_rms_in_arcsec"] is None else
+                       f"{pec['learned_rms_in_arcsec']:.2f} -> {pec['learned_rms_out_arcsec']:.2f}")
+            model = f"{pec['components']} components" if pec["model"] else "none"
+            v["SKYAXIS_PEC_STATUS"].set(BUSY if pec["recording"] else OK,
+                                        RECORDING="yes" if pec["recording"] else "no",
+                                        SAMPLES=str(pec["record_samples"]), SPAN_S=f"{pec['record_span_s']:.0f}",
+                                        MODEL=model + (", playing" if pec["playing"] else ""), LEARNED=learned)
+            sp = v["SKYAXIS_PEC"]
+            sp.select("RECORD_START" if pec["recording"] else None)
+            sp.state = self._state(sp.name, BUSY if pec["recording"] else IDLE, st)
+        pm = st.pointing_model
+        v["SKYAXIS_POINTING"].set(OK, POINTS=str(pm["points"]),
+                                  RMS="" if pm["rms_arcsec"] is None else f"{pm['rms_arcsec']:.2f}",
+                                  TERMS=",".join(pm["terms"]), NEEDS_REZERO="yes" if pm["needs_rezero"] else "no")
+        terms = v["SKYAXIS_POINTING_TERMS"]
+        terms.set(self._state(terms.name, OK, st), TERMS=",".join(pm["requested_terms"]))
+        sm = v["SKYAXIS_SYNC_MODE"]
+        sm.select(pm["sync_mode"].upper())
+        sm.state = self._state(sm.name, OK, st)
+        v["SKYAXIS_POINTING_CLEAR"].state = self._state("SKYAXIS_POINTING_CLEAR", IDLE, st)
+        lim = st.limits
+        if lim:
+            fmt = _limit_text
+            v["SKYAXIS_LIMITS"].set(ALERT if lim["latched"] else OK, MIN_ALT=fmt(lim["min_alt_deg"]),
+                                    MAX_ALT=fmt(lim["max_alt_deg"]), MERIDIAN_PAST=fmt(lim["meridian_past_deg"]),
+                                    MERIDIAN_BEFORE=fmt(lim["meridian_before_deg"]),
+                                    HORIZON=lim["horizon"] or "none", LATCHED=lim["latched"] or "")
 
     def _state(self, name: str, state: str, st) -> str:
         """A refusal's Alert stays until the next accepted write of that vector."""
@@ -321,9 +403,60 @@ class IndiTelescope(IndiDevice):
         return None
 
     def _telescope_park_option(self, vec, values):
-        if self._one_of(vec, values) == "PARK_CURRENT":
+        what = self._one_of(vec, values)
+        vec.select(None)
+        if what == "PARK_CURRENT":
             self.m.set_park()
             return "the present position is the park position"
+        if what in ("PARK_DEFAULT", "PARK_PURGE_DATA"):
+            self.m.default_park()
+            return "the park position is the board's own again (the middle of each axis's travel)"
+        if what == "PARK_WRITE_DATA":
+            return "the park position is kept in the bridge's state file at every change"
+        return None
+
+    def _telescope_park_position(self, vec, values):
+        if self.m.altaz:
+            pos = self.m.set_park_at(az_deg=self._num(vec, values, "PARK_AZ") % 360,
+                                     alt_deg=self._num(vec, values, "PARK_ALT"))
+            return f"park position Az {pos['az_deg']:.4f}, Alt {pos['alt_deg']:.4f} deg"
+        pos = self.m.set_park_at(ha_h=self._num(vec, values, "PARK_HA"), dec_deg=self._num(vec, values, "PARK_DEC"))
+        return f"park position HA {pos['ha_h']:+.5f} h, Dec {pos['dec_deg']:+.4f} deg"
+
+    def _skyaxis_pec(self, vec, values):
+        """Record the guide corrections, learn a model from them (then it plays), clear it."""
+        what = self._one_of(vec, values)
+        pec = self.m.pec
+        op = {"RECORD_START": (pec.record, True), "RECORD_STOP": (pec.record, False), "LEARN": (pec.learn,),
+              "CLEAR": (pec.clear,)}.get(what)
+        if op is None:
+            return None
+        r = self.m.call(*op)
+        if what == "LEARN":
+            ll = r.get("last_learned") or {}
+            return f"learned: {ll.get('rms_in_arcsec', 0):.2f} -> {ll.get('rms_out_arcsec', 0):.2f} arcsec RMS; playing"
+        return {"RECORD_START": "recording the guide corrections (guide for several worm periods)",
+                "RECORD_STOP": "recording stopped", "CLEAR": "PEC model cleared"}[what]
+
+    def _skyaxis_pointing_terms(self, vec, values):
+        text = values.get("TERMS", "")
+        names = text.replace(",", " ").split()
+        if not names:
+            raise E.InvalidValue("SKYAXIS_POINTING_TERMS: name the terms to fit (e.g. IH,ID,CH,NP,MA,ME)")
+        self.m.call(self.m.pstate.set_terms_checked, names)
+        return None
+
+    def _skyaxis_sync_mode(self, vec, values):
+        what = self._one_of(vec, values)
+        if what is not None:
+            self.m.call(self.m.pstate.set_sync_mode, what.lower())
+        return None
+
+    def _skyaxis_pointing_clear(self, vec, values):
+        vec.select(None)
+        if self._one_of(vec, values) == "CLEAR":
+            self.m.call(self.m.pstate.clear)
+            return "pointing model and its points cleared"
         return None
 
     def _telescope_home(self, vec, values):

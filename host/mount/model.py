@@ -372,6 +372,8 @@ COMMANDS = {
     "set_guide_rate": "guiding.set_rate",              # (axis, deg_s)
     "pulse_guide": "guiding.pulse",                    # (direction 0 N 1 S 2 E 3 W, duration_ms)
     "park": "park_home.park", "unpark": "park_home.unpark", "set_park": "park_home.set_park",
+    "set_park_at": "park_home.set_park_at",            # (ha_h, dec_deg) or (az_deg=, alt_deg=)
+    "default_park": "park_home.default_park",          # the board's own park position (mid-travel)
     "find_home": "park_home.find_home",                # (owner=None)
     "offset_pulses": "offsets.pulses",                 # seed 000 P0-5, P0-7: (dx_ra, dx_dec, owner=None)
     "offset_sky": "offsets.sky",                       # seed 000 section 5.4: (d_ra_arcsec, d_dec_arcsec, owner)

@@ -10,6 +10,7 @@ calibrates, and the park position, PEC and limits follow once it is done (restar
 from __future__ import annotations
 
 import logging
+import math
 from typing import Optional
 
 import regmap as R
@@ -17,7 +18,8 @@ from axis import codes as C
 
 from host.mount import errors as E
 from host.mount import intent as I
-from host.mount.sky import x_of
+from host.mount.sky import axis_rad, x_of
+from host.units import MAS_PER_RAD
 
 log = logging.getLogger("skyaxis.mount")
 RESTING = (C.MODE_IDLE, C.MODE_UNCALIBRATED, C.MODE_LIMIT)     # where the board takes a calibration
@@ -66,6 +68,74 @@ class ParkHome:
         m.bridge_state.park_dec_axis_mas = int(s.dec.angle_mas())
         m.bridge_state.save(m.state_path)
         self.send_park()
+
+    def axes_rad(self, s) -> tuple[float, float, bool]:
+        """The park position as axis angles (radians) and whether it is the board's own default
+        (the middle of each axis's travel, firmware/axis/axis.py) rather than one a client set."""
+        st = self.m.bridge_state
+        if st.has_park:
+            return st.park_ha_axis_mas / MAS_PER_RAD, st.park_dec_axis_mas / MAS_PER_RAD, False
+        (c1, c2) = self.m.cfg
+        return axis_rad(s.ra, (c1.x_min + c1.x_max) // 2), axis_rad(s.dec, (c2.x_min + c2.x_max) // 2), True
+
+    def position(self, s) -> Optional[dict]:
+        """Where the mount parks, as the sky place its axis angles point at on an ideal mount (no
+        pointing model: a park is a mechanical position), with its pier side; None uncalibrated."""
+        m = self.m
+        if m.cfg is None or not (s.ra.calibrated and s.dec.calibrated):
+            return None
+        a1, a2, default = self.axes_rad(s)
+        ha, dec, side = m.axes.sky_of_ideal(m, a1, a2)
+        az, alt = m.astro.observed_hd_to_altaz(ha, dec)
+        return {"ha_h": ((math.degrees(ha) + 180) % 360 - 180) / 15, "dec_deg": math.degrees(dec), "side": side,
+                "az_deg": math.degrees(az) % 360, "alt_deg": math.degrees(alt),
+                "ha_axis_deg": math.degrees(a1), "dec_axis_deg": math.degrees(a2), "default": default}
+
+    def set_park_at(self, ha_h: Optional[float] = None, dec_deg: Optional[float] = None,
+                    az_deg: Optional[float] = None, alt_deg: Optional[float] = None) -> dict:
+        """A park position given as a sky place (HA/Dec, or Az/Alt on either kind of mount), kept on
+        the pier side the park position has now; refused while the mount moves or is parked (it
+        would no longer stand at its park position) and outside the board's limits."""
+        m = self.m
+        s = m.fresh()
+        m.check_calibrated(s, "the park position")
+        if s.ra.mode == C.MODE_PARKED or s.dec.mode == C.MODE_PARKED:
+            raise E.InvalidOperation("parked: unpark before changing the park position")
+        if m.state().slewing:
+            raise E.InvalidOperation("the mount is moving: change the park position once it stands")
+        if az_deg is not None and alt_deg is not None:
+            if not (0 <= az_deg < 360 and -90 <= alt_deg <= 90):
+                raise E.InvalidValue(f"park Az {az_deg} deg must be 0..360 and Alt {alt_deg} deg -90..90")
+            ha, dec = m.astro.altaz_to_observed_hd(math.radians(az_deg), math.radians(alt_deg))
+        elif ha_h is not None and dec_deg is not None:
+            if not (-12 <= ha_h <= 12 and -90 <= dec_deg <= 90):
+                raise E.InvalidValue(f"park HA {ha_h} h must be -12..12 and Dec {dec_deg} deg -90..90")
+            ha, dec = math.radians(ha_h * 15), math.radians(dec_deg)
+        else:
+            raise E.InvalidValue("a park position needs HA and Dec, or Az and Alt")
+        side = self.position(s)["side"]
+        a1, a2 = m.axes.ideal_axes(m, float(ha), float(dec), side)
+        if not m.sky.within(s, a1, a2):
+            raise E.InvalidValue("that park position is outside the mount's limits on its pier side")
+        st = m.bridge_state
+        st.park_ha_axis_mas, st.park_dec_axis_mas = int(round(a1 * MAS_PER_RAD)), int(round(a2 * MAS_PER_RAD))
+        st.save(m.state_path)
+        self.send_park()
+        return self.position(m.refresh())
+
+    def default_park(self) -> dict:
+        """Back to the board's own park position (mid-travel): the client-set one forgotten."""
+        m = self.m
+        s = m.fresh()
+        m.check_calibrated(s, "the park position")
+        if s.ra.mode == C.MODE_PARKED or s.dec.mode == C.MODE_PARKED:
+            raise E.InvalidOperation("parked: unpark before changing the park position")
+        st = m.bridge_state
+        st.park_ha_axis_mas = st.park_dec_axis_mas = None
+        st.save(m.state_path)
+        (c1, c2) = m.cfg
+        m.command(m.board().command, R.CMD_SET_PARK, (c1.x_min + c1.x_max) // 2, (c2.x_min + c2.x_max) // 2)
+        return self.position(m.refresh())
 
     def send_park(self) -> None:
         """Tell the board the park position kept in the bridge's state (axis angles -> its X now);

@@ -200,6 +200,16 @@ class PecState:
         self._send_backlash(axis)
         return self.report()
 
+    def summary(self, s) -> dict:
+        """What the published state carries (no board read): the record, the model, playback."""
+        rec = self.recorder
+        span = rec.samples[-1][0] - rec.samples[0][0] if rec.samples else 0.0
+        ll = self.last_learned or {}
+        return {"recording": rec.active, "record_samples": len(rec.samples), "record_span_s": span,
+                "playing": s.ra.pec_playing, "model": self.model is not None,
+                "components": len(self.model.components) if self.model is not None else 0,
+                "learned_rms_in_arcsec": ll.get("rms_in_arcsec"), "learned_rms_out_arcsec": ll.get("rms_out_arcsec")}
+
     def report(self) -> dict:
         s = self.m.fresh()
         out = {"recording": self.recorder.active, "record_samples": len(self.recorder.samples),

@@ -108,6 +108,30 @@ class PointingState:
         self.model.requested = [n.strip().upper() for n in names]
         return self.refit()
 
+    def set_terms_checked(self, names: list[str]) -> Optional[Fit]:
+        """set_terms for a client: an unknown term is the client's error, named."""
+        from host.mount import errors as E
+        try:
+            return self.set_terms(names)
+        except ValueError as e:
+            raise E.InvalidValue(str(e)) from None
+
+    def set_sync_mode(self, mode: str) -> None:
+        """'model': a Sync adds a point to the model; 'zero': a Sync re-zeroes the board."""
+        from host.mount import errors as E
+        if mode not in ("model", "zero"):
+            raise E.InvalidValue(f"sync mode {mode!r}: 'model' (Syncs add points) or 'zero' "
+                                 "(Syncs re-zero the board)")
+        self.sync_mode = mode
+        self.save()
+
+    def summary(self) -> dict:
+        """What the published state carries: the points, the fit, the Sync mode."""
+        f = self.model.fit_result
+        return {"points": len(self.points), "sync_mode": self.sync_mode, "needs_rezero": self.needs_rezero,
+                "requested_terms": list(self.model.requested), "terms": list(f.terms) if f else [],
+                "rms_arcsec": f.rms_arcsec if f else None}
+
     def report(self) -> dict:
         f = self.model.fit_result
         return {"points": len(self.points), "sync_mode": self.sync_mode, "needs_rezero": self.needs_rezero,

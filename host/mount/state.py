@@ -70,6 +70,10 @@ class MountState:
     pad_moving: bool = False              # the hand pad moves an axis (Slewing then)
     st4_guiding: bool = False             # an ST-4 press guides an axis now
     inputs_note: str = ""                 # the last ST-4 / hand-pad press the board refused
+    park_position: Optional[dict] = None  # where it parks (host/mount/park.py position), None uncalibrated
+    pec: dict = field(default_factory=dict)             # record, model, playback (pec_state.summary)
+    pointing_model: dict = field(default_factory=dict)  # points, fit, Sync mode (pointing_state.summary)
+    limits: dict = field(default_factory=dict)          # the configured limits and a latched stop
     extra: dict = field(default_factory=dict)
 
     def age_s(self, now_s: float) -> float:
@@ -124,7 +128,8 @@ def compose(m, seq: int) -> MountState:
                 tracking_rate=m.rates.tracking_rate, ra_rate=m.rates.ra_rate, dec_rate=m.rates.dec_rate,
                 guide_rate_ra_deg_s=m.guiding.rate_ra_deg_s, guide_rate_dec_deg_s=m.guiding.rate_dec_deg_s,
                 moving_object=None if m.rates.ephemeris is None else m.rates.ephemeris.table.name,
-                at_home=m.park_home.at_home, settle_s=m.slews.settle_s)
+                at_home=m.park_home.at_home, settle_s=m.slews.settle_s, pointing_model=m.pstate.summary(),
+                limits=_limits(m))
     s = m.status
     if s is None or not m.connected:
         return MountState(**base)
@@ -142,4 +147,12 @@ def compose(m, seq: int) -> MountState:
         pier_side=pt.side, calibrated=s.ra.calibrated and s.dec.calibrated,
         faults=faults(m, s), needs=m.recovery.needs(s),
         pad_rate=R.PAD_RATE_NAMES[s.pad_rate] if s.pad_rate < len(R.PAD_RATE_NAMES) else "",
-        pad_moving=s.pad_moving, st4_guiding=s.st4_guiding, inputs_note=s.last_input_refusal)
+        pad_moving=s.pad_moving, st4_guiding=s.st4_guiding, inputs_note=s.last_input_refusal,
+        park_position=m.park_home.position(s), pec=m.pec.summary(s))
+
+
+def _limits(m) -> dict:
+    lim = m.limits
+    return {"min_alt_deg": lim.min_alt_deg, "max_alt_deg": lim.max_alt_deg,
+            "meridian_past_deg": lim.meridian_past_deg, "meridian_before_deg": lim.meridian_before_deg,
+            "horizon": lim.horizon.source if lim.horizon else "", "latched": m.limits_watch.latched}

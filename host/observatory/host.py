@@ -4,7 +4,7 @@ of its own), board commands with the same checks and messages as the Alpaca face
 Commands here are board-level — goto an hour angle and declination of the board's axes,
 abort, tracking on/off, a guide pulse — because that is what a control system sequences; sky
 coordinates, refraction and pointing models stay in the per-telescope bridge
-(host/ascom_bridge), which talks to its board through its own link (docs/scale.md).
+(host/bridge.py), which talks to its board through its own link (docs/scale.md).
 """
 
 from __future__ import annotations

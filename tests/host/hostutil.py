@@ -60,11 +60,12 @@ def vobservatory(tmp_path, board, sky=None, utc0=None, seed=11, **mount_kw):
     driven in-process member by member (VAlpaca), and the clock for the actors beside it (a guider,
     a plate-solving run), which runs the bridge's poller while they wait. Returns (vs, telescope,
     cameras, clock)."""
-    from host.ascom_bridge.telescope import TelescopeDevice
-    from sim.vstack import UTC0, VAlpaca, vstack
+    from host.ascom_bridge.camera import CameraDevice
+    from sim.vstack import UTC0, vstack
+    from valpaca import VAlpaca
     vs = vstack(tmp_path, board=board, seed=seed, utc0=utc0 or UTC0, **mount_kw)
     t = VAlpaca(TelescopeDevice(vs.mount))
-    cams = [VAlpaca(d) for d in vs.cameras(sky)] if sky is not None else []
+    cams = [VAlpaca(CameraDevice(c, c.name)) for c in vs.cameras(sky)] if sky is not None else []
     return vs, t, cams, vs.polled_clock()
 
 
@@ -89,10 +90,11 @@ def alpaca_stack(tmp_path, seed=11, speed=1.0, board=None, utc0=None, cameras=No
     devices = {("telescope", 0): TelescopeDevice(mount)}
     srv.cameras = []
     if cameras is not None:
-        from sim.camera import sim_camera_devices
-        devs = sim_camera_devices(srv, cameras, mount.clock.now, st4=cameras.mount == "equatorial")
-        srv.cameras = [d.cam for d in devs]
-        devices.update({("camera", i): d for i, d in enumerate(devs)})
+        from host.ascom_bridge.camera import CameraDevice
+        from sim.camera import sim_cameras
+        cams = sim_cameras(srv, cameras, mount.clock.now, st4=cameras.mount == "equatorial")
+        srv.cameras = [c.driver for c in cams]
+        devices.update({("camera", i): CameraDevice(c, c.name) for i, c in enumerate(cams)})
     web = None
     if console_hz is not None:
         from host.console.app import ConsoleApp

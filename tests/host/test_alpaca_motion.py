@@ -14,7 +14,7 @@ from host.link.client import BoardClient
 from host.mount import errors as E
 from host.mount.model import MountModel
 from hostutil import alpaca_stack, fast_board, vobservatory, wait
-from sim.vstack import VAlpaca
+from valpaca import VAlpaca
 
 SPEED = 10
 

@@ -16,7 +16,8 @@ from alpaca.telescope import GuideDirections
 from sim.board import Board, altaz_axes
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, Sky, board_axes
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.astro.astrometry import Site
 from host.lx200.session import Lx200Session

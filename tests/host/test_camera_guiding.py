@@ -9,13 +9,15 @@ import math
 import pytest
 
 from hostutil import fast_board
+from host.ascom_bridge.camera import CameraDevice
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.astro.astrometry import Site
 from host.guiding.loop import AlpacaGuider, GuideSettings
 from host.tools import guidelog, phd2log
 
 from sim.sky import MountErrors, Sky
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 # 20:00: the field where two hot pixels 6 px apart passed for a star until auto-select looked for
 # peaks in the 3x3 median, as PHD2 does (tests/host/test_guide_star_select.py)
@@ -29,7 +31,7 @@ def _on_a_star(vs):
     ra = (vs.mount.astro.last_rad(vs.mount.clock.now()) * 12 / math.pi + 1.0) % 24
     t.SlewToCoordinatesAsync(ra, 35.0)
     assert vs.until(lambda: not t.Slewing, 120)
-    cam = VAlpaca(vs.cameras(Sky(Site(), MountErrors.none()))[0])
+    cam = VAlpaca(CameraDevice(vs.cameras(Sky(Site(), MountErrors.none()))[0], "guide camera"))
     cam.Connected = True
     return t, cam
 

@@ -19,7 +19,8 @@ from hostutil import fast_board
 from host.ascom_bridge.telescope import TelescopeDevice
 from sim.guide_camera import GuideCamera
 from sim.guider import Guider, PredictiveGuider
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 EXPOSURE_S = 2.0
 GUIDED_S = 360.0

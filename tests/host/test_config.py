@@ -7,7 +7,7 @@ import os
 import pytest
 
 from host import config
-from host.ascom_bridge.__main__ import add_arguments
+from host.bridge import add_arguments
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

@@ -11,12 +11,13 @@ from alpaca.dome import Dome
 from alpaca.exceptions import InvalidOperationException, InvalidValueException, NotImplementedException
 
 from host.ascom_bridge.alpaca import AlpacaServer
-from host.ascom_bridge.dome import DomeDevice, DomeModel
+from host.ascom_bridge.dome import DomeDevice
+from host.dome.model import DomeModel
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.mount import errors as E
 from hostutil import alpaca_stack, fast_board, vobservatory
 from sim.dome import SimDome
-from sim.vstack import VAlpaca
+from valpaca import VAlpaca
 
 UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
 

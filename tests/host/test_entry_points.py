@@ -14,9 +14,9 @@ def run(*args):
 
 
 def test_bridge_help_names_the_pointing_model_file():
-    r = run("host.ascom_bridge", "--help")
+    r = run("host.bridge", "--help")
     assert r.returncode == 0, r.stderr
-    assert "--pointing-model" in r.stdout
+    assert "--pointing-model" in r.stdout and r.stdout.startswith("usage: skyaxis-bridge")
 
 
 def test_pointing_model_tool_fits_simulated_points_and_refuses_bad_input(tmp_path):

@@ -11,7 +11,8 @@ from host.console.snapshot import snapshot
 from host.lx200.session import Lx200Session
 from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 
 def test_an_emergency_stop_is_reported_everywhere_and_cleared_only_with_its_loop_closed(tmp_path):

@@ -13,7 +13,8 @@ from host.lx200.session import Lx200Session
 from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
 from sim.board import Board, altaz_axes
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 PAD_W, ST4_N = 4, 2                                  # input bit numbers (regmap.INP_*)
 

@@ -94,39 +94,65 @@ def test_register_maps_are_imported_never_copied(tmp_path):
     assert list(copied_register_constants(str(p))) == ["STATE_AT = 100"]
 
 
-FACES = ("host.ascom_bridge", "host.lx200", "host.observatory", "host.console")
-DOMAIN = ("host.mount", "host.astro", "host.link", "host.pointing", "host.pec", "host.ephemeris")
+FACES = ("host.ascom_bridge", "host.lx200", "host.observatory.mount_epics", "host.console", "host.indi")
+COMPOSITION = "host.bridge"          # the one module that puts the faces together
+READS_A_FACE = {"host.tools.lx200doc": "renders docs/lx200.md from the LX200 face's own command table"}
+SIM = os.path.join(ROOT, "sim")
 
 
 def _under(mod, pkgs):
     return next((p for p in pkgs if mod == p or mod.startswith(p + ".")), None)
 
 
-def cross_imports(pkgs_from, pkgs_to):
-    """{module: [imports]} of modules in pkgs_from importing a package of pkgs_to (not their own);
-    the entry points (__main__.py) compose the faces and are exempt."""
+def modules(top):
+    """(dotted name, path) of every module under a source folder (host/ or sim/)."""
+    for d, _, files in os.walk(top):
+        for f in files:
+            if f.endswith(".py"):
+                p = os.path.join(d, f)
+                rel = os.path.relpath(p, ROOT).replace(os.sep, "/")[:-3]
+                yield (rel[:-9] if rel.endswith("/__init__") else rel).replace("/", "."), p
+
+
+def face_imports(top):
+    """{module: [faces it imports]} for modules under top that import a face other than their own,
+    the composition excepted."""
     out = {}
-    for rel, p in host_modules():
-        if rel.endswith("__main__.py"):
+    for mod, p in modules(top):
+        if mod == COMPOSITION or mod in READS_A_FACE:
             continue
-        mod = rel[:-3].replace("/", ".")
-        own = _under(mod, pkgs_from)
-        if own is None:
-            continue
-        bad = [m for m in imports(p) if _under(m, pkgs_to) and _under(m, pkgs_to) != own]
+        own = _under(mod, FACES)
+        bad = sorted({m for m in imports(p) if _under(m, FACES) and _under(m, FACES) != own})
         if bad:
-            out[rel] = sorted(set(bad))
+            out[mod] = bad
     return out
 
 
-def test_faces_never_import_each_other():
-    """Alpaca, LX200, EPICS and the console each drive the mount's public API; only the entry points
-    (python -m host.ascom_bridge, sim) put them together."""
-    assert cross_imports(FACES, FACES) == {}
+def test_only_the_composition_imports_faces():
+    """Alpaca, LX200, EPICS, INDI and the console each drive the domain's public API; no face imports
+    another, neither the domain nor the wiring imports one, and the simulator provides camera, dome and
+    board drivers without importing a face: host/bridge.py alone puts them together (for
+    skyaxis-bridge and python -m sim alike)."""
+    assert face_imports(HOST) == {}
+    assert face_imports(SIM) == {}
 
 
-def test_the_domain_imports_no_face():
-    assert cross_imports(DOMAIN, FACES) == {}
+def test_the_face_rule_catches_a_face_importing_another_and_the_simulator_importing_one(tmp_path):
+    host = tmp_path / "host"
+    (host / "indi").mkdir(parents=True)
+    (host / "indi" / "telescope.py").write_text("from host.indi.vectors import OK\n"
+                                                "def f():\n    from host.ascom_bridge.alpaca import Params\n")
+    (host / "bridge.py").write_text("from host.lx200.server import start_lx200\n")
+    sim = tmp_path / "sim"
+    sim.mkdir()
+    (sim / "camera.py").write_text("from host.ascom_bridge.camera import CameraDevice\nfrom host.camera import camera\n")
+    global ROOT
+    saved, ROOT = ROOT, str(tmp_path)
+    try:
+        assert face_imports(str(host)) == {"host.indi.telescope": ["host.ascom_bridge.alpaca"]}
+        assert face_imports(str(sim)) == {"sim.camera": ["host.ascom_bridge.camera"]}
+    finally:
+        ROOT = saved
 
 
 def kind_branches(path):

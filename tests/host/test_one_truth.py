@@ -17,7 +17,8 @@ from host.lx200.session import Lx200Session, parse_dms, parse_hms
 from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
 from sim.faulty_line import FaultMix
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 
 class Faces:

@@ -16,7 +16,8 @@ from axis import codes as C
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.mount import errors as E
 from sim.faulty_line import FaultMix
-from sim.vstack import VAlpaca, vstack
+from sim.vstack import vstack
+from valpaca import VAlpaca
 
 # the commands that move an axis (CMD_TRACKING only when it turns tracking on; a rate sent to a
 # board that tracks by itself changes its motion too)

@@ -1,5 +1,5 @@
-"""One wiring, one configuration: host/wiring.py's build_bridge makes the bridge of python -m host.ascom_bridge
-and of python -m sim from the same options (issue 22 item 4)."""
+"""One wiring, one configuration: host/bridge.py composes the bridge of skyaxis-bridge and of
+python -m sim from the same options, on the mount host/wiring.py builds."""
 
 import os
 import subprocess
@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from host import wiring
-from host.ascom_bridge.__main__ import bridge_options
+from host.bridge import bridge_options, build
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -24,7 +24,8 @@ def test_the_options_reach_the_mount_and_the_server(tmp_path):
                            "--sync-radius", "1.5", "--time-check", "0", "--no-console", "--alpaca-port", "0", "--no-discovery",
                            "--state", str(tmp_path / "s.json"), "--pointing-model", str(tmp_path / "p.json"),
                            "--pec-model", str(tmp_path / "pec.json")])
-    mount, server = wiring.build_bridge(args, _link(), wiring.WallClock())
+    b = build(args, _link(), wiring.WallClock())
+    mount, server = b.mount, b.alpaca
     assert mount.limits.min_alt_deg == 12 and mount.limits.max_alt_deg == 85 and mount.limits.horizon is not None
     assert mount.astro.site.latitude_deg == 40.5 and mount.board_clock.check_s == 0
     assert server.web is None and ("telescope", 0) in server.devices
@@ -33,7 +34,7 @@ def test_the_options_reach_the_mount_and_the_server(tmp_path):
 def test_a_bad_value_is_refused_before_anything_runs(tmp_path):
     args = bridge_options(["--lat", "95", "--no-discovery", "--alpaca-port", "0", "--state", str(tmp_path / "s.json")])
     with pytest.raises(ValueError, match="latitude"):
-        wiring.build_bridge(args, _link(), wiring.WallClock())
+        build(args, _link(), wiring.WallClock())
 
 
 def test_the_simulator_takes_the_bridges_options():

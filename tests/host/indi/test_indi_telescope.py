@@ -62,7 +62,10 @@ def test_the_standard_telescope_vectors_are_offered_and_connect_works(indi):
                  "GUIDE_RATE.GUIDE_RATE_WE", "TELESCOPE_PARK.PARK", "TELESCOPE_PARK_OPTION.PARK_CURRENT",
                  "TELESCOPE_PIER_SIDE.PIER_EAST", "HORIZONTAL_COORD.ALT", "TARGET_EOD_COORD.DEC", "TIME_UTC.UTC",
                  "GEOGRAPHIC_COORD.LAT", "TELESCOPE_INFO.TELESCOPE_APERTURE", "DRIVER_INFO.DRIVER_INTERFACE",
-                 "SKYAXIS_STATUS.FAULTS", "SKYAXIS_HEALTH.ESTOP", "SKYAXIS_PAD_RATE.SLEW"):
+                 "SKYAXIS_STATUS.FAULTS", "SKYAXIS_HEALTH.ESTOP", "SKYAXIS_PAD_RATE.SLEW",
+                 "TELESCOPE_PARK_POSITION.PARK_HA", "TELESCOPE_PARK_OPTION.PARK_DEFAULT", "SKYAXIS_PEC.LEARN",
+                 "SKYAXIS_PEC_STATUS.MODEL", "SKYAXIS_POINTING.RMS", "SKYAXIS_POINTING_TERMS.TERMS",
+                 "SKYAXIS_SYNC_MODE.ZERO", "SKYAXIS_POINTING_CLEAR.CLEAR", "SKYAXIS_LIMITS.MERIDIAN_PAST"):
         assert f"{DEV}.{name}" in props, name
     assert props[f"{DEV}.DRIVER_INFO.DRIVER_INTERFACE"] == "5"           # telescope | guider
     _connect(t)
@@ -132,15 +135,41 @@ def test_tracking_park_and_the_hand_pad_rate_follow_the_mount(indi):
     # PEC playback with no model learned: refused with the domain's words, Alert
     t.set(f"{DEV}.PEC.PEC ON=On")
     assert wait(lambda: t.get(f"{DEV}.PEC._STATE") == "Alert", 5, 0.1) and t.get(f"{DEV}.PEC.PEC OFF") == "On"
+    # a park position near where it points (a short park), as Ekos's mount tab writes it
+    pt = mount.pointing()
+    ha_h = ((math.degrees(pt.ha) + 180) % 360 - 180) / 15 + 0.2
+    dec = math.degrees(pt.dec) + 3.0
+    t.set(f"{DEV}.TELESCOPE_PARK_POSITION.PARK_HA;PARK_DEC={ha_h!r};{dec!r}")
+    assert wait(lambda: abs(t.number(f"{DEV}.TELESCOPE_PARK_POSITION.PARK_DEC") - dec) < 1e-5, 5, 0.1)
     t.set(f"{DEV}.TELESCOPE_PARK.PARK=On")
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_PARK._STATE") == "Busy", 5, 0.1)
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_PARK.PARK") == "On" and
                 t.get(f"{DEV}.TELESCOPE_PARK._STATE") == "Ok", 180, 0.5), "never parked"
     assert mount.state().at_park
+    pt = mount.pointing()
+    miss_ha = (((math.degrees(pt.ha) + 180) % 360 - 180) / 15 - ha_h) * 54000 * math.cos(pt.dec)
+    miss_dec = (math.degrees(pt.dec) - dec) * 3600
+    print(f"\nINDI park position: parked {miss_ha:+.3f}\" (HA, on the sky), {miss_dec:+.3f}\" (Dec) from it")
+    assert abs(miss_ha) < 1.0 and abs(miss_dec) < 1.0
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA=3;DEC=20")                 # parked: refused, the reason shown
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Alert", 5, 0.1)
     t.set(f"{DEV}.TELESCOPE_PARK.UNPARK=On")
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_PARK.UNPARK") == "On", 30, 0.3)
+    # PEC recording (refused until it tracks), the pointing model's Sync mode and the limits over the wire
+    if not mount.state().tracking:
+        t.set(f"{DEV}.SKYAXIS_PEC.RECORD_START=On")
+        assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC._STATE") == "Alert", 5, 0.1)
+        t.set(f"{DEV}.TELESCOPE_TRACK_STATE.TRACK_ON=On")
+        assert wait(lambda: mount.state().tracking, 20, 0.1)
+    t.set(f"{DEV}.SKYAXIS_PEC.RECORD_START=On")
+    assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC_STATUS.RECORDING") == "yes", 5, 0.1) and mount.state().pec["recording"]
+    t.set(f"{DEV}.SKYAXIS_PEC.RECORD_STOP=On")
+    assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC_STATUS.RECORDING") == "no", 5, 0.1)
+    t.set(f"{DEV}.SKYAXIS_SYNC_MODE.ZERO=On")
+    assert wait(lambda: mount.state().pointing_model["sync_mode"] == "zero", 5, 0.1)
+    t.set(f"{DEV}.SKYAXIS_SYNC_MODE.MODEL=On")
+    assert wait(lambda: mount.state().pointing_model["sync_mode"] == "model", 5, 0.1)
+    assert t.get(f"{DEV}.SKYAXIS_LIMITS.MIN_ALT") == f"{mount.limits.min_alt_deg:g}"
 
 
 def test_indiserver_chains_it_as_a_remote_driver(tmp_path_factory):

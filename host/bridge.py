@@ -1,11 +1,11 @@
-"""`python -m host.ascom_bridge`: the ASCOM Alpaca telescope bridge for a skyaxis board.
+"""`skyaxis-bridge` (`python -m host.bridge`): the mount bridge for a skyaxis board.
 
-Connects to a board over Modbus RTU (a serial port, or the virtual board's
-pseudo-terminal or TCP port) and serves it as an Alpaca Telescope device
-(ITelescopeV4) with the Management API and UDP discovery, and as an LX200
-mount on TCP port 4030 (and, with --lx200-serial, on a serial line).  It listens on
-127.0.0.1 only unless --lan is given: an exposed Alpaca port lets anyone on
-the network slew, park and guide the telescope.
+Connects to a board over Modbus RTU (a serial port, or the virtual board's pseudo-terminal or
+TCP port) and serves the one mount domain through every face at once: ASCOM Alpaca (the
+telescope, with the Management API, UDP discovery and the web console), LX200 over TCP (and, with
+--lx200-serial, on a serial line), INDI (port 7624) and, with --epics PREFIX, EPICS Channel Access.
+Every face listens on 127.0.0.1 only unless --lan is given: an exposed port lets anyone on the
+network slew, park and guide the telescope.
 """
 
 from __future__ import annotations
@@ -16,20 +16,86 @@ import os
 import signal
 import sys
 import threading
+from dataclasses import dataclass, field
 
-from host.ascom_bridge.alpaca import DISCOVERY_PORT
+from host import wiring
+
+# The composition is the only module that knows every face: each face drives the mount domain's
+# public API and none imports another (tests/host/test_import_rules.py); the simulator reaches the
+# faces only through here.
+from host.ascom_bridge.alpaca import DISCOVERY_PORT, AlpacaServer
+from host.ascom_bridge.camera import CameraDevice
+from host.ascom_bridge.dome import DomeDevice
+from host.ascom_bridge.telescope import TelescopeDevice
+from host.indi.server import add_indi_arguments, start_indi
 from host.lx200.server import add_lx200_arguments, start_lx200
+from host.observatory.mount_epics import add_epics_arguments, start_mount_epics
 
 
-def build(args):
-    """The bridge on the board named by --port / --tcp, on the wall clock (host/wiring.py)."""
-    from host import wiring
-    tcp = None
-    if args.tcp:
-        host, _, port = args.tcp.rpartition(":")
-        tcp = (host or "127.0.0.1", int(port))
-    clock = wiring.WallClock()
-    return wiring.build_bridge(args, wiring.board_client(args.port, tcp, clock=clock, unit_id=args.unit), clock)
+@dataclass
+class Equipment:
+    """What the observatory has beside the mount, as domains every face shares: cameras
+    (host.camera.Camera) and domes (host.dome.model.DomeModel), in the order Alpaca numbers them."""
+    cameras: list = field(default_factory=list)
+    domes: list = field(default_factory=list)
+
+
+class Bridge:
+    """The faces on one mount: the Alpaca server (built here, started by start()) and the LX200,
+    EPICS and INDI servers the options ask for (started by start())."""
+
+    def __init__(self, args, mount, equipment: Equipment | None = None):
+        from host.access import AccessPolicy
+        self.args = args
+        self.mount = mount
+        self.equipment = equipment or Equipment()
+        self.host = wiring.listen_host(args)
+        self.access = AccessPolicy.from_args(args, mount.clock)
+        web = None
+        if not args.no_console:
+            from host.console.app import ConsoleApp
+            web = ConsoleApp(mount, hz=args.console_hz)
+        devs = {("telescope", 0): TelescopeDevice(mount)}
+        devs.update({("camera", i): CameraDevice(c, c.name) for i, c in enumerate(self.equipment.cameras)})
+        devs.update({("dome", i): DomeDevice(d, d.name) for i, d in enumerate(self.equipment.domes)})
+        self.alpaca = AlpacaServer(devs, host=self.host, port=args.alpaca_port,
+                                   discovery_port=None if args.no_discovery else args.discovery_port, web=web,
+                                   access=self.access)
+        self.lx200: list = []
+        self.epics: list = []
+        self.indi: list = []
+
+    def start_alpaca(self) -> "Bridge":
+        self.alpaca.start()
+        return self
+
+    def start_faces(self) -> "Bridge":
+        """LX200, EPICS and INDI as the options ask (each prints where it listens)."""
+        self.lx200 = start_lx200(self.mount, self.args, self.host, self.access)
+        self.epics = start_mount_epics(self.mount, self.args, self.host, self.access)
+        eq = self.equipment
+        self.indi = start_indi(self.mount, self.args, self.host, self.access,
+                               cameras=[(c.short_name, c) for c in eq.cameras],
+                               dome=(eq.domes[0].short_name, eq.domes[0]) if eq.domes else None)
+        return self
+
+    def start(self) -> "Bridge":
+        return self.start_alpaca().start_faces()
+
+    def stop(self) -> None:
+        """Every face, then the mount's link (the board keeps tracking: a silent host stops only a slew)."""
+        for srv in self.lx200 + self.epics + self.indi:
+            srv.stop()
+        self.alpaca.stop()
+        self.mount.disconnect()
+
+
+def build(args, link, clock, equipment=None) -> Bridge:
+    """The bridge from its options on a board link and a clock (not started). equipment: an
+    Equipment, or a function of the mount returning one (the simulator's cameras see the sky
+    through the mount's true pointing)."""
+    mount = wiring.build_mount(args, link, clock)
+    return Bridge(args, mount, equipment(mount) if callable(equipment) else equipment)
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -39,7 +105,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 
 def bridge_options(argv=()) -> argparse.Namespace:
     """The bridge's options as parsed from argv (the defaults for the rest): for programs that build
-    a bridge of their own (the soak, benches) through host/wiring.py's build_bridge."""
+    a bridge of their own (the soak, benches, tests)."""
     ap = argparse.ArgumentParser()
     add_bridge_arguments(ap)
     return ap.parse_args(list(argv))
@@ -124,16 +190,14 @@ def add_bridge_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--backlash-rate", type=float, default=150.0,
                    help="backlash take-up speed, arcsec of axis per second (default 150)")
     add_lx200_arguments(ap)
-    from host.observatory.mount_epics import add_epics_arguments
     add_epics_arguments(ap)
-    from host.indi.server import add_indi_arguments
     add_indi_arguments(ap)
     from host.access import add_access_arguments
     add_access_arguments(ap)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m host.ascom_bridge", description=__doc__,
+    ap = argparse.ArgumentParser(prog="skyaxis-bridge", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(ap)
     from host import config
@@ -141,33 +205,31 @@ def main(argv=None) -> int:
     if (args.port is None) == (args.tcp is None):
         ap.error("give the board's link: --port DEVICE or --tcp HOST:PORT")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    tcp = None
+    if args.tcp:
+        host, _, port = args.tcp.rpartition(":")
+        tcp = (host or "127.0.0.1", int(port))
+    clock = wiring.WallClock()
     try:
-        mount, server = build(args)
+        bridge = build(args, wiring.board_client(args.port, tcp, clock=clock, unit_id=args.unit), clock)
+        bridge.start_alpaca()
     except (ValueError, OSError) as e:
         print(f"cannot start: {e}", file=sys.stderr)
         return 2
-    server.start()
+    server = bridge.alpaca
     where = "ALL interfaces (LAN exposed)" if args.lan else server.host
     print(f"Alpaca telescope on http://{where}:{server.port}/api/v1/telescope/0 "
           f"(discovery {'off' if server.udp is None else f'UDP {server.discovery_port}'})", flush=True)
     if server.web is not None:
         from host.console.app import console_url
         print(f"web console at {console_url(server)}", flush=True)
-    from host.wiring import listen_host
-    print(server.access.describe(args.lan), flush=True)
-    lx = start_lx200(mount, args, listen_host(args), server.access)
-    from host.observatory.mount_epics import start_mount_epics
-    lx += start_mount_epics(mount, args, listen_host(args), server.access)
-    from host.indi.server import start_indi
-    lx += start_indi(mount, args, listen_host(args), server.access)
+    print(bridge.access.describe(args.lan), flush=True)
+    bridge.start_faces()
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *a: stop.set())
     signal.signal(signal.SIGTERM, lambda *a: stop.set())
     stop.wait()
-    for srv in lx:
-        srv.stop()
-    server.stop()
-    mount.disconnect()
+    bridge.stop()
     return 0
 
 
