@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test lane-py lane-board test-py test-par test-serial test-soak test-mpy test-rp2 sim bench soak mpy flash repl wheel clean
+.PHONY: help venv test lint lane-py lane-board test-py test-par test-serial test-soak test-mpy test-rp2 sim bench soak mpy flash repl wheel clean
 
 PORT ?= auto
 
@@ -24,8 +24,12 @@ node_modules/.installed: package.json package-lock.json
 
 venv: $(BIN)/.installed node_modules/.installed  ## create .venv and node_modules (done by every target that needs them)
 
-test: $(BIN)/.installed node_modules/.installed  ## run every test lane at once: CPython (pytest) then the soak; the emulated RP2040 then the other real-time tests (pty, HTTP, browser); MicroPython (WebAssembly port)
+test: $(BIN)/.installed node_modules/.installed  ## the linter, then every test lane at once: CPython (pytest) then the soak; the emulated RP2040 then the other real-time tests (pty, HTTP, browser); MicroPython (WebAssembly port)
+	@$(MAKE) --no-print-directory lint
 	@$(MAKE) --no-print-directory -j3 lane-py lane-board test-mpy
+
+lint: $(BIN)/.installed  ## ruff over host/, sim/, tests/, bench/ and firmware/ (rules in pyproject.toml): zero findings
+	$(BIN)/ruff check --no-cache host sim tests bench firmware
 
 lane-py: test-par
 	@$(MAKE) --no-print-directory test-soak

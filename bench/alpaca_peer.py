@@ -37,10 +37,11 @@ def serve_bridge(port: int) -> None:
     """The bridge on a calibrated virtual board that runs in its own process (as a board is its
     own hardware), polled over the pseudo-terminal; blocks."""
     import re
+
     from host import wiring
     from host.ascom_bridge.alpaca import AlpacaServer
-    from host.mount.model import MountModel
     from host.ascom_bridge.telescope import TelescopeDevice
+    from host.mount.model import MountModel
     board = subprocess.Popen([sys.executable, "-m", "sim", "--no-bridge", "--every", "0"], cwd=ROOT,
                              stdout=subprocess.PIPE, text=True)
     pty = None
@@ -202,7 +203,7 @@ def main(argv=None) -> None:
     for kind, port in (("skyaxis", 11901), ("peer", 11902)):
         print(f"measuring {kind} ...", flush=True)
         res[kind] = measure(kind, port, args.seconds)
-    ms = lambda v: v * 1000          # noqa: E731
+    ms = lambda v: v * 1000          # noqa: E731  (a one-line local helper)
     print("\n| | skyaxis | alpaca-simulators 1.3.2 | ratio |\n|---|---|---|---|")
     for q in (0.5, 0.95, 0.99):
         a, b = pct(res["skyaxis"]["seq"], q), pct(res["peer"]["seq"], q)
@@ -219,7 +220,9 @@ def main(argv=None) -> None:
         a, b = statistics.median(res["skyaxis"][key]), statistics.median(res["peer"][key])
         print(f"| {label} | {ms(a):.1f} ms | {ms(b):.1f} ms | |")
     a = max(res["skyaxis"]["tail"])
-    print(f"\nskyaxis: pulse end -> IsPulseGuiding false at most {ms(a):.1f} ms over {len(res['skyaxis']['tail'])} pulses")
+    print(
+        f"\nskyaxis: pulse end -> IsPulseGuiding false at most {ms(a):.1f} ms over {len(res['skyaxis']['tail'])} pulses"
+    )
 
 
 if __name__ == "__main__":

@@ -23,12 +23,12 @@ import urllib.request
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sim.board import Board  # noqa: E402
-from sim.serve import VirtualBoardServer  # noqa: E402
-from host.ascom_bridge.alpaca import AlpacaServer  # noqa: E402
-from host.mount.model import MountModel  # noqa: E402
-from host.ascom_bridge.telescope import TelescopeDevice  # noqa: E402
-from host.console.app import ConsoleApp  # noqa: E402
+from host.ascom_bridge.alpaca import AlpacaServer  # noqa: E402  (after the sys.path set-up above)
+from host.ascom_bridge.telescope import TelescopeDevice  # noqa: E402  (after the sys.path set-up above)
+from host.console.app import ConsoleApp  # noqa: E402  (after the sys.path set-up above)
+from host.mount.model import MountModel  # noqa: E402  (after the sys.path set-up above)
+from sim.board import Board  # noqa: E402  (after the sys.path set-up above)
+from sim.serve import VirtualBoardServer  # noqa: E402  (after the sys.path set-up above)
 
 SECONDS = 8.0
 
@@ -95,7 +95,7 @@ def run(mount, server, pages: int) -> dict:
 def main() -> None:
     b = Board(link=True, seed=3)
     b.calibrate()
-    b.set_time(dt.datetime.now(dt.timezone.utc))
+    b.set_time(dt.datetime.now(dt.UTC))
     srv = VirtualBoardServer(b, pty=True, speed=1.0).start()
     tmp = tempfile.mkdtemp()
     from host import wiring

@@ -26,7 +26,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from host.observatory.actuators import drive  # noqa: E402
+from host.observatory.actuators import drive  # noqa: E402  (after the sys.path set-up above)
 
 PER_BUS = 100
 
@@ -79,7 +79,9 @@ def tables() -> None:
         print(f"\nseed 001 {paper[0]}, T = 1 s, limit 0.7 mm, through the link ({periods} periods x {nodes} "
               f"node{'s' if nodes > 1 else ''} in {took:.0f} s): paper break_n {paper[1]}, k0 {paper[2]}, "
               f"k1 {paper[3]}, kn {paper[4]}")
-        print(f"{'node':>4} {'w0 deg':>7} {'break_n':>7} {'k0':>5} {'k1':>5} {'kn':>5}  same as the planner run directly")
+        print(
+            f"{'node':>4} {'w0 deg':>7} {'break_n':>7} {'k0':>5} {'k1':>5} {'kn':>5}  same as the planner run directly"
+        )
         for j, n in enumerate(r["nodes"]):
             pl = LevelPlanner(tuple(int(round(v * 10000)) for v in levels), 7000, 1000, overshoot)
             pl.reset(n.q(1.0))

@@ -14,11 +14,12 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sim.board import Board  # noqa: E402
-from sim.serve import VirtualBoardServer  # noqa: E402
-from host.link import BoardClient  # noqa: E402
-from host.wiring import board_client  # noqa: E402
-import regmap as R  # noqa: E402
+import regmap as R  # noqa: E402  (after the sys.path set-up above)
+
+from host.link import BoardClient  # noqa: E402  (after the sys.path set-up above)
+from host.wiring import board_client  # noqa: E402  (after the sys.path set-up above)
+from sim.board import Board  # noqa: E402  (after the sys.path set-up above)
+from sim.serve import VirtualBoardServer  # noqa: E402  (after the sys.path set-up above)
 
 
 def measure(client: BoardClient, seconds: float = 3.0) -> list[float]:

@@ -11,7 +11,7 @@ from fractions import Fraction
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from host.tools import rates  # noqa: E402
+from host.tools import rates
 
 
 def brute(w, fmin, fmax, jkmax):

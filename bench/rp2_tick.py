@@ -23,7 +23,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests", "rp2"), os.path.join(ROOT, "firmware"), ROOT]
 
-from emu import Rp2040, flash  # noqa: E402
+from emu import Rp2040, flash  # noqa: E402  (after the sys.path set-up above)
 
 BOARD_SCRIPT = os.path.join(ROOT, "bench", "rp2", "tick_modes.py")
 
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
         if r.returncode or a.script != BOARD_SCRIPT:
             print(r.stdout[-3000:], r.stderr[-3000:])
             return r.returncode
-        print(f"\nMount.tick on the emulated RP2040 (125 MHz, MicroPython v1.27 rp2), period 10 000 us:")
+        print("\nMount.tick on the emulated RP2040 (125 MHz, MicroPython v1.27 rp2), period 10 000 us:")
         print(f"  {'mode':<14} {'mean us':>8} {'max us':>8} {'heap B':>7} {'ticks':>6}")
         for line in r.stdout.splitlines():
             if line.startswith("mode "):

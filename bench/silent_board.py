@@ -79,8 +79,10 @@ def run(pause_s: float) -> dict:
     board = start_board(tcp, os.path.join(work, "board"))
     wait_port(tcp)
     bridge = subprocess.Popen([PY, "-m", "host.bridge", "--tcp", f"127.0.0.1:{tcp}", "--alpaca-port", str(alpaca),
-                               "--no-discovery", "--no-console", "--lx200-port", "-1", "--state", os.path.join(work, "b.json"),
-                               "--pointing-model", os.path.join(work, "p.json"), "--pec-model", os.path.join(work, "pec.json")],
+                               "--no-discovery", "--no-console", "--lx200-port", "-1",
+                               "--state", os.path.join(work, "b.json"),
+                               "--pointing-model", os.path.join(work, "p.json"),
+                               "--pec-model", os.path.join(work, "pec.json")],
                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     phases: dict[str, list] = {}
     try:
@@ -137,7 +139,8 @@ def main() -> int:
         ok = sum(1 for _, e in rows if e == 0)
         bad = sum(1 for _, e in rows if e == 0x500)
         worst = max(worst, lat[-1])
-        print(f"{name:40s} {len(rows):8d} {ok:5d} {bad:6d} {lat[-1] * 1000:9.1f} {lat[int(0.99 * (len(lat) - 1))] * 1000:7.1f}")
+        print(f"{name:40s} {len(rows):8d} {ok:5d} {bad:6d} {lat[-1] * 1000:9.1f} "
+              f"{lat[int(0.99 * (len(lat) - 1))] * 1000:7.1f}")
     print(f"worst answer {worst * 1000:.1f} ms; bridge polls at {r['poll_hz']:.2f} Hz (period {r['period_s']} s); "
           f"restarts seen {r['restarts']}")
     return 0

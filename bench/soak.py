@@ -20,7 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "firmware"))
 
-from sim import soak  # noqa: E402
+from sim import soak  # noqa: E402  (after the sys.path set-up above)
 
 
 def main() -> None:

@@ -20,13 +20,13 @@ import numpy as np
 sys.path[:0] = [os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."),
                 os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "firmware")]
 
-from host.platesolve.astrometry_net import AstrometryNet  # noqa: E402
-from host.platesolve.frames import write_fits  # noqa: E402
-from host.platesolve.workflows import separation_arcsec  # noqa: E402
-from host.platesolve.solver import Hint, NotSolved, apparent_to_icrs  # noqa: E402
-from host.wiring import WallClock  # noqa: E402
-from sim.camera import finder_camera  # noqa: E402
-from sim.render import render  # noqa: E402
+from host.platesolve.astrometry_net import AstrometryNet  # noqa: E402  (after the sys.path set-up above)
+from host.platesolve.frames import write_fits  # noqa: E402  (after the sys.path set-up above)
+from host.platesolve.solver import Hint, NotSolved, apparent_to_icrs  # noqa: E402  (after the sys.path set-up above)
+from host.platesolve.workflows import separation_arcsec  # noqa: E402  (after the sys.path set-up above)
+from host.wiring import WallClock  # noqa: E402  (after the sys.path set-up above)
+from sim.camera import finder_camera  # noqa: E402  (after the sys.path set-up above)
+from sim.render import render  # noqa: E402  (after the sys.path set-up above)
 
 
 def main(argv=None) -> int:
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
         return 0
     cam = finder_camera()
     rng = np.random.default_rng(7)
-    when = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+    when = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
     solver = AstrometryNet(clock=WallClock())
     times, errs, fails = [], [], []
     d = tempfile.mkdtemp()

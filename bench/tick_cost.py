@@ -12,8 +12,9 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from axis import codes as C  # noqa: E402  (after the sys.path set-up above)
+
 from sim.board import Board  # noqa: E402  (puts firmware/ on sys.path)
-from axis import codes as C  # noqa: E402
 
 
 def main() -> None:

@@ -16,7 +16,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "firmware"), ROOT]
 
-from sim.scenarios.whole_stack import simulate  # noqa: E402
+from sim.scenarios.whole_stack import simulate  # noqa: E402  (after the sys.path set-up above)
 
 
 def main(argv=None) -> int:

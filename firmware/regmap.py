@@ -219,7 +219,8 @@ COMMANDS = (
     (CMD_GOTO_AXES, "goto_axes", (("x_ra", "s32"), ("x_dec", "s32"), ("track", "u16")),
      "slew to machine coordinates (pulses)"),
     (CMD_SYNC_DEC, "sync_dec", (("dec_mas", "s32"),), "the current Dec-axis X now points at this axis angle"),
-    (CMD_SET_PARK, "set_park", (("x_ra", "s32"), ("x_dec", "s32")), "park position (machine coordinates, within the limits)"),
+    (CMD_SET_PARK, "set_park", (("x_ra", "s32"), ("x_dec", "s32")),
+     "park position (machine coordinates, within the limits)"),
     (CMD_MOVE_AXIS, "move_axis", (("axis", "u16"), ("hz", "s32"), ("frac", "u16"), ("den_m1", "u16")),
      "lock the axis on its position and move it at this rate (pulses/s); ends with another command"),
     (CMD_PEC_TERM, "pec_term", (("axis", "u16"), ("slot", "u16"), ("period_num", "u32"), ("period_den", "u16"),
@@ -241,7 +242,8 @@ COMMANDS = (
     (CMD_SEGMENT, "segment", (("axis", "u16"), ("t_ms", "u32"), ("x", "s32"), ("x_frac", "u16"), ("hz", "s32"),
                               ("frac", "u16"), ("den_m1", "u16"), ("g_ref", "s32")),
      "seed 002 P2-7 streamed tracking: at board UT1 t_ms (ms of day, -1 s..+10 s from now) the object "
-     "counter becomes x + x_frac/65536 plus the guide displacement since the host read g_ref (guide_ra/guide_dec), then "
+     "counter becomes x + x_frac/65536 plus the guide displacement since the host read g_ref "
+     "(guide_ra/guide_dec), then "
      "moves at hz + frac/(den_m1+1) pulses/s; replaces a segment not yet started; tracking axes only"),
     (CMD_OFFSET_AXES, "offset_axes", (("dx_ra", "s32"), ("dx_dec", "s32")),
      "move each axis by dx pulses with braking (seed 000 P0-5 'with tracking on, move by dX', P0-7's 1-minute "
@@ -265,7 +267,8 @@ INPUTS = (
     ("protocol", IN_PROTOCOL, "u16", "", "protocol version (1)"),
     ("firmware", IN_FIRMWARE, "u16", "", "firmware version, major*10000+minor*100+patch"),
     ("tick_seq", IN_TICK_SEQ, "u16", "ticks", "control ticks run, wraps at 65536"),
-    ("flags", IN_FLAGS, "u16", "bits", "1 time set, 2 config pending, 4 config unlocked, 8 defaults in use, 16 comm timeout, "
+    ("flags", IN_FLAGS, "u16", "bits",
+     "1 time set, 2 config pending, 4 config unlocked, 8 defaults in use, 16 comm timeout, "
      "32 emergency stop latched, 64 emergency-stop loop open"),
     ("last_cmd", IN_LAST_CMD, "u16", "", "last command code"),
     ("last_result", IN_LAST_RESULT, "u16", "", "its result: codes.ERR_* (0 ok)"),
@@ -278,23 +281,27 @@ INPUTS = (
 )
 AFTER_AXES = (
     ("frames_ok", IN_FRAMES_OK, "u16", "", "valid frames to this unit, wraps"),
-    ("guide_ra", IN_GUIDE_RA, "s32", "pulses", "guide displacement of the RA (azimuth) object counter so far, both channels"),
+    ("guide_ra", IN_GUIDE_RA, "s32", "pulses",
+     "guide displacement of the RA (azimuth) object counter so far, both channels"),
     ("guide_dec", IN_GUIDE_DEC, "s32", "pulses", "the same for the Dec (altitude) axis"),
     ("xt_frac_ra", IN_XT_FRAC_RA, "u16", "1/65536 pulse", "sub-pulse phase of the RA (azimuth) object counter X_t"),
     ("xt_frac_dec", IN_XT_FRAC_DEC, "u16", "1/65536 pulse", "the same for the Dec (altitude) axis"),
-    ("tick_age_us", IN_TICK_AGE_US, "u16", "us", "time from the last control tick (the counters' instant) to this read"),
+    ("tick_age_us", IN_TICK_AGE_US, "u16", "us",
+     "time from the last control tick (the counters' instant) to this read"),
     ("last_cmd_id", IN_LAST_CMD_ID, "u16", "", "host-chosen id of the last command executed (0: written without one)"),
     ("boot_id", IN_BOOT_ID, "u32", "", "drawn at power-up: a new value means the board restarted"),
     ("watchdog_trips", IN_WATCHDOG_TRIPS, "u16", "", "slews stopped by the comms watchdog since power-up, wraps"),
     ("dup_cmds", IN_DUP_CMDS, "u16", "", "repeated command ids answered with the kept result, not run again, wraps"),
     ("tick_overruns", IN_TICK_OVERRUNS, "u16", "ticks", "control ticks that started a whole period late, wraps"),
-    ("tick_late_max_us", IN_TICK_LATE_MAX_US, "u16", "us", "the latest a control tick started since power-up (65535: or later)"),
+    ("tick_late_max_us", IN_TICK_LATE_MAX_US, "u16", "us",
+     "the latest a control tick started since power-up (65535: or later)"),
     ("guiding", IN_GUIDING, "u16", "bits", "1 RA guide pulse running, 2 Dec: IsPulseGuiding in a 1-register read"),
     ("uptime_ticks", IN_UPTIME_TICKS, "u32", "ticks", "control ticks since power-up, wraps at 2^30: a host sees a "
      "restart by it going back, even where the boot id repeats"),
     ("inputs", IN_INPUTS, "u16", "bits", "operator inputs pressed now: 1/2 ST-4 RA+/RA-, 4/8 ST-4 Dec+/Dec-, 16/32 pad "
      "W/E, 64/128 pad N/S, 256 pad rate key; 32768 the I/O expander does not answer"),
-    ("input_state", IN_INPUT_STATE, "u16", "bits", "bits 0-1 pad rate (0 guide, 1 centre, 2 slew), 4 ST-4 on, 8 pad on, "
+    ("input_state", IN_INPUT_STATE, "u16", "bits",
+     "bits 0-1 pad rate (0 guide, 1 centre, 2 slew), 4 ST-4 on, 8 pad on, "
      "16/32 the pad moves RA/Dec, 64/128 an ST-4 press guides RA/Dec, 256 operator inputs fitted"),
     ("input_refused", IN_INPUT_REFUSED, "u16", "", "ST-4 and hand-pad presses refused since power-up, wraps"),
     ("input_last", IN_INPUT_LAST, "u16", "", "the last refusal: input bit number (0 ST-4 RA+ .. 8 rate key) << 8 | "
@@ -303,7 +310,8 @@ AFTER_AXES = (
 AXIS_INPUTS = (
     ("mode", AX_MODE, "u16", "", "codes.MODE_*"),
     ("reason", AX_REASON, "u16", "", "codes.REASON_* of a latched fault/limit/stop"),
-    ("flags", AX_FLAGS, "u16", "bits", "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, "
+    ("flags", AX_FLAGS, "u16", "bits",
+     "1 calibrated, 2 tracking on, 4 + limit switch, 8 - limit switch, 16 drive alarm, "
      "32 guiding, 64 PEC playing, 128 PEC applied now, 256 backlash set, 512 taking up backlash, 1024 drive enabled"),
     ("torque", AX_TORQUE_MNM, "s16", "mN*m", "motor torque reported by the drive"),
     ("x", AX_X, "s32", "pulses", "machine coordinate X"),
@@ -321,7 +329,8 @@ AXIS_INPUTS = (
     ("guide_dir", AX_GUIDE_DIR, "s16", "", "+1/-1 while a guide pulse runs"),
     ("ppr_num", AX_PPR_NUM, "u64", "pulses", "pulses per axis revolution (K_x), numerator"),
     ("ppr_den", AX_PPR_DEN, "u32", "", "pulses per axis revolution, denominator"),
-    ("m_minus_x", AX_M_MINUS_X, "s16", "pulses", "motor coordinate M - X: backlash take-up and PEC correction in the pulse "
+    ("m_minus_x", AX_M_MINUS_X, "s16", "pulses",
+     "motor coordinate M - X: backlash take-up and PEC correction in the pulse "
      "train (neither is pointing); M is the PEC phase reference"),
 )
 HOLDINGS = (

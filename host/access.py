@@ -24,7 +24,6 @@ import ipaddress
 import logging
 import threading
 from dataclasses import dataclass, field
-from typing import Optional
 
 log = logging.getLogger("skyaxis.access")
 
@@ -91,13 +90,13 @@ class AccessPolicy:
     control: tuple = ()                  # networks that may control (loopback always does)
     read: tuple = ()                     # networks that may only read
     others: str = CONTROL                # a client in neither: refused, read or control
-    token: Optional[str] = None          # HTTP clients must send it to control
+    token: str | None = None          # HTTP clients must send it to control
     configured: bool = False             # an access section or option was given
     clock: object = None
-    journal: Optional[RateLimitedLog] = field(default=None, repr=False)
+    journal: RateLimitedLog | None = field(default=None, repr=False)
 
     @classmethod
-    def from_args(cls, args, clock) -> "AccessPolicy":
+    def from_args(cls, args, clock) -> AccessPolicy:
         control = parse_networks(getattr(args, "control", None), "control")
         read = parse_networks(getattr(args, "read", None), "read")
         configured = bool(control or read or getattr(args, "others", None))

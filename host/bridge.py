@@ -65,11 +65,11 @@ class Bridge:
         self.epics: list = []
         self.indi: list = []
 
-    def start_alpaca(self) -> "Bridge":
+    def start_alpaca(self) -> Bridge:
         self.alpaca.start()
         return self
 
-    def start_faces(self) -> "Bridge":
+    def start_faces(self) -> Bridge:
         """LX200, EPICS and INDI as the options ask (each prints where it listens)."""
         self.lx200 = start_lx200(self.mount, self.args, self.host, self.access)
         self.epics = start_mount_epics(self.mount, self.args, self.host, self.access)
@@ -79,7 +79,7 @@ class Bridge:
                                dome=(eq.domes[0].short_name, eq.domes[0]) if eq.domes else None)
         return self
 
-    def start(self) -> "Bridge":
+    def start(self) -> Bridge:
         return self.start_alpaca().start_faces()
 
     def stop(self) -> None:

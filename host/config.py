@@ -45,7 +45,9 @@ def apply(ap: argparse.ArgumentParser, path: str) -> None:
             try:
                 conv = a.type(str(value)) if a.type else str(value)
             except (TypeError, ValueError, argparse.ArgumentTypeError):
-                ap.error(f"--config {path}: {where}{key} = {value!r} is not a valid {getattr(a.type, '__name__', 'value')}")
+                ap.error(
+                    f"--config {path}: {where}{key} = {value!r} is not a valid {getattr(a.type, '__name__', 'value')}"
+                )
         if a.choices is not None and conv not in a.choices:
             ap.error(f"--config {path}: {where}{key} = {value!r}; allowed: {', '.join(map(str, a.choices))}")
         defaults[a.dest] = conv

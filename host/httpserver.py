@@ -31,9 +31,9 @@ import asyncio
 import logging
 import socket
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Union
 
 from aiohttp import web
 from aiohttp.web_protocol import RequestHandler
@@ -123,7 +123,7 @@ class _Gate(asyncio.Protocol):
     """A connection from a network the access rule refuses (host/access.py) is closed at once,
     before a byte is read; any other is handed to the HTTP handler."""
 
-    def __init__(self, server: "HttpServer"):
+    def __init__(self, server: HttpServer):
         self.server = server
         self.inner = None
 
@@ -168,8 +168,8 @@ class _Gate(asyncio.Protocol):
 class HttpServer:
     """Serve ``app`` on host:port from a background event loop thread."""
 
-    def __init__(self, app: Callable[[Request], Union[Response, EventStream]], host: str = "127.0.0.1",
-                 port: int = 0, limits: Optional[HttpLimits] = None, name: str = "http", admit=None,
+    def __init__(self, app: Callable[[Request], Response | EventStream], host: str = "127.0.0.1",
+                 port: int = 0, limits: HttpLimits | None = None, name: str = "http", admit=None,
                  on_refused=None):
         self.app = app
         self.admit = admit                   # admit(peername) -> bool: the access rule
@@ -199,12 +199,12 @@ class HttpServer:
         self.sock.listen(self.limits.backlog)
         self.sock.setblocking(False)
         self.host, self.port = self.sock.getsockname()[:2]
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
         self._ready = threading.Event()
 
     # ---- lifecycle ----
 
-    def start(self) -> "HttpServer":
+    def start(self) -> HttpServer:
         self._thread = threading.Thread(target=self._run, name=f"{self.name}-loop", daemon=True)
         self._thread.start()
         self._ready.wait(10)
@@ -274,7 +274,7 @@ class HttpServer:
             return _plain(413, f"request body of {n} bytes: at most {lim.max_body_bytes} bytes")
         try:
             body = await asyncio.wait_for(request.read(), lim.body_timeout_s) if request.body_exists else b""
-        except asyncio.TimeoutError:
+        except TimeoutError:
             return _plain(408, f"request body not complete within {lim.body_timeout_s:g} s: not executed")
         except web.HTTPRequestEntityTooLarge:
             return _plain(413, f"request body over {lim.max_body_bytes} bytes")
@@ -318,7 +318,7 @@ class HttpServer:
                 if es.latest()[0] == seen:
                     try:
                         await asyncio.wait_for(wake.wait(), 1.0)
-                    except asyncio.TimeoutError:
+                    except TimeoutError:
                         pass
         except (ConnectionResetError, ConnectionError, asyncio.CancelledError):
             pass                             # the page closed

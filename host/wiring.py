@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import datetime as dt
 import time
-from typing import Optional
 
 from host.link.client import BoardClient
 from host.link.ports import SerialPort, TcpPort
@@ -41,17 +40,17 @@ class WallClock:
 
     @staticmethod
     def utc() -> dt.datetime:
-        return dt.datetime.now(dt.timezone.utc)
+        return dt.datetime.now(dt.UTC)
 
     now = utc
 
     @staticmethod
     def at_wall(t_s: float) -> dt.datetime:
         """The UTC of a time.time() stamp."""
-        return dt.datetime.fromtimestamp(t_s, dt.timezone.utc)
+        return dt.datetime.fromtimestamp(t_s, dt.UTC)
 
 
-def board_port(path: Optional[str] = None, tcp: Optional[tuple[str, int]] = None, baudrate: int = 115200):
+def board_port(path: str | None = None, tcp: tuple[str, int] | None = None, baudrate: int = 115200):
     """A serial line (path) or RTU over TCP ((host, port)): exactly one."""
     if (path is None) == (tcp is None):
         raise ValueError("give exactly one of a serial device path or tcp=(host, port)")
@@ -60,7 +59,7 @@ def board_port(path: Optional[str] = None, tcp: Optional[tuple[str, int]] = None
     return TcpPort(*tcp)
 
 
-def board_client(path: Optional[str] = None, tcp: Optional[tuple[str, int]] = None, *, clock=None,
+def board_client(path: str | None = None, tcp: tuple[str, int] | None = None, *, clock=None,
                  unit_id: int = 1, baudrate: int = 115200, **kw) -> BoardClient:
     """A board link on a serial line or TCP, on the wall clock unless told otherwise."""
     return BoardClient(board_port(path, tcp, baudrate), clock or WallClock(), unit_id=unit_id, **kw)

@@ -21,9 +21,10 @@ import datetime as dt
 import os
 import sys
 
+from axis import codes as C
+
 from sim.board import Board
 from sim.serve import VirtualBoardServer
-from axis import codes as C
 
 
 def fmt_ha(mas: int) -> str:
@@ -100,8 +101,8 @@ def main(argv=None) -> int:
     ap.add_argument("--every", type=float, default=1.0,
                     help="status line interval, simulated seconds (default 1; 0: no status lines)")
     # the bridge's own options, the same as skyaxis-bridge's (host/bridge.py composes both)
-    from host.bridge import add_bridge_arguments
     from host import config
+    from host.bridge import add_bridge_arguments
     add_bridge_arguments(ap)
     ap.set_defaults(state=os.path.expanduser("~/.config/skyaxis/bridge-sim.json"),
                     pointing_model=os.path.expanduser("~/.config/skyaxis/pointing-sim.json"),
@@ -139,7 +140,7 @@ def main(argv=None) -> int:
             print(f"  {name}: {ax.calib.edges_used} encoder edges, estimated uncertainty "
                   f"{ax.calib_sigma_mas / 1000:.1f}\", true error {err:+.1f}\" ({t_cal:.1f} s simulated)",
                   flush=True)
-        now = dt.datetime.now(dt.timezone.utc)
+        now = dt.datetime.now(dt.UTC)
         b.set_time(now, args.lon)
         print(f"board UT1 set to {now:%Y-%m-%d %H:%M:%S} UTC (DUT1 taken as 0), "
               f"longitude {args.lon} E; tracking", flush=True)
@@ -236,10 +237,14 @@ def start_bridge(srv, args):
           flush=True)
     print(f"ASCOM Alpaca telescope at http://127.0.0.1:{server.port}/api/v1/telescope/0 ({where}; "
           f"UDP discovery on {server.discovery_port})", flush=True)
-    print("  PHD2 (Linux/macOS): Mount -> 'Alpaca Mount (Experimental)', Camera -> 'Alpaca Camera (Experimental)'"
-          " (or Discover); PHD2 on Windows: the ASCOM Platform's Alpaca dynamic clients; N.I.N.A.: Equipment -> Telescope ->"
-          " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
-          " clock setting; the board is already calibrated unless --cold.", flush=True)
+    print(
+        "  PHD2 (Linux/macOS): Mount -> 'Alpaca Mount (Experimental)', Camera -> 'Alpaca Camera (Experimental)'"
+        " (or Discover); PHD2 on Windows: the ASCOM Platform's Alpaca dynamic clients; "
+        "N.I.N.A.: Equipment -> Telescope ->"
+        " Alpaca; Windows apps: ASCOM Platform 'Alpaca dynamic clients'. Connecting runs the bridge's"
+        " clock setting; the board is already calibrated unless --cold.",
+        flush=True,
+    )
     if server.web is not None:
         print(f"web console (3D mount and sky, goto, guide graph) at http://127.0.0.1:{server.port}/console/",
               flush=True)

@@ -47,10 +47,11 @@ class SimMotor:
 class ActuatorBoard:
     def __init__(self, unit_id: int, levels_q_s, limit_q: int, period_ms: int = 1000,
                  overshoot: bool = False, baud: int = 115200):
-        import host  # noqa: F401  (firmware/ on sys.path)
         from actuator.bank import ActuatorBank
         from modbus.rtu import RtuSlave
         from planner.levels import LevelPlanner
+
+        import host  # noqa: F401  (firmware/ on sys.path)
         self.unit_id, self.baud = unit_id, baud
         self.clock = VirtualClock()
         self.uart = SimUart(self.clock, baud)
@@ -168,7 +169,7 @@ class ActuatorPlant:
                 if data:
                     by_fd[fd].on_bytes(data, pending)
 
-    def start(self) -> "ActuatorPlant":
+    def start(self) -> ActuatorPlant:
         self._thread = threading.Thread(target=self.run, name="actuator-plant", daemon=True)
         self._thread.start()
         return self

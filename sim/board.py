@@ -9,22 +9,22 @@ time) keep tests short.
 from __future__ import annotations
 
 import datetime as _dt
-from dataclasses import dataclass, field
-from typing import Callable, Optional
+from collections.abc import Callable
+from dataclasses import dataclass
 
-import sim  # noqa: F401  (puts firmware/ on sys.path)
 import profiles as fw_profile  # firmware/profiles.py
 from axis import codes as C
 from mount import Mount
 
+import sim  # noqa: F401  (puts firmware/ on sys.path)
 from sim.clock import TICKS_PERIOD, VirtualClock
 from sim.hal import SimAxisHal, SimOperatorIo, SimSafety
-from sim.uart import SimUart
 from sim.pulse_engine import SimPulseEngine
 from sim.sensors import AbsoluteEncoder, LimitSwitches
 from sim.servo import Mechanics, ServoAxis
+from sim.uart import SimUart
 
-J2000_DATE = _dt.datetime(2000, 1, 1, tzinfo=_dt.timezone.utc)
+J2000_DATE = _dt.datetime(2000, 1, 1, tzinfo=_dt.UTC)
 
 
 @dataclass
@@ -68,10 +68,10 @@ class SimAxisParts:
 
 
 class Board:
-    def __init__(self, ra: Optional[AxisSim] = None, dec: Optional[AxisSim] = None,
-                 seed: Optional[int] = None, start_us: int = TICKS_PERIOD - 30_000_000,
+    def __init__(self, ra: AxisSim | None = None, dec: AxisSim | None = None,
+                 seed: int | None = None, start_us: int = TICKS_PERIOD - 30_000_000,
                  link: bool = False, unit_id: int = 1, baud: int = 115200,
-                 config_dir: Optional[str] = None, flash=None):
+                 config_dir: str | None = None, flash=None):
         # seed: the simulated hardware's noise (encoder edges) and the boot id's; without one the
         # hardware is seed 1's and the boot id's noise fresh in every process, as a board's ROSC
         self._seed = 1 if seed is None else seed
@@ -109,9 +109,9 @@ class Board:
                            self.clock.ticks_us, self.safety, self.operator_io)
         self.tick_us = self.ra_sim.profile["tick_ms"] * 1000
         self.ticks = 0
-        self.observers: list[Callable[["Board"], None]] = []
+        self.observers: list[Callable[[Board], None]] = []
         self.link = None
-        self.uart: Optional[SimUart] = None
+        self.uart: SimUart | None = None
         self.link_poll_us = 500          # the board's main loop polls the UART this often
         from regmap import HR_WATCHDOG_MS
         self._hr_watchdog = HR_WATCHDOG_MS
@@ -122,8 +122,9 @@ class Board:
         for p in self.parts.values():
             p.servo.step(0.0, p.engine.position())
 
-    def _open_store(self, config_dir: Optional[str], flash) -> None:
+    def _open_store(self, config_dir: str | None, flash) -> None:
         from config_store import ConfigStore, FileFs
+
         from sim.flash import SimFlash
         if flash is not None:
             fs = flash
@@ -139,6 +140,7 @@ class Board:
         self.uart = SimUart(self.clock, baud)
         import os
         import random
+
         from bootcount import next_boot_id
         # as the board does (hal_rp2.boot_id): a power-up counter in its flash mixed with noise -
         # fresh from os.urandom in every process, or drawn from the seed where a test asked for one
@@ -150,7 +152,7 @@ class Board:
 
     # ---- stepping ----
 
-    def step(self, n: int = 1, tick_us: Optional[int] = None) -> None:
+    def step(self, n: int = 1, tick_us: int | None = None) -> None:
         """Run n control ticks of tick_us (default: the profile's tick)."""
         dt = tick_us or self.tick_us
         for _ in range(n):
@@ -183,7 +185,7 @@ class Board:
         for cb in self.observers:
             cb(self)
 
-    def link_quiet(self, until_us: Optional[int] = None) -> bool:
+    def link_quiet(self, until_us: int | None = None) -> bool:
         """Nothing for the firmware's link to do until the host sends, up to until_us (default
         now): no byte on its way in, no frame half read, no reply on the wire, and the
         host-silence watchdog (a slew stopped after HR_WATCHDOG_MS of silence) unable to trip
@@ -218,11 +220,11 @@ class Board:
                 self.link.poll()
                 self.uart.flush_due()
 
-    def run(self, seconds: float, tick_us: Optional[int] = None) -> None:
+    def run(self, seconds: float, tick_us: int | None = None) -> None:
         dt = tick_us or self.tick_us
         self.step(int(round(seconds * 1e6 / dt)), dt)
 
-    def run_until(self, pred: Callable[["Board"], bool], timeout_s: float) -> float:
+    def run_until(self, pred: Callable[[Board], bool], timeout_s: float) -> float:
         """Step until pred(board) holds; return the simulated seconds taken."""
         t0 = self.clock.t_us
         limit = t0 + int(timeout_s * 1e6)
@@ -257,12 +259,12 @@ class Board:
 
     def set_time(self, when: _dt.datetime, longitude_deg: float = 34.0160) -> int:
         """Set the board's UT1 (DUT1 taken as 0) and site longitude (east +)."""
-        d = when.astimezone(_dt.timezone.utc) - J2000_DATE
+        d = when.astimezone(_dt.UTC) - J2000_DATE
         day = d.days
         ms = d.seconds * 1000 + d.microseconds // 1000
         return self.mount.set_ut1(day, ms, int(round(longitude_deg * 3_600_000)))
 
-    def power_cycled(self) -> "Board":
+    def power_cycled(self) -> Board:
         """The same telescope after its board lost power and came back: the axes stand
         where they stood, the flash keeps what was written, everything in RAM is gone
         (calibration, time, Sync, park position, guide pulses).  The clock goes on."""

@@ -17,7 +17,6 @@ import select
 import threading
 import time
 import tty
-from typing import Optional
 
 from sim.board import Board
 
@@ -47,7 +46,7 @@ class VirtualBus:
         self.path = self.link or self.pty_path          # the name a host opens
         self.lock = threading.Lock()
         self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
         self.frames_in = 0
         for unit, b in self.boards.items():
             b.uart.on_tx = (lambda data, u=unit: self._send(u, data))
@@ -93,7 +92,7 @@ class VirtualBus:
                         for b in self.boards.values():
                             b.uart.feed(data)
 
-    def start(self) -> "VirtualBus":
+    def start(self) -> VirtualBus:
         self._thread = threading.Thread(target=self.run, name=f"virtual-{self.name}", daemon=True)
         self._thread.start()
         return self

@@ -23,12 +23,11 @@ from __future__ import annotations
 import datetime as dt
 import math
 import threading
-from typing import Optional
 
 import numpy as np
+from axis import codes as C
 
 from host.camera.camera import ERROR, EXPOSING, IDLE, READING
-from axis import codes as C
 from sim.render import CameraModel, render
 
 # ASCOM guide direction -> the ST-4 line the camera's relay closes (regmap.INP_ST4_* bit numbers):
@@ -47,8 +46,17 @@ def guide_camera() -> CameraModel:
 def finder_camera() -> CameraModel:
     """The finder for plate solving: 1280 x 960, 3.75 um, 55 mm lens (14.1"/px, 5.0 x 3.75 deg),
     the real catalogue only (about a hundred stars a field)."""
-    return CameraModel(name="finder camera", focal_mm=55.0, aperture_mm=25.0, seeing_fwhm_arcsec=35.0, focus_offset_mm=0.0,
-                       limit_mag=10.5, synthetic=False, sky_mag_arcsec2=20.0, seed=12)
+    return CameraModel(
+        name="finder camera",
+        focal_mm=55.0,
+        aperture_mm=25.0,
+        seeing_fwhm_arcsec=35.0,
+        focus_offset_mm=0.0,
+        limit_mag=10.5,
+        synthetic=False,
+        sky_mag_arcsec2=20.0,
+        seed=12,
+    )
 
 
 def stare_camera() -> CameraModel:
@@ -78,13 +86,13 @@ class SimCamera:
         self.samples: list[tuple[int, float, float]] = []
         self.t_start_us = 0
         self.t_end_us = 0
-        self.utc_start: Optional[dt.datetime] = None
+        self.utc_start: dt.datetime | None = None
         self.light = True
         self.bin = 1
         self.sub = (0, 0, model.width, model.height)
-        self.frame: Optional[np.ndarray] = None
+        self.frame: np.ndarray | None = None
         self.last_pointing: list = []
-        self.last_duration_s: Optional[float] = None
+        self.last_duration_s: float | None = None
         self.ccd_temp_c = 20.0
         self.ambient_c = 20.0
         self.setpoint_c = 20.0
@@ -147,7 +155,7 @@ class SimCamera:
                 self._render()
             return self.frame is not None
 
-    def image(self) -> Optional[np.ndarray]:
+    def image(self) -> np.ndarray | None:
         return self.frame
 
     def percent_completed(self) -> int:
@@ -209,12 +217,13 @@ class SimCamera:
             return any(io.is_pressed(b) for b in _ST4_PIN.values())
 
 
-def sim_cameras(server, sky, utc_now, st4: bool = True, guide_optics: Optional[dict] = None):
+def sim_cameras(server, sky, utc_now, st4: bool = True, guide_optics: dict | None = None):
     """The cameras of the virtual observatory as domains every face shares (host/camera): 0 the
     guide camera, 1 the finder. guide_optics: CameraModel fields for the guide camera
     (seeing_fwhm_arcsec, focus_offset_mm, aperture_mm, focal_mm, aberration_fwhm_arcsec), from the
     command line."""
     from dataclasses import replace
+
     from host.camera.camera import Camera
     guide = replace(guide_camera(), **(guide_optics or {}))
     return [Camera(SimCamera(server, sky, guide, utc_now, st4=st4, seed=5),

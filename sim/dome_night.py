@@ -43,7 +43,7 @@ def run_night(strategy: str = "levels", track_limit: bool = True, geometry: Dome
         f = _pointing(k)
         end = (k + 1) * BLOCK_S
 
-        def retarget(t):
+        def retarget(t, f=f, end=end):          # this block's path and end
             if not track_limit:
                 sl.catching_up = True
                 return

@@ -39,18 +39,18 @@ class FaultMix:
     delay_s: tuple[float, float] = (0.05, 1.0)    # how late a delayed frame arrives
 
     @classmethod
-    def none(cls) -> "FaultMix":
+    def none(cls) -> FaultMix:
         return cls(**{k: 0.0 for k in cls.__dataclass_fields__ if k != "delay_s"})
 
 
 class FaultyLine:
     """A port (``host/link/ports.py`` interface) that relays to ``inner`` through faults."""
 
-    def __init__(self, inner, world, seed: int = 1, mix: FaultMix = FaultMix()):
+    def __init__(self, inner, world, seed: int = 1, mix: FaultMix | None = None):
         self.inner = inner
         self.world = world
         self.rng = random.Random(seed)
-        self.mix = mix
+        self.mix = mix if mix is not None else FaultMix()
         self.baudrate = inner.baudrate
         self.where = f"{inner.where} through a faulty line"
         self.enabled = True

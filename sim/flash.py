@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Optional
-
 
 class PowerCut(BaseException):
     """The simulated supply failed in the middle of a flash write.
@@ -22,10 +20,10 @@ class SimFlash:
 
     def __init__(self) -> None:
         self.files: dict[str, bytes] = {}
-        self.cut_after_bytes: Optional[int] = None
+        self.cut_after_bytes: int | None = None
         self.writes = 0
 
-    def read(self, name: str) -> Optional[bytes]:
+    def read(self, name: str) -> bytes | None:
         return self.files.get(name)
 
     def write(self, name: str, data: bytes) -> None:

@@ -16,7 +16,7 @@ import math
 import random
 from dataclasses import dataclass, field
 
-from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
+from host.units import SIDEREAL_ARCSEC_S
 
 
 @dataclass

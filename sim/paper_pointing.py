@@ -38,8 +38,6 @@ import math
 import statistics
 import sys
 
-import erfa
-
 from host.pointing import geometry as G
 from sim.pointing_session import Session, separation_arcsec
 from sim.sky import AS2R
@@ -181,17 +179,23 @@ def main(argv=None) -> int:
     print("  simulated  " + " ".join(f"{v:>5.1f}" for v in res["absolute"]) + f"   RMS {rms(res['absolute']):.2f}")
     print("P0-7 relative error of a 1-minute RA move, Dec clamped (Sync at each t), arcsec")
     print("  t (h)      " + " ".join(f"{t:>5}" for t in PAPER_TABLE3_T_H))
-    print("  paper      " + " ".join(f"{v:>5.1f}" for v in PAPER_TABLE3_ARCSEC) + f"   RMS {rms(PAPER_TABLE3_ARCSEC):.3f}")
+    print(
+        "  paper      " + " ".join(f"{v:>5.1f}" for v in PAPER_TABLE3_ARCSEC) + f"   RMS {rms(PAPER_TABLE3_ARCSEC):.3f}"
+    )
     print("  simulated  " + " ".join(f"{v:>5.2f}" for v in res["relative"]) + f"   RMS {rms(res['relative']):.3f}")
-    print(f"P0-8 flip error at the zenith: simulated RMS {rms(res['flip']):.1f}\" (paper {PAPER_FLIP_RMS_ARCSEC:.0f}\", "
-          "from backlash this sky model does not have)")
+    print(
+        f'P0-8 flip error at the zenith: simulated RMS {rms(res["flip"]):.1f}" (paper {PAPER_FLIP_RMS_ARCSEC:.0f}", '
+        "from backlash this sky model does not have)"
+    )
     c = res["correction"]
     print(f"P0-9 correction after a goto at t = {c['t_h']:.0f} h: error {c['before_arcsec']:.1f}\"; "
           f"moved by the measured error -> {c['after_move_arcsec']:.2f}\"; re-Sync and goto -> "
           f"{c['after_resync_arcsec']:.2f}\"")
     p = res["project"]
-    print(f"the project's variants on the same sky: goto RMS over 24 grid stars {p['absolute_rms_arcsec']:.1f}\", "
-          f"1' RA and Dec offsets RMS {p['relative_rms_arcsec']:.2f}\", both pier sides RMS {p['flip_rms_arcsec']:.1f}\"")
+    print(
+        f"the project's variants on the same sky: goto RMS over 24 grid stars {p['absolute_rms_arcsec']:.1f}\", "
+        f'1\' RA and Dec offsets RMS {p["relative_rms_arcsec"]:.2f}", both pier sides RMS {p["flip_rms_arcsec"]:.1f}"'
+    )
     return 0
 
 

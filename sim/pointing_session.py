@@ -14,7 +14,6 @@ from __future__ import annotations
 import datetime as dt
 import math
 import random
-from typing import Optional
 
 import erfa
 
@@ -29,19 +28,19 @@ def separation_arcsec(ra1, dec1, ra2, dec2) -> float:
 
 
 class Session:
-    def __init__(self, errors: Optional[MountErrors] = None, site: Optional[Site] = None,
-                 mount: str = "equatorial", when: Optional[dt.datetime] = None,
+    def __init__(self, errors: MountErrors | None = None, site: Site | None = None,
+                 mount: str = "equatorial", when: dt.datetime | None = None,
                  solver_noise_arcsec: float = 0.2, seed: int = 3):
         self.site = site or Site()
         self.astro = Astrometry(self.site)
         self.sky = Sky(self.site, errors or MountErrors(), mount)
         self.mount = mount
         self.lat = math.radians(self.site.latitude_deg)
-        self.when = when or dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+        self.when = when or dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
         self.solver = PlateSolver(self.sky, solver_noise_arcsec, seed)
         self.rng = random.Random(seed)
         self.zero = (0.0, 0.0)          # host axis angle - true axis angle (the Sync constants)
-        self.model: Optional[PointingModel] = None
+        self.model: PointingModel | None = None
 
     # ---- sky ----
 
@@ -67,7 +66,7 @@ class Session:
     def side_for(self, ha: float) -> int:
         return G.PIER_WEST if G.wrap_pi(ha) < 0 else G.PIER_EAST
 
-    def host_axes(self, ra: float, dec: float, side: Optional[int] = None, reference_az: float = 0.0):
+    def host_axes(self, ra: float, dec: float, side: int | None = None, reference_az: float = 0.0):
         """What the bridge would command for this apparent place (model applied if any)."""
         _, _, ha, d = self.astro.apparent_to_observed(ra, dec, self.when)
         if self.mount == "equatorial":
@@ -81,25 +80,25 @@ class Session:
     def true_of_host(self, a):
         return a[0] - self.zero[0], a[1] - self.zero[1]
 
-    def goto_error_arcsec(self, ra: float, dec: float, side: Optional[int] = None) -> float:
+    def goto_error_arcsec(self, ra: float, dec: float, side: int | None = None) -> float:
         tr, td = self.sky.tube_apparent(*self.true_of_host(self.host_axes(ra, dec, side)), self.when)
         return separation_arcsec(ra, dec, tr, td)
 
-    def centre(self, ra: float, dec: float, side: Optional[int] = None):
+    def centre(self, ra: float, dec: float, side: int | None = None):
         """Goto, then re-centre on plate solves: the host axis angles with the star centred."""
         a = self.host_axes(ra, dec, side)
         side_fn = G.side_of if self.mount == "equatorial" else (lambda a2: 0)
         t = centred_axes(self.sky, ra, dec, self.when, self.true_of_host(a), side_fn, G.axes_for)
         return t[0] + self.zero[0], t[1] + self.zero[1]
 
-    def sync(self, ra: float, dec: float, side: Optional[int] = None) -> None:
+    def sync(self, ra: float, dec: float, side: int | None = None) -> None:
         """Seed 000 P0-3 on a centred star: the zero constants that make the host see it there
         (side: the pier side to take it on; default the side the hour angle picks)."""
         a = self.host_axes(ra, dec, side)
         t = self.true_of_host(self.centre(ra, dec, side))
         self.zero = (a[0] - t[0], a[1] - t[1])
 
-    def point(self, ra: float, dec: float, side: Optional[int] = None) -> Point:
+    def point(self, ra: float, dec: float, side: int | None = None) -> Point:
         """A model point as a Sync makes one: centre the star (solve, re-centre), then pair the
         solved place (plate-solver noise included) with the host's axis angles."""
         a = self.centre(ra, dec, side)

@@ -8,6 +8,7 @@ compare the two counters compare two implementations.
 """
 
 from fractions import Fraction
+
 from sim.clock import VirtualClock
 
 

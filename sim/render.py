@@ -42,8 +42,8 @@ Arrays are indexed [x, y] (ASCOM's ImageArray order).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -144,8 +144,8 @@ def project(ra, dec, ra0: float, dec0: float, pa: float):
 
 
 def render(cam: CameraModel, samples: Sequence[tuple[float, float, float]], exposure_s: float, when,
-           bin_xy: int = 1, sub: Optional[tuple[int, int, int, int]] = None, light: bool = True,
-           rng: Optional[np.random.Generator] = None, movers: Sequence[tuple] = (),
+           bin_xy: int = 1, sub: tuple[int, int, int, int] | None = None, light: bool = True,
+           rng: np.random.Generator | None = None, movers: Sequence[tuple] = (),
            tdi_rows_s: float = 0.0) -> np.ndarray:
     """One frame: samples = [(ra_app, dec_app, pa)] of the optical axis spread evenly over the
     exposure; sub = (start_x, start_y, num_x, num_y) in binned pixels; returns int32 ADU [x, y].

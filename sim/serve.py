@@ -15,13 +15,12 @@ import socket
 import threading
 import time
 import tty
-from typing import Optional
 
 from sim.board import Board
 
 
 class VirtualBoardServer:
-    def __init__(self, board: Board, pty: bool = True, tcp_port: Optional[int] = None,
+    def __init__(self, board: Board, pty: bool = True, tcp_port: int | None = None,
                  tcp_host: str = "127.0.0.1", speed: float = 1.0):
         if board.link is None:
             raise ValueError("the board has no link: build it with Board(link=True)")
@@ -29,17 +28,17 @@ class VirtualBoardServer:
             raise ValueError("speed must be positive")
         self.board = board
         self.speed = speed
-        self.master_fd: Optional[int] = None
-        self.slave_fd: Optional[int] = None
-        self.pty_path: Optional[str] = None
+        self.master_fd: int | None = None
+        self.slave_fd: int | None = None
+        self.pty_path: str | None = None
         if pty:
             self.master_fd, self.slave_fd = os.openpty()
             tty.setraw(self.slave_fd)
             tty.setraw(self.master_fd)
             os.set_blocking(self.master_fd, False)
             self.pty_path = os.ttyname(self.slave_fd)
-        self.listener: Optional[socket.socket] = None
-        self.tcp_port: Optional[int] = None
+        self.listener: socket.socket | None = None
+        self.tcp_port: int | None = None
         if tcp_port is not None:
             self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -52,7 +51,7 @@ class VirtualBoardServer:
         self._stop = threading.Event()
         self._wall0 = time.monotonic()
         self._sim0 = board.clock.t_us
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
         self.lock = threading.Lock()     # held while the board steps: tests may inspect it
         board.uart.on_tx = self._send
         board.link_poll_us = 200          # the board's loop polls its UART this often
@@ -153,7 +152,7 @@ class VirtualBoardServer:
             while b.clock.t_us < target_us:
                 b.advance_to(min(target_us, b.clock.t_us + b.tick_us))
 
-    def run(self, seconds: Optional[float] = None) -> None:
+    def run(self, seconds: float | None = None) -> None:
         b = self.board
         self._wall0 = time.monotonic()
         self._sim0 = sim0 = b.clock.t_us
@@ -168,7 +167,7 @@ class VirtualBoardServer:
             if seconds is not None and elapsed >= seconds:
                 break
 
-    def start(self) -> "VirtualBoardServer":
+    def start(self) -> VirtualBoardServer:
         self._thread = threading.Thread(target=self.run, name="virtual-board", daemon=True)
         self._thread.start()
         return self

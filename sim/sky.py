@@ -21,12 +21,13 @@ import datetime as dt
 import math
 import random
 from dataclasses import dataclass, replace
-from typing import Optional
 
 import erfa
 import numpy as np
 
 from host.astro.astrometry import Astrometry, Site
+from host.pointing.axis_chain import rotation as _rot
+from host.pointing.axis_chain import tube as _tube
 
 AS2R = math.pi / (180 * 3600)
 
@@ -53,11 +54,10 @@ class MountErrors:
     temperature_error_c: float = -1.0
 
     @classmethod
-    def none(cls) -> "MountErrors":
+    def none(cls) -> MountErrors:
         return cls(ch=0, np=0, ma=0, me=0, tf=0, pressure_error_hpa=0, temperature_error_c=0)
 
 
-from host.pointing.axis_chain import rotation as _rot, tube as _tube  # noqa: E402  (shared with host/tools)
 
 
 def _droop(v: np.ndarray, zenith: np.ndarray, tf: float) -> np.ndarray:
@@ -74,7 +74,7 @@ def _droop(v: np.ndarray, zenith: np.ndarray, tf: float) -> np.ndarray:
 class Sky:
     """True pointing of a mount with these errors at a site whose real air differs from the assumed."""
 
-    def __init__(self, site: Site, errors: Optional[MountErrors] = None, mount: str = "equatorial"):
+    def __init__(self, site: Site, errors: MountErrors | None = None, mount: str = "equatorial"):
         self.errors = errors or MountErrors()
         self.mount = mount
         self.assumed_site = site

@@ -23,10 +23,10 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from alpaca.telescope import GuideDirections, Telescope
-
 from axis import codes as C
+
 from sim.board import Board
-from sim.serve import VirtualBoardServer  # noqa: F401  (in the board process)
+from sim.serve import VirtualBoardServer
 
 
 @dataclass
@@ -58,7 +58,7 @@ def _poll_process(port: int, poll_hz: float, k: int, stop, out) -> None:
     t = Telescope(f"127.0.0.1:{port}", 0)
     period = 1.0 / poll_hz
     n, errors = 0, []
-    t.Connected                                 # the first request: imports and connection done
+    _ = t.Connected                             # the first request: imports and connection done
     out.put("ready")
     t_start = time.monotonic()
     t_next = t_start
@@ -124,9 +124,10 @@ def run(sim_hours: float, speed: float, clients: int = 20, poll_hz: float = 10.0
     board = ctx.Process(target=_board_process, args=(seed, speed, bcmd, bout), daemon=True)
     board.start()
     pty_path = bout.get(timeout=600)
+    import tempfile
+
     from host import wiring
     from host.bridge import bridge_options, build
-    import tempfile
     files = tempfile.mkdtemp(prefix="skyaxis-soak-")
     args = bridge_options(["--state", tmp_state or os.path.join(files, "bridge.json"),
                            "--pointing-model", os.path.join(files, "pointing.json"),

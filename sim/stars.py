@@ -22,7 +22,6 @@ from __future__ import annotations
 import datetime as dt
 import math
 from functools import lru_cache
-from typing import Optional
 
 import numpy as np
 
@@ -98,7 +97,7 @@ def _sep(ra, dec, ra_c, dec_c):
 
 
 def field(ra_app: float, dec_app: float, radius: float, mag_limit: float, when: dt.datetime,
-          with_synthetic: bool = True, catalogue_limit: Optional[float] = None):
+          with_synthetic: bool = True, catalogue_limit: float | None = None):
     """Stars within radius (rad) of an apparent place: (ra_app, dec_app, mag, hip) arrays; hip is
     the Hipparcos number's index (>= 0) or -1 for a synthetic star."""
     rc, dc = icrs_of_apparent(ra_app, dec_app, when)

@@ -10,14 +10,14 @@ Implements the board UART's methods the firmware uses: any(), readinto(), write(
 from __future__ import annotations
 
 from collections import deque
-from typing import Callable, Optional
+from collections.abc import Callable
 
 from sim.clock import VirtualClock
 
 
 class SimUart:
     def __init__(self, clock: VirtualClock, baud: int = 115200,
-                 on_tx: Optional[Callable[[bytes], None]] = None):
+                 on_tx: Callable[[bytes], None] | None = None):
         self.clock = clock
         self.baud = baud
         self.char_us = 11_000_000 / baud

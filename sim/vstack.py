@@ -8,14 +8,14 @@ every run is identical whatever else the machine is doing.
 import datetime as dt
 from dataclasses import dataclass
 
-from host.mount.model import MountModel
 from host.link.client import BoardClient
+from host.mount.model import MountModel
 from sim.board import Board
 from sim.faulty_line import FaultMix, FaultyLine
 from sim.inproc import InProcessPort, VirtualHostClock
 from sim.world import World
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 @dataclass
@@ -59,6 +59,7 @@ class VStack:
         this board and clock."""
         import threading
         from types import SimpleNamespace
+
         from sim.camera import sim_cameras
         server = SimpleNamespace(board=self.board, lock=threading.RLock())
         return sim_cameras(server, sky, self.clock.now, st4=st4)

@@ -44,8 +44,11 @@ def test_the_wheel_installs_into_a_fresh_venv_and_every_entry_point_runs(tmp_pat
     r = subprocess.run([str(bin_dir / "pip"), "install", "-q", "--no-deps", whl],
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
-    site_new = subprocess.run([str(bin_dir / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                              capture_output=True, text=True).stdout.strip()
+    site_new = subprocess.run(
+        [str(bin_dir / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
     with open(os.path.join(site_new, "zz-skyaxis-test-deps.pth"), "w") as f:
         f.write(sysconfig.get_paths()["purelib"] + "\n")
     r = subprocess.run([str(bin_dir / "pip"), "check"], capture_output=True, text=True, timeout=300)

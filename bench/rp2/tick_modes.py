@@ -15,7 +15,7 @@ if any(ra_p[k] != v or dec_p[k] != v for k, v in fast.items()):
     dec_p.update(fast)
     store.save(ra_p, dec_p)             # short calibration and slews: the bench's own settings
 
-import main as M                        # noqa: E402
+import main as M  # noqa: E402  (after the sys.path set-up above)
 
 loop = M.main(5)                        # the firmware's own stack, built as at boot
 mount = loop.mount
@@ -76,7 +76,8 @@ mount.pulse_axis(1, 0, 1, 5000)
 run("guiding", 300)
 
 bank = link.bank
-from modbus.crc import crc16            # noqa: E402
+from modbus.crc import crc16  # noqa: E402  (after the sys.path set-up above)
+
 buf = bytearray(200)
 gc.collect()
 f0 = gc.mem_free()

@@ -52,7 +52,7 @@ if sys.implementation.name == "micropython":
         import micropython
         _g = {"micropython": micropython, "_TABLE": _TABLE}
         exec(_VIPER, _g)
-        crc16 = _g["crc16"]                     # noqa: F811
+        crc16 = _g["crc16"]
         del _g
     except SyntaxError:
         pass

@@ -21,7 +21,6 @@ import math
 import re
 import threading
 import uuid
-from typing import Optional
 from urllib.parse import parse_qsl
 
 from host.mount import errors as E
@@ -79,6 +78,7 @@ class ImageValue:
         transaction ids, data start 44, image element type Int32 = 2, transmission type UInt16 = 8
         when every value fits, else Int32, rank 2, NumX, NumY, 0), then the values x-major."""
         import struct
+
         import numpy as np
         a = self.a
         fits16 = a.size == 0 or (int(a.min()) >= 0 and int(a.max()) <= 65535)
@@ -161,7 +161,7 @@ class AlpacaServer:
     with UDP discovery beside it."""
 
     def __init__(self, devices: dict, host: str = "127.0.0.1", port: int = 11111,
-                 discovery_port: Optional[int] = DISCOVERY_PORT, server_name: str = "skyaxis bridge",
+                 discovery_port: int | None = DISCOVERY_PORT, server_name: str = "skyaxis bridge",
                  web=None, limits=None, access=None):
         """devices: {(device_type_lower, number): device}; each device has handle() and info().
         web: an app answering the paths it ``handles`` (the console, host/console/app.py).
@@ -176,7 +176,7 @@ class AlpacaServer:
         admit = on_refused = None
         if access is not None:
             admit = access.admits
-            on_refused = lambda peer: access.refuse(peer, "an HTTP connection", "the network is refused")  # noqa: E731
+            on_refused = lambda peer: access.refuse(peer, "an HTTP connection", "the network is refused")  # noqa: E731  (a one-line local helper)
         self.http = HttpServer(self.respond, host, port, limits, name="alpaca", admit=admit, on_refused=on_refused)
         self.host, self.port = self.http.host, self.http.port
         self.udp = None
@@ -194,7 +194,7 @@ class AlpacaServer:
 
     # ---- lifecycle ----
 
-    def start(self) -> "AlpacaServer":
+    def start(self) -> AlpacaServer:
         self.http.start()
         if self.discovery is not None:
             self.discovery.start()

@@ -21,7 +21,6 @@ import json
 import logging
 import socket
 import threading
-from typing import Optional
 
 log = logging.getLogger("skyaxis.discovery")
 QUERY = b"alpacadiscovery1"
@@ -51,16 +50,16 @@ class DiscoveryResponder:
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
         self.sock.bind(("0.0.0.0", port))
         self.port = self.sock.getsockname()[1]
-        self.reply_sock: Optional[socket.socket] = None
+        self.reply_sock: socket.socket | None = None
         if not lan:                          # answers leave from loopback: where the server is
             self.reply_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self.reply_sock.bind(("127.0.0.1", 0))
         self.answered = 0
         self.ignored = 0
         self._local: dict[str, bool] = {}
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
 
-    def start(self) -> "DiscoveryResponder":
+    def start(self) -> DiscoveryResponder:
         self._thread = threading.Thread(target=self._run, name="alpaca-discovery", daemon=True)
         self._thread.start()
         return self

@@ -47,7 +47,9 @@ class DomeDevice(DeviceCommon):
         self.dm.disconnect()
 
     def get_description(self, p):
-        return "skyaxis dome: a one-speed rotation motor planned as a few-speed actuator (seed 001), slaved to the mount"
+        return (
+            "skyaxis dome: a one-speed rotation motor planned as a few-speed actuator (seed 001), slaved to the mount"
+        )
 
     def get_driverinfo(self, p):
         return "skyaxis Alpaca bridge: dome slit from the mount geometry, motor start/stops minimised"

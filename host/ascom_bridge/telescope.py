@@ -2,7 +2,8 @@
 
 Each member follows one order: connected? -> parse -> range-check -> call the
 mount model -> value.  Every answer about the mount is read from its one published state
-(``MountModel.state()``: the same for every face, at once, never waiting for the link).  Members the mount cannot do are refused honestly:
+(``MountModel.state()``: the same for every face, at once, never waiting for the link).  Members the mount
+cannot do are refused honestly:
 their Can... flag is false and the member answers NotImplemented (0x400).
 Units are ASCOM's: RA in hours, Dec/Alt/Az in degrees, rates in deg/s
 (guide, MoveAxis), RightAscensionRate in seconds of RA per sidereal second,
@@ -14,10 +15,10 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.mount import errors as E
-from host.mount.errors import check_value
 from host.ascom_bridge.actions import SkyaxisActions
 from host.ascom_bridge.alpaca import Params, member_function, unique_id
+from host.mount import errors as E
+from host.mount.errors import check_value
 from host.mount.model import DRIVE_RATES, MountModel
 
 ALG_ALTAZ, ALG_GERMAN_POLAR = 0, 2
@@ -392,7 +393,7 @@ def _axis(p: Params) -> int:
 
 
 def _iso(t: dt.datetime) -> str:
-    return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
+    return t.astimezone(dt.UTC).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "0000Z"
 
 
 def _client(p) -> str:

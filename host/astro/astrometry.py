@@ -55,7 +55,7 @@ class Site:
 
 def utc_jd(when: dt.datetime) -> tuple[float, float]:
     """Two-part quasi-JD UTC (ERFA's convention, leap seconds handled by dtf2d)."""
-    w = when.astimezone(dt.timezone.utc)
+    w = when.astimezone(dt.UTC)
     sec = w.second + w.microsecond * 1e-6
     return erfa.dtf2d("UTC", w.year, w.month, w.day, w.hour, w.minute, sec)
 

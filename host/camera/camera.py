@@ -13,7 +13,6 @@ observatory) runs the exposure; this object is the only one that talks to it.
 from __future__ import annotations
 
 import threading
-from typing import Optional
 
 from host.mount import errors as E
 
@@ -64,14 +63,14 @@ class Camera:
             raise E.InvalidValue(f"{name} = {b}: 1..{MAX_BIN} (MaxBin)")
         self.bin = b                   # symmetric binning: X and Y together
 
-    def set_start(self, x: Optional[int] = None, y: Optional[int] = None) -> None:
+    def set_start(self, x: int | None = None, y: int | None = None) -> None:
         for name, v in (("StartX", x), ("StartY", y)):
             if v is not None and v < 0:
                 raise E.InvalidValue(f"{name} = {v}: must be >= 0 (binned pixels)")
         self.start_x = self.start_x if x is None else x
         self.start_y = self.start_y if y is None else y
 
-    def set_size(self, nx: Optional[int] = None, ny: Optional[int] = None) -> None:
+    def set_size(self, nx: int | None = None, ny: int | None = None) -> None:
         for name, v in (("NumX", nx), ("NumY", ny)):
             if v is not None and v < 1:
                 raise E.InvalidValue(f"{name} = {v}: must be >= 1 (binned pixels)")
@@ -152,7 +151,7 @@ class Camera:
         return self.driver.image()
 
     @property
-    def last_duration_s(self) -> Optional[float]:
+    def last_duration_s(self) -> float | None:
         return self.driver.last_duration_s
 
     # ---- the ST-4 port ----

@@ -21,10 +21,10 @@ import mimetypes
 from pathlib import Path
 from urllib.parse import parse_qsl
 
-from host.httpserver import Response
 from host.console import catalog
 from host.console.snapshot import ephemeris_path
 from host.console.stream import Publisher
+from host.httpserver import Response
 
 ROOT = Path(__file__).resolve().parents[2]
 STATIC = Path(__file__).resolve().parent / "static"

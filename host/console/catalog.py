@@ -47,6 +47,7 @@ def bright_stars(when: dt.datetime, mag_limit: float = 5.0) -> list[list]:
     """Stars brighter than mag_limit (Hp) as [RA h, Dec deg, mag, name or ""], apparent of date,
     brightest first."""
     import numpy as np
+
     from host.catalog.hipparcos import hipparcos
     c = hipparcos()
     idx = np.nonzero(c["mag"] < mag_limit)[0]

@@ -10,7 +10,6 @@ wait for the link or the domain's lock: guiding and polling go on at their own p
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 from host.mount import errors as E
 
@@ -25,7 +24,7 @@ def _axis(name: str, st, angle_rad: float) -> dict:
             "torque_nm": st.torque_mnm / 1000, "arcsec_per_pulse": arcsec_per_pulse}
 
 
-def snapshot(mount, seq: int = 0) -> Optional[dict]:
+def snapshot(mount, seq: int = 0) -> dict | None:
     """The frame for the page (not connected, or the link down: what is known, with why)."""
     site = mount.astro.site
     head = {"seq": seq, "mount_type": "altaz" if mount.altaz else "german", "latitude_deg": site.latitude_deg}

@@ -14,7 +14,6 @@ import datetime as dt
 import logging
 import math
 import threading
-from typing import Optional
 
 from host.dome.geometry import DomeGeometry
 from host.dome.slaving import DomeSlaver, _near
@@ -25,7 +24,7 @@ log = logging.getLogger("skyaxis.dome")
 
 
 class DomeModel:
-    def __init__(self, mount, driver, geometry: Optional[DomeGeometry] = None,
+    def __init__(self, mount, driver, geometry: DomeGeometry | None = None,
                  home_deg: float = 0.0, park_deg: float = 180.0, tick_s: float = 0.2, thread: bool = True,
                  name: str = "skyaxis dome", short_name: str = ""):
         """driver: the dome's motor and shutter (the simulated one, sim/dome.py, handed in by the
@@ -50,9 +49,9 @@ class DomeModel:
         self.tick_s = tick_s
         self.thread = thread
         self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
-        self._last: Optional[dt.datetime] = None
-        self._next_plan: Optional[dt.datetime] = None
+        self._thread: threading.Thread | None = None
+        self._last: dt.datetime | None = None
+        self._next_plan: dt.datetime | None = None
         self.side = None
 
     # ---- the control thread ----

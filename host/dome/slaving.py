@@ -15,12 +15,13 @@ limit.  Units for the planner: 0.01 deg.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
-import host  # noqa: F401  (firmware/ on sys.path)
 from planner.levels import LevelPlanner
 from planner.optimal import OptimalPlanner
+
+import host  # noqa: F401  (firmware/ on sys.path)
 
 Q_PER_DEG = 100
 

@@ -83,7 +83,7 @@ class Ephemeris:
 
     def apparent(self, when: dt.datetime, site=None) -> tuple[float, float]:
         """Topocentric (with a site) or geocentric apparent RA/Dec of date, radians, at a UTC instant."""
-        w = when.astimezone(dt.timezone.utc)
+        w = when.astimezone(dt.UTC)
         lo, hi = self.span_utc()
         if not lo - dt.timedelta(milliseconds=2) <= w <= hi + dt.timedelta(milliseconds=2):
             raise ValueError(f"{w.isoformat()[:23]} UTC is outside the ephemeris ({lo.isoformat()[:19]} .. "
@@ -128,6 +128,6 @@ class Ephemeris:
             a1, a2 = erfa.tttai(tt_jd, 0.0)
             u1, u2 = erfa.taiutc(a1, a2)
             y, m, d, f = erfa.jd2cal(u1, u2)
-            return dt.datetime(y, m, d, tzinfo=dt.timezone.utc) + dt.timedelta(days=float(f))
+            return dt.datetime(y, m, d, tzinfo=dt.UTC) + dt.timedelta(days=float(f))
         ms = dt.timedelta(milliseconds=1)
         return utc(self.t0) + ms, utc(self.t0 + float(self.t[-1])) - ms

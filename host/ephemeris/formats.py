@@ -76,7 +76,7 @@ def read_epos(text: str, path: str = "EPOS table") -> EphemerisTable:
     if m:
         name = m.group(1)
     t = EphemerisTable(name, "apparent", "geocentric", source="EPOS")
-    for n, line in enumerate(text.splitlines(), start=1):
+    for _n, line in enumerate(text.splitlines(), start=1):
         r = _EPOS_ROW.match(line.replace("−", "-"))
         if not r:
             continue
@@ -135,8 +135,10 @@ def read_horizons(text: str, path: str = "Horizons table") -> EphemerisTable:
     return _check(t, path)
 
 
-_MPC_ROW = re.compile(r"^\s*(\d{4})\s+(\d{2})\s+(\d{2})\s+(\d{2})(\d{2})(\d{2})\s+(\d{1,2})\s+(\d{2})\s+(\d{2}(?:\.\d+)?)\s+"
-                      r"([+-]\d{1,2})\s+(\d{2})\s+(\d{2}(?:\.\d+)?)\s+(\d+\.\d+)")
+_MPC_ROW = re.compile(
+    r"^\s*(\d{4})\s+(\d{2})\s+(\d{2})\s+(\d{2})(\d{2})(\d{2})\s+(\d{1,2})\s+(\d{2})\s+(\d{2}(?:\.\d+)?)\s+"
+    r"([+-]\d{1,2})\s+(\d{2})\s+(\d{2}(?:\.\d+)?)\s+(\d+\.\d+)"
+)
 
 
 def read_mpc(text: str, path: str = "MPC table") -> EphemerisTable:

@@ -25,10 +25,9 @@ star is chosen on a full frame, only a subframe of four search radii around it i
 
 from __future__ import annotations
 
-import datetime as dt
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -74,7 +73,7 @@ class GuideError(RuntimeError):
 
 
 class AlpacaGuider:
-    def __init__(self, camera, telescope, settings: Optional[GuideSettings] = None,
+    def __init__(self, camera, telescope, settings: GuideSettings | None = None,
                  progress: Callable[[str], None] = lambda s: None, *, clock, on_camera: bool = False):
         self.cam = camera
         self.tel = telescope
@@ -86,8 +85,8 @@ class AlpacaGuider:
         self.clock = clock                  # monotonic(), sleep(), utc(): handed in (host/wiring.py)
         self.sleep = clock.sleep
         self.scale = camera.PixelSizeX * 1e-3 / self.s.focal_mm * 206264.806 * camera.BinX
-        self.cal: Optional[Calibration] = None
-        self.lock: Optional[tuple[float, float]] = None
+        self.cal: Calibration | None = None
+        self.lock: tuple[float, float] | None = None
         self.rows: list[dict] = []
         self.t0 = self.clock.monotonic()
         self._prev_ra_ms = 0.0
@@ -100,7 +99,7 @@ class AlpacaGuider:
 
     # ---- frames ----
 
-    def _window(self, near: Optional[tuple[float, float]]) -> tuple[int, int]:
+    def _window(self, near: tuple[float, float] | None) -> tuple[int, int]:
         """Full frame (near None) or a subframe of 4 search radii around near, as PHD2's subframes;
         returns its origin."""
         cam = self.cam
@@ -120,7 +119,7 @@ class AlpacaGuider:
             self._sub = sub
         return sub[0], sub[1]
 
-    def frame(self, near: Optional[tuple[float, float]] = None) -> np.ndarray:
+    def frame(self, near: tuple[float, float] | None = None) -> np.ndarray:
         """One exposure: the full frame, or the subframe around near (then star coordinates in the
         returned array are offset by self.origin)."""
         self.origin = self._window(near)
@@ -180,16 +179,18 @@ class AlpacaGuider:
 
     # ---- calibration ----
 
-    def _calibrate_axis(self, star: Star, forward: int, back: Optional[int]) -> tuple[tuple[float, float], Star, list]:
+    def _calibrate_axis(self, star: Star, forward: int, back: int | None) -> tuple[tuple[float, float], Star, list]:
         start = (star.x, star.y)
         pos = start
         steps = []
         n = 0
         while math.hypot(pos[0] - start[0], pos[1] - start[1]) < self.s.calib_px:
             if n >= 12:
-                raise GuideError(f"calibration: the star moved only {math.hypot(pos[0] - start[0], pos[1] - start[1]):.1f}"
-                                 f" px in 12 steps of {self.s.calib_step_ms} ms (guide rate too low, or the mount"
-                                 " does not move)")
+                raise GuideError(
+                    f"calibration: the star moved only {math.hypot(pos[0] - start[0], pos[1] - start[1]):.1f}"
+                    f" px in 12 steps of {self.s.calib_step_ms} ms (guide rate too low, or the mount"
+                    " does not move)"
+                )
             self._pulse(forward, self.s.calib_step_ms)
             self._wait_pulses()
             st = self._find(pos)
@@ -277,8 +278,8 @@ class AlpacaGuider:
         ra = np.array([r["ra_px"] for r in self.rows]) * self.scale
         dec = np.array([r["dec_px"] for r in self.rows]) * self.scale
         # RMS as PHD2 reports it: the standard deviation about the mean; about zero (the lock) beside it
-        rms = lambda a: float(np.std(a)) if len(a) else float("nan")             # noqa: E731
-        rms0 = lambda a: float(np.sqrt(np.mean(a * a))) if len(a) else float("nan")  # noqa: E731
+        rms = lambda a: float(np.std(a)) if len(a) else float("nan")             # noqa: E731  (a one-line local helper)
+        rms0 = lambda a: float(np.sqrt(np.mean(a * a))) if len(a) else float("nan")  # noqa: E731  (a one-line local helper)
         c = self.cal
         return {"frames": len(self.rows), "pixel_scale_arcsec": self.scale,
                 "ra_rms_arcsec": rms(ra), "dec_rms_arcsec": rms(dec),

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -61,7 +60,7 @@ def median3(img: np.ndarray) -> np.ndarray:
 
 
 def find(img: np.ndarray, x0: int, y0: int, search_px: int = 15, min_hfd_px: float = MIN_HFD_PX,
-         max_hfd_px: float = MAX_HFD_PX, max_adu: int = 65535, pedestal: int = 0) -> Optional[Found]:
+         max_hfd_px: float = MAX_HFD_PX, max_adu: int = 65535, pedestal: int = 0) -> Found | None:
     """PHD2's Star::Find (centroid mode) around (x0, y0) on the raw frame."""
     a = img.astype(float)
     w, h = a.shape

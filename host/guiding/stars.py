@@ -14,7 +14,6 @@ window takes for one wide "star" - are never candidates; centroids still come fr
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -38,8 +37,8 @@ def background(img: np.ndarray) -> tuple[float, float]:
     return med, max(1.4826 * mad, 0.5)
 
 
-def centroid(img: np.ndarray, x0: float, y0: float, radius: int = 6, bg: Optional[tuple[float, float]] = None,
-             saturation: float = 65000) -> Optional[Star]:
+def centroid(img: np.ndarray, x0: float, y0: float, radius: int = 6, bg: tuple[float, float] | None = None,
+             saturation: float = 65000) -> Star | None:
     """The star nearest (x0, y0) within radius: None if there is none above the noise."""
     level, noise = bg or background(img)
     w, h = img.shape

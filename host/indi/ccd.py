@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import io
 import math
-from typing import Optional
+
+from version import VERSION
 
 from host.camera.camera import EXPOSING, EXPOSURE_MAX_S, EXPOSURE_MIN_S, GAIN_MAX, MAX_BIN, OFFSET_MAX, READING
 from host.indi.device import IndiDevice, base_vectors
 from host.indi.vectors import ALERT, BUSY, IDLE, OK, blobs, numbers, switches
 from host.mount import errors as E
-from version import VERSION  # noqa: E402  (firmware/version.py: one version for board and bridge)
 
 MAIN, IMAGE, GUIDE, OPTIONS = "Main Control", "Image Settings", "Guider Control", "Options"
 FRAME_TYPES = (("FRAME_LIGHT", "Light", True, "Light"), ("FRAME_BIAS", "Bias", False, "Bias"),
@@ -67,7 +67,8 @@ class IndiCcd(IndiDevice):
             switches("CCD_FRAME_TYPE", "Frame Type", IMAGE, "rw", [(n, lab) for n, lab, _, _ in FRAME_TYPES],
                      on="FRAME_LIGHT"),
             numbers("CCD_CONTROLS", "Controls", MAIN, "rw",
-                    (("Gain", "Gain (0.1 dB)", 0, "%.f", 0, GAIN_MAX, 1), ("Offset", "Offset (ADU)", 0, "%.f", 0, OFFSET_MAX, 1))),
+                    (("Gain", "Gain (0.1 dB)", 0, "%.f", 0, GAIN_MAX, 1),
+                     ("Offset", "Offset (ADU)", 0, "%.f", 0, OFFSET_MAX, 1))),
             switches("UPLOAD_MODE", "Upload", OPTIONS, "rw", (("UPLOAD_CLIENT", "Client"), ("UPLOAD_LOCAL", "Local"),
                                                               ("UPLOAD_BOTH", "Both")), on="UPLOAD_CLIENT"),
             blobs("CCD1", "Image Data", "Image Info", (("CCD1", "Image"),)),
@@ -84,7 +85,7 @@ class IndiCcd(IndiDevice):
                                   DRIVER_INTERFACE=str(2 | (4 if st4 else 0)))     # CCD (| GUIDER)
         self.frames_sent = 0
         self.exposing = False
-        self.pending_blob: Optional[bytes] = None
+        self.pending_blob: bytes | None = None
 
     # ---- from the camera ----
 
@@ -106,7 +107,8 @@ class IndiCcd(IndiDevice):
                 else:
                     ex.state = IDLE if "CCD_EXPOSURE" not in self.alerts else ALERT
             elif self.exposing:
-                left = (100 - c.percent_completed()) / 100 * (c.last_duration_s or ex.member("CCD_EXPOSURE_VALUE").value)
+                whole_s = c.last_duration_s or ex.member("CCD_EXPOSURE_VALUE").value
+                left = (100 - c.percent_completed()) / 100 * whole_s
                 ex.set(BUSY, CCD_EXPOSURE_VALUE=round(max(0.0, left), 2))
             b = c.bin
             v["CCD_BINNING"].set(OK, HOR_BIN=b, VER_BIN=b)
@@ -116,11 +118,11 @@ class IndiCcd(IndiDevice):
             v["CCD_COOLER"].select("COOLER_ON" if t["cooler_on"] else "COOLER_OFF")
             v["CCD_CONTROLS"].set(OK, Gain=c.gain, Offset=c.offset)
             self.guide_vectors_done(c.is_pulse_guiding())
-        for name, why in self.alerts.items():
+        for name in self.alerts:
             if name in v:
                 v[name].state = ALERT
 
-    def take_blob(self) -> Optional[bytes]:
+    def take_blob(self) -> bytes | None:
         """The frame that just ended as FITS, once (the server sends it to the clients that enabled BLOBs)."""
         b, self.pending_blob = self.pending_blob, None
         if b is not None:
@@ -134,7 +136,8 @@ class IndiCcd(IndiDevice):
         start = c.last_start
         ftype = next(f for n, _, _, f in FRAME_TYPES if n == (self.v["CCD_FRAME_TYPE"].on() or ["FRAME_LIGHT"])[0])
         extra = {"PIXSIZE1": (m.pixel_um * c.bin, "um, binned"), "PIXSIZE2": (m.pixel_um * c.bin, "um, binned"),
-                 "XBINNING": c.bin, "YBINNING": c.bin, "FRAME": ftype, "CCD-TEMP": (round(c.temperatures()["ccd_c"], 2), "C"),
+                 "XBINNING": c.bin, "YBINNING": c.bin, "FRAME": ftype, "CCD-TEMP": (round(c.temperatures()["ccd_c"],
+                                                                                          2), "C"),
                  "INSTRUME": self.name, "TELESCOP": "skyaxis"}
         ra = dec = None
         if self.mount is not None:
@@ -157,7 +160,7 @@ class IndiCcd(IndiDevice):
         if name != "CONNECTION" and not self.c.connected:
             raise E.NotConnected(f"{self.name}: not connected (CONNECTION.CONNECT first)")
 
-    def handle(self, name: str, values: dict) -> Optional[str]:
+    def handle(self, name: str, values: dict) -> str | None:
         with self.c.lock:
             return super().handle(name, values)
 

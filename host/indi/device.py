@@ -5,9 +5,8 @@ number and switch parsing of INDI's clients, and the guider's timed pulses."""
 from __future__ import annotations
 
 import math
-from typing import Optional
 
-from host.indi.vectors import ALERT, BUSY, OK, ON, OFF, switches, texts
+from host.indi.vectors import ALERT, BUSY, OFF, OK, ON, switches, texts
 from host.mount import errors as E
 
 
@@ -27,7 +26,7 @@ class IndiDevice:
     def __init__(self):
         self.alerts: dict = {}             # vector -> the refusal's text, until the next write succeeds
 
-    def handle(self, name: str, values: dict) -> Optional[str]:
+    def handle(self, name: str, values: dict) -> str | None:
         """Run a client's new*Vector (member name -> text). Refusals raise the domain's errors."""
         v = self.v
         if name not in v or v[name].perm == "ro":
@@ -73,13 +72,13 @@ class IndiDevice:
             raise E.InvalidValue(f"{vec.name}: a switch is On or Off, not {', '.join(bad)}")
         return [k for k, t in values.items() if t == ON]
 
-    def _one_of(self, vec, values) -> Optional[str]:
+    def _one_of(self, vec, values) -> str | None:
         on = self._switch_on(vec, values)
         if len(on) > 1:
             raise E.InvalidValue(f"{vec.name}: one of {', '.join(mm.name for mm in vec.members)} at a time")
         return on[0] if on else None
 
-    def _select(self, vec, values) -> Optional[str]:
+    def _select(self, vec, values) -> str | None:
         """A switch of the protocol's own state (what a coordinate write means, a frame type): the
         member chosen is on, the vector Ok."""
         what = self._one_of(vec, values)

@@ -5,13 +5,12 @@ mount), DOME_GOTO (home), and skyaxis's DOME_SYNC (the azimuth the dome is at no
 
 from __future__ import annotations
 
-from typing import Optional
+from version import VERSION
 
 from host.dome.model import SHUTTER_CLOSED, SHUTTER_CLOSING, SHUTTER_ERROR, SHUTTER_OPEN, SHUTTER_OPENING
 from host.indi.device import IndiDevice, base_vectors
 from host.indi.vectors import ALERT, BUSY, IDLE, OK, numbers, switches
 from host.mount import errors as E
-from version import VERSION  # noqa: E402  (firmware/version.py: one version for board and bridge)
 
 MAIN, SITE = "Main Control", "Site Management"
 DOME_INTERFACE = 32                       # INDI::BaseDevice DOME_INTERFACE
@@ -34,7 +33,8 @@ class IndiDome(IndiDevice):
                                                               ("DOME_AUTOSYNC_DISABLE", "Disable")),
                      on="DOME_AUTOSYNC_DISABLE"),
             switches("DOME_GOTO", "Goto", MAIN, "rw", (("DOME_HOME", "Home"),), rule="AtMostOne"),
-            numbers("DOME_SYNC", "Sync azimuth", SITE, "rw", (("DOME_SYNC_VALUE", "Degrees", 0.0, "%6.2f", 0, 360, 1),)),
+            numbers("DOME_SYNC", "Sync azimuth", SITE, "rw",
+                    (("DOME_SYNC_VALUE", "Degrees", 0.0, "%6.2f", 0, 360, 1),)),
         ]
         self.v = {x.name: x for x in vs}
         self.v["DRIVER_INFO"].set(DRIVER_NAME="skyaxis dome", DRIVER_EXEC="skyaxis-bridge", DRIVER_VERSION=VERSION,
@@ -75,7 +75,7 @@ class IndiDome(IndiDevice):
         if name != "CONNECTION" and not self.dm.connected:
             raise E.NotConnected(f"{self.name}: not connected (CONNECTION.CONNECT first)")
 
-    def handle(self, name: str, values: dict) -> Optional[str]:
+    def handle(self, name: str, values: dict) -> str | None:
         with self.dm.lock:
             return super().handle(name, values)
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import asyncio
 import logging
 import threading
-from typing import Optional
 
 from host.indi.telescope import IndiTelescope
 from host.indi.vectors import ALERT
@@ -32,7 +31,7 @@ NEW_TAGS = ("newNumberVector", "newSwitchVector", "newTextVector")
 class _Client:
     def __init__(self, writer, cls: str, peer: str):
         self.writer, self.cls, self.peer = writer, cls, peer
-        self.wants: Optional[set] = None     # device names asked for (None: not yet; "*" in it: all)
+        self.wants: set | None = None     # device names asked for (None: not yet; "*" in it: all)
         self.blobs: dict = {}                # device -> enableBLOB's Never (default), Also or Only
 
     def wanted(self, device: str) -> bool:
@@ -56,15 +55,15 @@ class IndiServer:
             from host.indi.dome import IndiDome
             self.devices[dome[0]] = IndiDome(dome[1], dome[0])
         self.clients: set = set()
-        self.loop: Optional[asyncio.AbstractEventLoop] = None
-        self.thread: Optional[threading.Thread] = None
+        self.loop: asyncio.AbstractEventLoop | None = None
+        self.thread: threading.Thread | None = None
         self.ready = threading.Event()
-        self.error: Optional[BaseException] = None
-        self._stopping: Optional[asyncio.Event] = None
+        self.error: BaseException | None = None
+        self._stopping: asyncio.Event | None = None
 
     # ---- life ----
 
-    def start(self) -> "IndiServer":
+    def start(self) -> IndiServer:
         self.thread = threading.Thread(target=self._run, name="indi", daemon=True)
         self.thread.start()
         if not self.ready.wait(10):
@@ -202,7 +201,9 @@ class IndiServer:
         elif tag in NEW_TAGS:
             await self._new(c, el)
         elif tag == "newBLOBVector":
-            self._send(c, message(el.get("device") or "", "no BLOB is taken in by skyaxis", self.m.clock.utc()).encode())
+            self._send(
+                c, message(el.get("device") or "", "no BLOB is taken in by skyaxis", self.m.clock.utc()).encode()
+            )
         elif tag == "enableBLOB":
             policy = (el.text or "").strip()
             if policy in ("Never", "Also", "Only") and el.get("device"):

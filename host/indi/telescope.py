@@ -14,12 +14,13 @@ from __future__ import annotations
 import math
 
 import regmap as R
+from version import VERSION
+
 from host.indi.device import IndiDevice, base_vectors
 from host.indi.vectors import ALERT, BUSY, IDLE, OK, lights, numbers, switches, texts
 from host.mount import errors as E
 from host.mount.sky import PIER_EAST, PIER_WEST
 from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S, SIDEREAL_PER_SOLAR
-from version import VERSION  # noqa: E402  (firmware/version.py: one version for board and bridge)
 
 OWNER = "indi"
 MAIN, MOTION, SITE, GUIDE, STATUS, OPTIONS = "Main Control", "Motion Control", "Site Management", "Guide", \
@@ -36,11 +37,13 @@ DRIVER_INTERFACE = 1 | 4           # INDI::BaseDevice TELESCOPE_INTERFACE | GUID
 def _vectors() -> dict:
     vs = base_vectors() + [
         numbers("EQUATORIAL_EOD_COORD", "Eq. Coordinates", MAIN, "rw",
-                (("RA", "RA (hh:mm:ss)", 0.0, "%010.6m", 0, 24, 0), ("DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))),
+                (("RA", "RA (hh:mm:ss)", 0.0, "%010.6m", 0, 24, 0),
+                 ("DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))),
         switches("ON_COORD_SET", "On Set", MAIN, "rw", (("TRACK", "Track"), ("SLEW", "Slew"), ("SYNC", "Sync")),
                  on="TRACK"),
         numbers("TARGET_EOD_COORD", "Slew Target", MOTION, "ro",
-                (("RA", "RA (hh:mm:ss)", 0.0, "%010.6m", 0, 24, 0), ("DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))),
+                (("RA", "RA (hh:mm:ss)", 0.0, "%010.6m", 0, 24, 0),
+                 ("DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))),
         numbers("HORIZONTAL_COORD", "Horizontal Coordinates", MAIN, "rw",
                 (("AZ", "Az D:M:S", 0.0, "%010.6m", 0, 360, 0), ("ALT", "Alt  D:M:S", 0.0, "%010.6m", -90, 90, 0))),
         switches("TELESCOPE_ABORT_MOTION", "Abort Motion", MAIN, "rw", (("ABORT", "Abort"),), rule="AtMostOne"),
@@ -51,18 +54,22 @@ def _vectors() -> dict:
         numbers("TELESCOPE_TRACK_RATE", "Track Rates", MAIN, "rw",
                 (("TRACK_RATE_RA", "RA (arcsecs/s)", SIDEREAL_ARCSEC_S, "%.6f", -16384.0, 16384.0, 0.000001),
                  ("TRACK_RATE_DE", "DE (arcsecs/s)", 0.0, "%.6f", -16384.0, 16384.0, 0.000001))),
-        switches("TELESCOPE_MOTION_NS", "Motion N/S", MOTION, "rw", (("MOTION_NORTH", "North"), ("MOTION_SOUTH", "South")),
+        switches("TELESCOPE_MOTION_NS", "Motion N/S", MOTION, "rw",
+                 (("MOTION_NORTH", "North"), ("MOTION_SOUTH", "South")),
                  rule="AtMostOne"),
         switches("TELESCOPE_MOTION_WE", "Motion W/E", MOTION, "rw", (("MOTION_WEST", "West"), ("MOTION_EAST", "East")),
                  rule="AtMostOne"),
         switches("TELESCOPE_SLEW_RATE", "Slew Rate", MOTION, "rw", [(n, lab) for n, lab, _ in SLEW_RATES],
                  on="SLEW_CENTERING"),
         numbers("TELESCOPE_TIMED_GUIDE_NS", "Guide N/S", GUIDE, "rw",
-                (("TIMED_GUIDE_N", "North (ms)", 0.0, "%.f", 0, 60000, 100), ("TIMED_GUIDE_S", "South (ms)", 0.0, "%.f", 0, 60000, 100))),
+                (("TIMED_GUIDE_N", "North (ms)", 0.0, "%.f", 0, 60000, 100),
+                 ("TIMED_GUIDE_S", "South (ms)", 0.0, "%.f", 0, 60000, 100))),
         numbers("TELESCOPE_TIMED_GUIDE_WE", "Guide E/W", GUIDE, "rw",
-                (("TIMED_GUIDE_W", "West (ms)", 0.0, "%.f", 0, 60000, 100), ("TIMED_GUIDE_E", "East (ms)", 0.0, "%.f", 0, 60000, 100))),
+                (("TIMED_GUIDE_W", "West (ms)", 0.0, "%.f", 0, 60000, 100),
+                 ("TIMED_GUIDE_E", "East (ms)", 0.0, "%.f", 0, 60000, 100))),
         numbers("GUIDE_RATE", "Guiding Rate", MOTION, "rw",
-                (("GUIDE_RATE_WE", "W/E Rate", 0.5, "%.2f", 0, 1, 0.1), ("GUIDE_RATE_NS", "N/E Rate", 0.5, "%.2f", 0, 1, 0.1))),
+                (("GUIDE_RATE_WE", "W/E Rate", 0.5, "%.2f", 0, 1, 0.1),
+                 ("GUIDE_RATE_NS", "N/E Rate", 0.5, "%.2f", 0, 1, 0.1))),
         switches("TELESCOPE_PARK", "Parking", MAIN, "rw", (("PARK", "Park(ed)"), ("UNPARK", "UnPark(ed)"))),
         switches("TELESCOPE_PARK_OPTION", "Park Options", SITE, "rw",
                  (("PARK_CURRENT", "Current"), ("PARK_DEFAULT", "Default"), ("PARK_WRITE_DATA", "Write Data"),
@@ -74,7 +81,8 @@ def _vectors() -> dict:
         switches("TELESCOPE_MOUNT_TYPE", "Mount Type", MOTION, "ro", (("ALTAZ", "ALTAZ"), ("EQ_GEM", "GEM"))),
         texts("TIME_UTC", "UTC", SITE, "rw", (("UTC", "UTC Time"), ("OFFSET", "UTC Offset"))),
         numbers("GEOGRAPHIC_COORD", "Scope Location", SITE, "rw",
-                (("LAT", "Lat (dd:mm:ss.s)", 0.0, "%012.8m", -90, 90, 0), ("LONG", "Lon (dd:mm:ss.s)", 0.0, "%012.8m", 0, 360, 0),
+                (("LAT", "Lat (dd:mm:ss.s)", 0.0, "%012.8m", -90, 90, 0),
+                 ("LONG", "Lon (dd:mm:ss.s)", 0.0, "%012.8m", 0, 360, 0),
                  ("ELEV", "Elevation (m)", 0.0, "%g", -200, 10000, 0))),
         numbers("TELESCOPE_INFO", "Scope Properties", OPTIONS, "rw",
                 (("TELESCOPE_APERTURE", "Aperture (mm)", 500.0, "%g", 10, 5000, 0),
@@ -109,7 +117,8 @@ def _vectors() -> dict:
         # the limits in force (set by the bridge's options or TOML file: docs/limits.md)
         texts("SKYAXIS_LIMITS", "Limits", LIMITS_TAB, "ro",
               (("MIN_ALT", "Minimum altitude (deg)"), ("MAX_ALT", "Overhead limit (deg)"),
-               ("MERIDIAN_PAST", "Past the meridian (deg of HA)"), ("MERIDIAN_BEFORE", "Before the meridian (deg of HA)"),
+               ("MERIDIAN_PAST", "Past the meridian (deg of HA)"), ("MERIDIAN_BEFORE",
+                                                                    "Before the meridian (deg of HA)"),
                ("HORIZON", "Horizon profile"), ("LATCHED", "Tracking stopped at"))),
     ]
     return {v.name: v for v in vs}
@@ -122,7 +131,8 @@ def _limit_text(x) -> str:
 def _park_position(altaz: bool):
     """INDI's TELESCOPE_PARK_POSITION as its PARK_HA_DEC (German) or PARK_AZ_ALT (alt-az) type."""
     if altaz:
-        members = (("PARK_AZ", "AZ D:M:S", 0.0, "%10.6m", 0, 360, 0), ("PARK_ALT", "Alt  D:M:S", 0.0, "%10.6m", -90, 90, 0))
+        members = (("PARK_AZ", "AZ D:M:S", 0.0, "%10.6m", 0, 360, 0),
+                   ("PARK_ALT", "Alt  D:M:S", 0.0, "%10.6m", -90, 90, 0))
     else:
         members = (("PARK_HA", "HA (hh:mm:ss)", 0.0, "%010.6m", -12, 12, 0),
                    ("PARK_DEC", "DEC (dd:mm:ss)", 0.0, "%010.6m", -90, 90, 0))
@@ -207,7 +217,8 @@ class IndiTelescope(IndiDevice):
         v["GEOGRAPHIC_COORD"].set(self._state("GEOGRAPHIC_COORD", OK, st), LAT=site.latitude_deg,
                                   LONG=site.longitude_deg % 360, ELEV=site.elevation_m)
         if st.when is not None:
-            v["TIME_UTC"].set(self._state("TIME_UTC", OK, st), UTC=st.when.replace(tzinfo=None).isoformat(timespec="seconds"),
+            v["TIME_UTC"].set(self._state("TIME_UTC", OK, st),
+                              UTC=st.when.replace(tzinfo=None).isoformat(timespec="seconds"),
                               OFFSET="0")
         faults = "; ".join(st.faults)
         s = st.status

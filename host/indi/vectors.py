@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import datetime as dt
 from dataclasses import dataclass, field
-from typing import Optional
 
 from host.indi.wire import element, number_text, timestamp
 
@@ -39,7 +38,7 @@ class Vector:
     rule: str = "OneOfMany"    # switches: OneOfMany, AtMostOne, AnyOfMany
     state: str = IDLE
     timeout: int = 60
-    sent: Optional[tuple] = field(default=None, repr=False)
+    sent: tuple | None = field(default=None, repr=False)
 
     def member(self, name: str) -> Member:
         for m in self.members:
@@ -47,7 +46,7 @@ class Vector:
                 return m
         raise KeyError(name)
 
-    def set(self, state: Optional[str] = None, **values) -> None:
+    def set(self, state: str | None = None, **values) -> None:
         if state is not None:
             self.state = state
         for k, v in values.items():
@@ -57,7 +56,7 @@ class Vector:
         """A switch's members that are on."""
         return [m.name for m in self.members if m.value == ON]
 
-    def select(self, name: Optional[str]) -> None:
+    def select(self, name: str | None) -> None:
         """One member on (None: all off)."""
         for m in self.members:
             m.value = ON if m.name == name else OFF
@@ -98,7 +97,7 @@ class Vector:
         self.sent = self._snapshot()
         return element(f"def{self.kind}Vector", attrs, "".join(body)) + "\n"
 
-    def update(self, device: str, when: dt.datetime, message: Optional[str] = None) -> str:
+    def update(self, device: str, when: dt.datetime, message: str | None = None) -> str:
         attrs = {"device": device, "name": self.name, "state": self.state, "timestamp": timestamp(when),
                  "message": message}
         if self.kind != "Light":

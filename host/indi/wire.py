@@ -66,7 +66,7 @@ class Reader:
 
 def timestamp(when: dt.datetime) -> str:
     """INDI's timestamp: UTC, ISO 8601 without a zone, to the millisecond."""
-    return when.astimezone(dt.timezone.utc).replace(tzinfo=None).isoformat(timespec="milliseconds")
+    return when.astimezone(dt.UTC).replace(tzinfo=None).isoformat(timespec="milliseconds")
 
 
 def element(tag: str, attrs: dict, children: str = "", text: str = None) -> str:

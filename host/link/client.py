@@ -23,23 +23,23 @@ import logging
 import math
 import os
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
-from typing import Optional, Sequence
 
 _FW = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "firmware")
 if _FW not in sys.path:
     sys.path.insert(0, _FW)
 
 import regmap as R  # noqa: E402  (firmware/regmap.py: the one register map)
-from axis import codes as C  # noqa: E402
+from axis import codes as C  # noqa: E402  (after the sys.path set-up above)
 
-from host.link.errors import CommandRefused, LinkDown, ModbusExceptionError  # noqa: E402
-from host.link.rtu import RtuTransport  # noqa: E402
+from host.link.errors import CommandRefused, LinkDown, ModbusExceptionError  # noqa: E402  (after the sys.path set-up above)
+from host.link.rtu import RtuTransport  # noqa: E402  (after the sys.path set-up above)
 
 log = logging.getLogger("skyaxis.link")
 REV_MAS = 1_296_000_000
-J2000 = dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
+J2000 = dt.datetime(2000, 1, 1, tzinfo=dt.UTC)
 _CMD_BY_CODE = {c[0]: c for c in R.COMMANDS}
 
 
@@ -101,12 +101,12 @@ class AxisStatus:
     taking_up = property(lambda s: bool(s.flags & R.AXF_TAKING_UP))
     drive_on = property(lambda s: bool(s.flags & R.AXF_DRIVE_ON), doc="the axis's drive is enabled (servo on)")
 
-    def angle_mas(self, x: Optional[int] = None) -> Fraction:
+    def angle_mas(self, x: int | None = None) -> Fraction:
         """Axis angle of machine coordinate x (default: X now), exact: zero + x * 360 deg / ppr."""
         return self.zero_mas + Fraction(self.x if x is None else x) * REV_MAS / self.ppr
 
     @classmethod
-    def decode(cls, w: Sequence[int], b: int) -> "AxisStatus":
+    def decode(cls, w: Sequence[int], b: int) -> AxisStatus:
         return cls(
             mode=w[b + R.AX_MODE], reason=w[b + R.AX_REASON], flags=w[b + R.AX_FLAGS],
             torque_mnm=_s16(w[b + R.AX_TORQUE_MNM]),
@@ -193,7 +193,7 @@ class Status:
         return f"{name} refused: {why}"
 
     @classmethod
-    def decode(cls, w: Sequence[int]) -> "Status":
+    def decode(cls, w: Sequence[int]) -> Status:
         if len(w) < R.STATUS_COUNT:
             raise ValueError(f"status needs {R.STATUS_COUNT} registers, got {len(w)}")
         return cls(
@@ -249,7 +249,7 @@ def command_words(code: int, *args: int) -> tuple[str, list[int]]:
     if len(args) != len(layout):
         raise TypeError(f"{name} takes {len(layout)} arguments ({', '.join(a for a, _ in layout)})")
     words = [code]
-    for (arg, kind), v in zip(layout, args):
+    for (_arg, kind), v in zip(layout, args):
         words += _words(kind, v)
     return name, words
 
@@ -296,14 +296,14 @@ class BoardClient:
         self._next_id = 1
         self._ids_seeded = False
         # (boot id, uptime ticks, tick age, host arrival) of the last status taken
-        self._last_seen: Optional[tuple[int, int, int, float]] = None
+        self._last_seen: tuple[int, int, int, float] | None = None
         self.stale_statuses = 0          # status replies older than one already taken, dropped
         self.commands_sent = 0           # commands asked for (each once, whatever the retries)
 
     # ---- connection ----
 
     @property
-    def baudrate(self) -> Optional[int]:
+    def baudrate(self) -> int | None:
         return self.port.baudrate
 
     @property
@@ -317,7 +317,7 @@ class BoardClient:
     def where(self) -> str:
         return self.port.where
 
-    def connect(self) -> "BoardClient":
+    def connect(self) -> BoardClient:
         if not self.t.is_open:
             self.t.open()
         return self
@@ -325,7 +325,7 @@ class BoardClient:
     def close(self) -> None:
         self.t.close()
 
-    def __enter__(self) -> "BoardClient":
+    def __enter__(self) -> BoardClient:
         return self.connect()
 
     def __exit__(self, *exc) -> None:
@@ -551,7 +551,7 @@ class BoardClient:
             raise ValueError(f"dut1_s = {dut1_s} s out of range -0.9..0.9 s")
         if not -180.0 < longitude_deg <= 180.0:
             raise ValueError(f"longitude_deg = {longitude_deg} out of range -180..180 deg (east +)")
-        d = when.astimezone(dt.timezone.utc) - J2000
+        d = when.astimezone(dt.UTC) - J2000
         ms = d.seconds * 1000 + d.microseconds // 1000
         self.command(R.CMD_SET_UTC, d.days, ms, int(round(dut1_s * 1000)),
                      int(round(longitude_deg * 3_600_000)))
@@ -606,7 +606,7 @@ class BoardClient:
             raise CommandRefused("config commit", err, C.ERR_NAMES[err],
                                  why or f"Modbus exception {e.code:02d}") from None
 
-    def watchdog_ms(self, ms: Optional[int] = None) -> int:
+    def watchdog_ms(self, ms: int | None = None) -> int:
         if ms is not None:
             self.write_holding(R.HR_WATCHDOG_MS, [_check_range("watchdog_ms", ms, 0, 65535, "ms")])
         return self.read_holding(R.HR_WATCHDOG_MS, 1)[0]

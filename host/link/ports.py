@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import select
 import socket
-from typing import Optional
 
 
 class SerialPort:
@@ -87,13 +86,13 @@ class SerialPort:
 class TcpPort:
     """RTU frames over a TCP stream (an RS-485-to-Ethernet gateway, the virtual board's --tcp)."""
 
-    baudrate: Optional[int] = None
+    baudrate: int | None = None
 
     def __init__(self, host: str, port: int, connect_timeout_s: float = 2.0):
         self.host, self.port = host, port
         self.where = f"tcp://{host}:{port}"
         self.connect_timeout_s = connect_timeout_s
-        self._s: Optional[socket.socket] = None
+        self._s: socket.socket | None = None
 
     def open(self) -> None:
         s = socket.create_connection((self.host, self.port), timeout=self.connect_timeout_s)

@@ -31,14 +31,18 @@ host's own, so the same code runs on a virtual clock in-process.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 from pymodbus.framer import FramerRTU
 from pymodbus.pdu import DecodePDU, ExceptionResponse
-from pymodbus.pdu.register_message import (ReadHoldingRegistersRequest, ReadInputRegistersRequest,
-                                          ReadWriteMultipleRegistersRequest, WriteMultipleRegistersRequest,
-                                          WriteSingleRegisterRequest)
+from pymodbus.pdu.register_message import (
+    ReadHoldingRegistersRequest,
+    ReadInputRegistersRequest,
+    ReadWriteMultipleRegistersRequest,
+    WriteMultipleRegistersRequest,
+    WriteSingleRegisterRequest,
+)
 
 from host.link.errors import LinkDown, ModbusExceptionError
 
@@ -179,7 +183,7 @@ class RtuTransport:
                 self.clock.sleep(0.05)       # the port may be coming back: try again shortly
             self.stats.retries += 1
 
-    def _attempt(self, frame: bytes, fc: int, matches) -> Optional[bytes]:
+    def _attempt(self, frame: bytes, fc: int, matches) -> bytes | None:
         port, clock = self.port, self.clock
         dropped = port.discard_input()
         if dropped:
@@ -214,7 +218,7 @@ class RtuTransport:
                 self.last_tx_s, self.last_rx_s = t_tx, self._last_rx
                 return got
 
-    def _cut(self, buf: bytearray, fc: int, matches) -> Optional[bytes]:
+    def _cut(self, buf: bytearray, fc: int, matches) -> bytes | None:
         """The first frame in buf that answers this request, removed from buf with what preceded it."""
         unit = self.unit_id
         while buf:

@@ -22,7 +22,6 @@ from __future__ import annotations
 import datetime as dt
 from collections import deque
 from dataclasses import dataclass
-from typing import Optional
 
 
 @dataclass(frozen=True)
@@ -51,7 +50,7 @@ class BoardClockFilter:
         self.samples.append(smp)
         return smp
 
-    def estimate(self, now_s: Optional[float] = None) -> Optional[tuple[float, float]]:
+    def estimate(self, now_s: float | None = None) -> tuple[float, float] | None:
         """(offset ms, uncertainty ms) from the least-slack sample of the window, or None."""
         if not self.samples:
             return None

@@ -13,7 +13,6 @@ import select
 import socket
 import threading
 import tty
-from typing import Optional
 
 from host.lx200.session import Lx200Session
 from host.mount.model import MountModel
@@ -42,7 +41,7 @@ class Lx200Server:
     idle connections can never lock a working client out."""
 
     def __init__(self, mount: MountModel, host: str = "127.0.0.1", port: int = 4030,
-                 sock: Optional[socket.socket] = None, max_clients: int = 32, idle_timeout_s: float = 120.0,
+                 sock: socket.socket | None = None, max_clients: int = 32, idle_timeout_s: float = 120.0,
                  evict_idle_s: float = 2.0, backlog: int = 64, access=None):
         if max_clients < 1:
             raise ValueError(f"LX200 max_clients {max_clients}: at least 1")
@@ -70,7 +69,7 @@ class Lx200Server:
         with self._count_lock:
             return len(self._active)
 
-    def start(self) -> "Lx200Server":
+    def start(self) -> Lx200Server:
         threading.Thread(target=self._accept, name="lx200-accept", daemon=True).start()
         return self
 
@@ -125,7 +124,7 @@ class Lx200Server:
                 while not self._stop.is_set():
                     try:
                         data = conn.recv(256)
-                    except socket.timeout:
+                    except TimeoutError:
                         self.timed_out += 1
                         return
                     except OSError:
@@ -163,8 +162,8 @@ class Lx200SerialServer:
     ``self.path``; ``link`` also makes a stable symlink to it), otherwise the named
     port is opened with pyserial at ``baud`` (Meade's default 9600 8N1)."""
 
-    def __init__(self, mount: MountModel, device: Optional[str] = None, baud: int = 9600,
-                 link: Optional[str] = None):
+    def __init__(self, mount: MountModel, device: str | None = None, baud: int = 9600,
+                 link: str | None = None):
         self.mount = mount
         self.serial = None
         self.master_fd = self.slave_fd = None
@@ -180,13 +179,13 @@ class Lx200SerialServer:
                 os.symlink(self.path, link)
                 self.link = link
         else:
-            import serial                    # pyserial
+            import serial  # pyserial
             self.serial = serial.Serial(device, baudrate=baud, timeout=0.1)
             self.path = device
         self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
 
-    def start(self) -> "Lx200SerialServer":
+    def start(self) -> Lx200SerialServer:
         self._thread = threading.Thread(target=self._run, name="lx200-serial", daemon=True)
         self._thread.start()
         return self

@@ -29,15 +29,15 @@ import datetime as dt
 import logging
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 from host.mount import errors as E
 from host.mount.model import PIER_WEST, MountModel
+from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S
 
 log = logging.getLogger("skyaxis.lx200")
 
-from host.units import DRIVE_RATES, SIDEREAL_ARCSEC_S  # noqa: E402
 # Meade's tracking "frequency" is a 60 Hz synchronous-motor rate: sidereal = 60.1 on its
 # display (INDI's default).  The other drive rates scale it by their speed ratio.
 SIDEREAL_FREQ_HZ = 60.1
@@ -69,7 +69,7 @@ def dms(deg: float, high: bool, sign: bool = True, deg_digits: int = 2) -> str:
     return (sg if sign else "") + body
 
 
-def ascii_number(text: str) -> Optional[float]:
+def ascii_number(text: str) -> float | None:
     """A decimal number as handsets write it: ASCII digits, optional sign and '.'; else None
     (no other scripts' digits, no '1_2', no exponent, no NaN)."""
     if not re.fullmatch(r" *[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+) *", text):
@@ -77,7 +77,7 @@ def ascii_number(text: str) -> Optional[float]:
     return float(text)
 
 
-def parse_hms(text: str) -> Optional[float]:
+def parse_hms(text: str) -> float | None:
     m = re.fullmatch(r" *([0-9]{1,2}):([0-9]{1,2})(?::([0-9]{1,2}(?:\.[0-9]+)?)|\.([0-9]))? *", text)
     if not m:
         return None
@@ -88,7 +88,7 @@ def parse_hms(text: str) -> Optional[float]:
     return h + mi / 60 + sec / 3600
 
 
-def parse_dms(text: str, max_deg: float = 90, signed: bool = True) -> Optional[float]:
+def parse_dms(text: str, max_deg: float = 90, signed: bool = True) -> float | None:
     m = re.fullmatch(r" *([+-]?)([0-9]{1,3})[*:\xdf ]([0-9]{1,2})(?:[:']([0-9]{1,2}(?:\.[0-9]+)?))? *", text)
     if not m:
         return None
@@ -119,7 +119,7 @@ class Framer:
 
     def __init__(self, max_cmd: int = MAX_CMD):
         self.max_cmd = max_cmd
-        self.cmd: Optional[list] = None     # characters of the command being read; None: between commands
+        self.cmd: list | None = None     # characters of the command being read; None: between commands
         self.skipping = False               # an overlong command: drop up to its '#'
 
     def feed(self, data: bytes) -> list:
@@ -165,7 +165,7 @@ READ_ONLY = ("D", "U", "$QZ?")   # besides every :G...# query: slew progress, th
 COMMANDS: list[Command] = []
 
 
-def cmd(name: str, reply: str, doc: str, arg: bool = False, fail: Optional[str] = None):
+def cmd(name: str, reply: str, doc: str, arg: bool = False, fail: str | None = None):
     def deco(fn):
         if fail is None:
             f = "0#" if name.startswith("G") else ("0" if name.startswith("S") else "")
@@ -185,10 +185,10 @@ class Lx200Session:
         self.framer = Framer()
         self.high = True
         self.rate = "S"
-        self.target_ra: Optional[float] = None
-        self.target_dec: Optional[float] = None
-        self.target_az: Optional[float] = None
-        self.target_alt: Optional[float] = None
+        self.target_ra: float | None = None
+        self.target_dec: float | None = None
+        self.target_az: float | None = None
+        self.target_alt: float | None = None
         self.utc_offset_h = 0.0                 # Meade :SG: hours to add to local time for UTC
         self.custom_freq_hz = SIDEREAL_FREQ_HZ  # :ST, applied by :TM
         self.custom = False
@@ -405,7 +405,11 @@ class Lx200Session:
     def _qw(self):
         return self._move("w", False)
 
-    @cmd("RG", "nothing", "select guide rate for :M moves and the hand pad (the mount's guide rate, 0.5x sidereal default)")
+    @cmd(
+        "RG",
+        "nothing",
+        "select guide rate for :M moves and the hand pad (the mount's guide rate, 0.5x sidereal default)",
+    )
     def _rg(self):
         self.rate = "G"
         return self._pad_rate("guide")

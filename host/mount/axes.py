@@ -20,8 +20,8 @@ import math
 from fractions import Fraction
 
 import erfa
-
 from axis import codes as C
+
 from host.mount import altaz_stream
 from host.mount.rates import pulses_per_deg
 from host.mount.sky import PIER_EAST, PIER_UNKNOWN, PIER_WEST, axis_rad, board_mas

@@ -16,7 +16,6 @@ from __future__ import annotations
 import datetime as dt
 import logging
 from collections import deque
-from typing import Optional
 
 from host.link.client import Status
 from host.link.rtu import BITS_PER_CHAR
@@ -36,9 +35,9 @@ class BoardClock:
                                              # simulation must not be "corrected")
         self.filter = BoardClockFilter()
         self.req_delays: deque = deque(maxlen=512)   # (host monotonic, request -> board read, UTC s)
-        self.offset_ms: Optional[float] = None
-        self.uncertainty_ms: Optional[float] = None
-        self.last_check_s: Optional[float] = None
+        self.offset_ms: float | None = None
+        self.uncertainty_ms: float | None = None
+        self.last_check_s: float | None = None
 
     def forget(self) -> None:
         """The board's clock changed under us (set, shifted, restarted): the samples describe another."""

@@ -7,19 +7,18 @@ import json
 import logging
 import os
 from dataclasses import dataclass, field
-from typing import Optional
 
 log = logging.getLogger("skyaxis.mount")
 
 
 @dataclass
 class BridgeState:
-    park_ha_axis_mas: Optional[int] = None      # the park position as axis angles: it survives a
-    park_dec_axis_mas: Optional[int] = None     # new calibration (the machine coordinates do not)
+    park_ha_axis_mas: int | None = None      # the park position as axis angles: it survives a
+    park_dec_axis_mas: int | None = None     # new calibration (the machine coordinates do not)
     site: dict = field(default_factory=dict)
 
     @classmethod
-    def load(cls, path: Optional[str]) -> "BridgeState":
+    def load(cls, path: str | None) -> BridgeState:
         if not path or not os.path.exists(path):
             return cls()
         try:
@@ -30,7 +29,7 @@ class BridgeState:
             log.warning("bridge state %s unreadable (%s): starting fresh", path, e)
             return cls()
 
-    def save(self, path: Optional[str]) -> None:
+    def save(self, path: str | None) -> None:
         if not path:
             return
         tmp = path + ".new"

@@ -12,9 +12,9 @@ published state carries it (host/mount/state.py): Slewing while the pad moves an
 from __future__ import annotations
 
 import logging
-from typing import Optional
 
 import regmap as R
+
 from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.mount")
@@ -41,13 +41,13 @@ class HandControls:
     def __init__(self, m):
         self.m = m
         self.pad_on = True
-        self.rate: Optional[int] = None          # a client's choice; None: the board's own
+        self.rate: int | None = None          # a client's choice; None: the board's own
 
     @property
     def st4_on(self) -> bool:
         return not self.m.altaz
 
-    def apply(self, board_rate: Optional[int] = None) -> None:
+    def apply(self, board_rate: int | None = None) -> None:
         """Write the switches and the rate (connect, after a restart); moves nothing."""
         rate = self.rate if self.rate is not None else (board_rate if board_rate is not None
                                                          else R.PAD_RATE_CENTRE)

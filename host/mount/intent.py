@@ -24,7 +24,6 @@ from __future__ import annotations
 import logging
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Optional
 
 from axis import codes as C
 
@@ -44,9 +43,9 @@ MOVING = (C.MODE_SLEWING, C.MODE_STOPPING, C.MODE_CALIBRATING)
 class Intent:
     id: int
     kind: str
-    owner: Optional[str]                 # the client that asked ("alpaca:7", "lx200", "console", ...)
+    owner: str | None                 # the client that asked ("alpaca:7", "lx200", "console", ...)
     started_s: float                     # the clock's monotonic()
-    boot_id: Optional[int] = None        # the board it runs on (a restart ends it)
+    boot_id: int | None = None        # the board it runs on (a restart ends it)
     target: tuple = ()                   # a goto's (ra_h, dec_deg, side); a MoveAxis's rates
     phase: str = REQUESTED
     why: str = ""                        # how it ended
@@ -67,16 +66,16 @@ class Motion:
 
     def __init__(self, clock):
         self.clock = clock
-        self.current: Optional[Intent] = None
+        self.current: Intent | None = None
         self.ids = 0
         self.history: deque = deque(maxlen=64)       # ended intents, newest last
-        self.interrupted: Optional[str] = None       # an interrupted intent's report, until taken
-        self.interrupted_owner: Optional[str] = None
-        self.tracking_owner: Optional[str] = None    # who asked for tracking (None: nobody since restart)
+        self.interrupted: str | None = None       # an interrupted intent's report, until taken
+        self.interrupted_owner: str | None = None
+        self.tracking_owner: str | None = None    # who asked for tracking (None: nobody since restart)
 
     # ---- lifecycle ----
 
-    def begin(self, kind: str, owner: Optional[str], boot_id: Optional[int] = None, target: tuple = ()) -> Intent:
+    def begin(self, kind: str, owner: str | None, boot_id: int | None = None, target: tuple = ()) -> Intent:
         """A client's new motion: whatever ran is superseded (aborted), never resumed."""
         if kind not in KINDS:
             raise ValueError(f"intent kind {kind!r}: one of {', '.join(KINDS)}")
@@ -95,7 +94,7 @@ class Motion:
         if intent is self.current and intent.live:
             self.end(ABORTED, why)
 
-    def end(self, outcome: str, why: str = "") -> Optional[Intent]:
+    def end(self, outcome: str, why: str = "") -> Intent | None:
         """End the live intent (if any) with this outcome; an interrupted one is reported once."""
         it = self.current
         if it is None or not it.live:
@@ -107,7 +106,7 @@ class Motion:
         log.info("motion %d (%s for %s) %s%s", it.id, it.kind, it.owner or "?", outcome, f": {why}" if why else "")
         return it
 
-    def interrupt(self, why: str) -> Optional[Intent]:
+    def interrupt(self, why: str) -> Intent | None:
         """A restart, a lost calibration or a watchdog stop: the live intent ends, reported once; the
         tracking request ends too (a board that restarted tracking is not the client's tracking)."""
         self.tracking_owner = None
@@ -134,13 +133,13 @@ class Motion:
 
     # ---- questions ----
 
-    def live(self, intent: Optional[Intent] = None, kind: Optional[str] = None) -> bool:
+    def live(self, intent: Intent | None = None, kind: str | None = None) -> bool:
         """Is this intent (default: the current one) still live, and of this kind if given?"""
         it = self.current if intent is None else intent
         return (it is not None and it is self.current and it.live
                 and (kind is None or it.kind == kind))
 
-    def live_intent(self) -> Optional[Intent]:
+    def live_intent(self) -> Intent | None:
         return self.current if self.current is not None and self.current.live else None
 
     def moving_rates(self) -> tuple[float, float]:
@@ -148,7 +147,7 @@ class Motion:
         it = self.live_intent()
         return tuple(it.rates_deg_s) if it is not None and it.kind == MOVE else (0.0, 0.0)
 
-    def take_report(self, owner: Optional[str] = None) -> Optional[str]:
+    def take_report(self, owner: str | None = None) -> str | None:
         """The interrupted intent's report, once, to the client that asked for it (any client if it is
         not known); other clients simply see the mount not slewing."""
         if self.interrupted is None or self.interrupted_owner not in (None, owner):

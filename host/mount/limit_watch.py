@@ -13,9 +13,9 @@ from __future__ import annotations
 import datetime as dt
 import logging
 import math
-from typing import Optional
 
 from axis import codes as C
+
 from host.mount import errors as E
 from host.mount import intent as I
 from host.mount.sky import x_of
@@ -28,8 +28,8 @@ NOT_ARMED = -1
 class LimitWatch:
     def __init__(self, m):
         self.m = m
-        self.latched: Optional[str] = None         # why tracking was stopped at a limit
-        self.window_zero: Optional[int] = None     # RA zero the board's meridian window was computed for
+        self.latched: str | None = None         # why tracking was stopped at a limit
+        self.window_zero: int | None = None     # RA zero the board's meridian window was computed for
 
     def forget(self) -> None:
         """The board lost its run-time limits (a restart): arm them again."""
@@ -75,7 +75,7 @@ class LimitWatch:
             self.latched = f"tracking stopped: {why}"
             log.error("limit: %s", self.latched)
 
-    def ahead(self, pt) -> Optional[str]:
+    def ahead(self, pt) -> str | None:
         """The limit the pointing violates now, or would within lead_s of tracking."""
         m = self.m
         lim = m.limits

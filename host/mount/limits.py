@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Optional
 
 from host.mount import errors as E
 
@@ -37,7 +36,7 @@ class Horizon:
     source: str = ""
 
     @classmethod
-    def parse(cls, text: str, source: str = "") -> "Horizon":
+    def parse(cls, text: str, source: str = "") -> Horizon:
         pts = []
         for n, line in enumerate(text.splitlines(), start=1):
             line = line.split("#", 1)[0].strip()
@@ -64,7 +63,7 @@ class Horizon:
         return cls([p[0] for p in pts], [p[1] for p in pts], source)
 
     @classmethod
-    def load(cls, path: str) -> "Horizon":
+    def load(cls, path: str) -> Horizon:
         with open(path, encoding="utf-8") as f:
             return cls.parse(f.read(), path)
 
@@ -87,10 +86,10 @@ class Horizon:
 @dataclass
 class Limits:
     min_alt_deg: float = 0.0
-    horizon: Optional[Horizon] = None
+    horizon: Horizon | None = None
     max_alt_deg: float = 90.0
-    meridian_past_deg: Optional[float] = None     # flipped side: HA at most this past the meridian
-    meridian_before_deg: Optional[float] = None   # normal side: HA at least -this
+    meridian_past_deg: float | None = None     # flipped side: HA at most this past the meridian
+    meridian_before_deg: float | None = None   # normal side: HA at least -this
     lead_s: float = 2.0                           # how far ahead tracking is checked
 
     def validate(self) -> None:
@@ -118,14 +117,14 @@ class Limits:
             raise AboveLimit(f"{what} altitude {alt_deg:.2f} deg is above the overhead limit "
                              f"{self.max_alt_deg:.2f} deg")
 
-    def violation(self, az_deg: float, alt_deg: float) -> Optional[str]:
+    def violation(self, az_deg: float, alt_deg: float) -> str | None:
         try:
             self.check_altaz(az_deg, alt_deg, "the pointing")
         except E.InvalidValue as e:
             return str(e)
         return None
 
-    def ra_axis_window_rad(self) -> Optional[tuple[float, float]]:
+    def ra_axis_window_rad(self) -> tuple[float, float] | None:
         """The meridian limits as bounds of the RA axis angle (axis HA), radians, or None."""
         if self.meridian_past_deg is None and self.meridian_before_deg is None:
             return None

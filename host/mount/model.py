@@ -29,7 +29,6 @@ import functools
 import logging
 import math
 import threading
-from typing import Optional
 
 import regmap as R
 from axis import codes as C
@@ -40,8 +39,8 @@ from host.link.client import Status
 from host.mount import errors as E
 from host.mount.board_clock import BoardClock
 from host.mount.bridge_state import BridgeState
-from host.mount.intent import Motion
 from host.mount.hand_controls import HandControls
+from host.mount.intent import Motion
 from host.mount.limit_watch import LimitWatch
 from host.mount.offsets import Offsets
 from host.mount.park import ParkHome
@@ -70,11 +69,11 @@ def client_command(fn):
 
 
 class MountModel:
-    def __init__(self, link: BoardClient, clock, site: Optional[Site] = None, state_path: Optional[str] = None,
+    def __init__(self, link: BoardClient, clock, site: Site | None = None, state_path: str | None = None,
                  auto_calibrate: bool = False, min_altitude_deg: float = 0.0, poll_hz: float = 10.0,
-                 time_check_s: float = 60.0, pointing_path: Optional[str] = None,
-                 track_correction: str = "off", track_update_s: Optional[float] = None,
-                 mount_type: str = "german", pec_path: Optional[str] = None,
+                 time_check_s: float = 60.0, pointing_path: str | None = None,
+                 track_correction: str = "off", track_update_s: float | None = None,
+                 mount_type: str = "german", pec_path: str | None = None,
                  backlash_arcsec: tuple[float, float] = (0.0, 0.0), backlash_rate_arcsec_s: float = 150.0,
                  pec_parts: str = "", limits=None, sync_radius_deg: float = 2.0):
         from host.mount import axes
@@ -100,7 +99,7 @@ class MountModel:
         self.lock = threading.RLock()
         self.cfg = None                    # the board's AxisConfig pair, read at connect
         self.connected = False
-        self.status: Optional[Status] = None
+        self.status: Status | None = None
         self.status_time = -1e9            # clock.monotonic() of the last good status read
         self.status_utc = clock.utc()      # the UTC of its counters (board_clock.date)
         self.motion = Motion(clock)
@@ -250,7 +249,7 @@ class MountModel:
         self.published = compose(self, self.seq)
         return self.published
 
-    def state(self, max_age_s: Optional[float] = None) -> MountState:
+    def state(self, max_age_s: float | None = None) -> MountState:
         """The newest published state, for the faces: never waits for the link or the lock. Refused
         with ``board unreachable since ...`` once it is older than the link's limit (max_age_s,
         default the poller's down_after_s) - a position is never handed out as new."""
@@ -314,7 +313,7 @@ class MountModel:
         if why is not None:
             raise E.InvalidOperation(f"{what} refused: {why}")
 
-    def pointing(self, s: Optional[Status] = None, when=None) -> Pointing:
+    def pointing(self, s: Status | None = None, when=None) -> Pointing:
         """Where the mount points at a status's instant (default: the newest status)."""
         s = s or self.fresh()
         return self.sky.pointing(s, when or self.status_utc)
@@ -338,15 +337,15 @@ class MountModel:
                                                         self.clock.now())
         return self.sky.destination_side(st.status, ha, dec)
 
-    def take_interrupted(self, owner: Optional[str] = None) -> Optional[str]:
+    def take_interrupted(self, owner: str | None = None) -> str | None:
         """The interrupted motion's report, once, to the client that asked for it."""
         return self.motion.take_report(owner)
 
-    def wait_motion(self, owner: Optional[str], timeout_s: float = 400) -> None:
+    def wait_motion(self, owner: str | None, timeout_s: float = 400) -> None:
         """A synchronous slew's wait (slews.py): until nothing moves, then the settle time."""
         self.slews.wait(owner, timeout_s)
 
-    def sync_refusal(self, s: Status) -> Optional[str]:
+    def sync_refusal(self, s: Status) -> str | None:
         return self.syncs.refusal(s)
 
     def link_health(self) -> dict:

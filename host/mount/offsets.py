@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-from typing import Optional
 
 from axis import codes as C
+
 from host.mount import errors as E
 from host.mount import intent as I
 from host.mount.sky import axis_rad
@@ -48,7 +48,7 @@ class Offsets:
             raise E.InvalidOperation("an offset is taken while the mount stands or tracks, not during a slew "
                                      "or MoveAxis (wait for Slewing = false)")
 
-    def pulses(self, dx_ra: int, dx_dec: int, owner: Optional[str] = None) -> dict:
+    def pulses(self, dx_ra: int, dx_dec: int, owner: str | None = None) -> dict:
         """Move the RA and Dec axes by dx pulses each (machine sense); 0 leaves an axis clamped."""
         for name, v in (("dX_ra", dx_ra), ("dX_dec", dx_dec)):
             if not isinstance(v, int) or isinstance(v, bool) or not -(1 << 31) <= v < (1 << 31):
@@ -75,7 +75,7 @@ class Offsets:
         m.refresh()
         return {"dx_ra_pulses": dx_ra, "dx_dec_pulses": dx_dec}
 
-    def sky(self, d_ra_arcsec: float, d_dec_arcsec: float, owner: Optional[str] = None) -> dict:
+    def sky(self, d_ra_arcsec: float, d_dec_arcsec: float, owner: str | None = None) -> dict:
         """Move the pointing by a change of right ascension (arcseconds *of RA*: 15" is one second of
         time) and of declination (arcsec), keeping the pier side and tracking: both places are
         reduced to the axes for the same instant (refraction, pointing model), the axis difference

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import Optional
 
 import regmap as R
 from axis import codes as C
@@ -30,7 +29,7 @@ class ParkHome:
         self.m = m
         self.at_home = False
 
-    def park(self, owner: Optional[str] = None) -> None:
+    def park(self, owner: str | None = None) -> None:
         """Slew to the park position and stay (the board refuses motion until unparked)."""
         m = self.m
         b = m.board()
@@ -47,7 +46,7 @@ class ParkHome:
         self.at_home = False
         m.refresh()              # AtPark/Slewing answer from the board's new state
 
-    def unpark(self, owner: Optional[str] = None) -> None:
+    def unpark(self, owner: str | None = None) -> None:
         """Unpark; a board that lost its calibration is calibrated first (the axes move: the
         client asked), and unparked by the calibration's end."""
         m = self.m
@@ -78,7 +77,7 @@ class ParkHome:
         (c1, c2) = self.m.cfg
         return axis_rad(s.ra, (c1.x_min + c1.x_max) // 2), axis_rad(s.dec, (c2.x_min + c2.x_max) // 2), True
 
-    def position(self, s) -> Optional[dict]:
+    def position(self, s) -> dict | None:
         """Where the mount parks, as the sky place its axis angles point at on an ideal mount (no
         pointing model: a park is a mechanical position), with its pier side; None uncalibrated."""
         m = self.m
@@ -91,8 +90,8 @@ class ParkHome:
                 "az_deg": math.degrees(az) % 360, "alt_deg": math.degrees(alt),
                 "ha_axis_deg": math.degrees(a1), "dec_axis_deg": math.degrees(a2), "default": default}
 
-    def set_park_at(self, ha_h: Optional[float] = None, dec_deg: Optional[float] = None,
-                    az_deg: Optional[float] = None, alt_deg: Optional[float] = None) -> dict:
+    def set_park_at(self, ha_h: float | None = None, dec_deg: float | None = None,
+                    az_deg: float | None = None, alt_deg: float | None = None) -> dict:
         """A park position given as a sky place (HA/Dec, or Az/Alt on either kind of mount), kept on
         the pier side the park position has now; refused while the mount moves or is parked (it
         would no longer stand at its park position) and outside the board's limits."""
@@ -150,7 +149,7 @@ class ParkHome:
         m.command(m.board().command, R.CMD_SET_PARK, x_of(s.ra, st.park_ha_axis_mas),
                   x_of(s.dec, st.park_dec_axis_mas))
 
-    def find_home(self, owner: Optional[str] = None) -> None:
+    def find_home(self, owner: str | None = None) -> None:
         """Home = the absolute position found by the encoder calibration (seed 000 P0-2).
 
         ITelescopeV4: returns at once; Slewing is true while it runs, AtHome after."""
@@ -158,7 +157,7 @@ class ParkHome:
         self.m.check_not_parked(s)
         self.calibrate(owner)
 
-    def calibrate(self, owner: Optional[str]) -> None:
+    def calibrate(self, owner: str | None) -> None:
         """The power-on calibration as a client's intent; a tracking mount stops tracking first and
         the calibration starts once both axes stand (a step of the same intent)."""
         m = self.m

@@ -14,7 +14,6 @@ from __future__ import annotations
 import logging
 import os
 from fractions import Fraction
-from typing import Optional
 
 from host.pec.learn import describe, learn
 from host.pec.model import PecModel
@@ -26,15 +25,15 @@ AXES = ("ra", "dec")
 
 
 class PecState:
-    def __init__(self, mount, path: Optional[str] = None, backlash_arcsec=(0.0, 0.0),
+    def __init__(self, mount, path: str | None = None, backlash_arcsec=(0.0, 0.0),
                  backlash_rate_arcsec_s: float = 150.0, parts: str = ""):
         self.m = mount
         self.path = path
         self.parts_spec = parts
         self.recorder = Recorder()
-        self.model: Optional[PecModel] = None
+        self.model: PecModel | None = None
         self.play = False
-        self.last_learned: Optional[dict] = None
+        self.last_learned: dict | None = None
         for v in backlash_arcsec:
             if not 0 <= v <= 600:
                 raise ValueError(f"backlash {v} arcsec out of range 0..600 arcsec")
@@ -188,7 +187,7 @@ class PecState:
         self.model, self.play = model, True
         return self.report()
 
-    def set_backlash(self, axis: int, arcsec: float, rate_arcsec_s: Optional[float] = None) -> dict:
+    def set_backlash(self, axis: int, arcsec: float, rate_arcsec_s: float | None = None) -> dict:
         from host.mount import errors as E
         if not 0 <= arcsec <= 600:
             raise E.InvalidValue(f"backlash {arcsec} arcsec out of range 0..600 arcsec")

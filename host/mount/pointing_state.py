@@ -19,10 +19,9 @@ import json
 import logging
 import os
 from dataclasses import asdict
-from typing import Optional
 
-from host.pointing.model import Fit, Point, PointingModel
 from host.pointing.geometry import AS2R
+from host.pointing.model import Fit, Point, PointingModel
 
 log = logging.getLogger("skyaxis.pointing")
 MAS2R = AS2R / 1000
@@ -31,11 +30,11 @@ SYNC_MODES = ("model", "zero")
 
 
 class PointingState:
-    def __init__(self, lat_deg: float, path: Optional[str] = None, mount: str = "equatorial"):
+    def __init__(self, lat_deg: float, path: str | None = None, mount: str = "equatorial"):
         self.path = path
         self.model = PointingModel(mount, lat_deg)
         self.points: list[Point] = []
-        self.points_zero_mas: Optional[tuple[int, int]] = None   # board zero (RA, Dec) of the points
+        self.points_zero_mas: tuple[int, int] | None = None   # board zero (RA, Dec) of the points
         self.sync_mode = "model"
         self.needs_rezero = False
         if path and os.path.exists(path):
@@ -78,14 +77,14 @@ class PointingState:
             self.refit()
             raise
 
-    def remove(self, index: int) -> Optional[Fit]:
+    def remove(self, index: int) -> Fit | None:
         """Remove point number index (0-based, in the order of skyaxis:pointing's list) and refit."""
         if not 0 <= index < len(self.points):
             raise ValueError(f"point {index}: the model has {len(self.points)} points (0..{len(self.points) - 1})")
         self.points.pop(index)
         return self.refit()
 
-    def refit(self) -> Optional[Fit]:
+    def refit(self) -> Fit | None:
         if not self.points:
             self.model.clear()
             self.save()
@@ -102,13 +101,13 @@ class PointingState:
         self.model.clear()
         self.save()
 
-    def set_terms(self, names: list[str]) -> Optional[Fit]:
+    def set_terms(self, names: list[str]) -> Fit | None:
         from host.pointing.terms import lookup
         lookup(names)
         self.model.requested = [n.strip().upper() for n in names]
         return self.refit()
 
-    def set_terms_checked(self, names: list[str]) -> Optional[Fit]:
+    def set_terms_checked(self, names: list[str]) -> Fit | None:
         """set_terms for a client: an unknown term is the client's error, named."""
         from host.mount import errors as E
         try:

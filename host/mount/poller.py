@@ -15,7 +15,6 @@ from __future__ import annotations
 import logging
 import threading
 from dataclasses import asdict, dataclass
-from typing import Optional
 
 from host.link import LinkError
 from host.mount import errors as E
@@ -28,7 +27,7 @@ class LinkHealth:
     """What the poller knows of the link: "ok", "degraded" (a read failed, answers since) or
     "down" (no answer for down_after_s), with the counts and the last error."""
     state: str = "ok"
-    since_utc: Optional[str] = None
+    since_utc: str | None = None
     polls: int = 0
     poll_errors: int = 0
     consecutive_errors: int = 0
@@ -44,11 +43,11 @@ class Poller:
         self.period_s = period_s
         self.down_after_s = down_after_s           # no good read for this long: the link is down
         self.health = LinkHealth()
-        self.thread: Optional[threading.Thread] = None
+        self.thread: threading.Thread | None = None
         self.stopping = threading.Event()
         self.woken = threading.Event()
-        self.wake_s: Optional[float] = None        # a poll brought forward to this instant
-        self.last_poll_s: Optional[float] = None
+        self.wake_s: float | None = None        # a poll brought forward to this instant
+        self.last_poll_s: float | None = None
 
     # ---- the thread ----
 

@@ -13,9 +13,9 @@ end gives the board's word - the poller is woken for it (no request waits for a 
 from __future__ import annotations
 
 from collections import deque
-from typing import Optional
 
 from axis import codes as C
+
 from host.link.client import Status
 from host.mount import errors as E
 from host.units import SIDEREAL_ARCSEC_S
@@ -32,7 +32,7 @@ def check_pulse(direction: int, duration_ms: int) -> None:
         raise E.InvalidValue(f"PulseGuide duration {duration_ms} ms out of range 0..65535 ms")
 
 
-def pulse_refusal(s: Status, names=("RA", "Dec")) -> Optional[str]:
+def pulse_refusal(s: Status, names=("RA", "Dec")) -> str | None:
     """Why a guide pulse is refused in this status (an axis slewing or stopping), or None."""
     what = ", ".join(f"{n} axis {C.MODE_NAMES[st.mode]}" for n, st in zip(names, (s.ra, s.dec)) if st.mode in BUSY)
     return f"PulseGuide refused: the mount is slewing ({what})" if what else None
@@ -90,7 +90,7 @@ class PulseGuiding:
         self.pulse_end_s = max(self.pulse_end_s, end)
         m.poller.wake_at(self.pulse_end_s + CONFIRM_AFTER_S)
 
-    def is_guiding(self, s: Optional[Status], counters_s: float) -> bool:
+    def is_guiding(self, s: Status | None, counters_s: float) -> bool:
         """True while the board's guide engine still runs a pulse: until the acknowledged pulses'
         end without asking; after it, the word of the first status whose counters are dated past
         that end (counters_s: their instant on the host's monotonic clock)."""

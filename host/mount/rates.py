@@ -14,9 +14,9 @@ import datetime as dt
 import logging
 import math
 from fractions import Fraction
-from typing import Optional
 
 from axis import codes as C
+
 from host.link.client import Status
 from host.mount import errors as E
 from host.mount import tracking
@@ -31,7 +31,7 @@ def pulses_per_deg(axis_status) -> Fraction:
 
 
 class Rates:
-    def __init__(self, m, correction: str, update_s: Optional[float]):
+    def __init__(self, m, correction: str, update_s: float | None):
         if correction not in tracking.MODES:
             raise ValueError(f"track_correction {correction!r}: one of {', '.join(tracking.MODES)}")
         m.axes.check_tracking_mode(correction)
@@ -43,8 +43,8 @@ class Rates:
         self.ra_rate = 0.0                 # s of RA per sidereal s
         self.dec_rate = 0.0                # arcsec per SI s
         self.ephemeris = None              # a moving object being followed (host/ephemeris)
-        self.rates_hz: Optional[tuple[Fraction, Fraction]] = None   # the path rates last sent
-        self.last_update_s: Optional[float] = None
+        self.rates_hz: tuple[Fraction, Fraction] | None = None   # the path rates last sent
+        self.last_update_s: float | None = None
 
     # ---- the rates ----
 
@@ -86,7 +86,7 @@ class Rates:
         self.m.command(b.set_track_rate, 1, hz[1])
         self.rates_hz = hz
 
-    def apply(self, s: Optional[Status] = None) -> None:
+    def apply(self, s: Status | None = None) -> None:
         """Send what tracking needs now: the alt-az stream, the corrected rates or the plain ones."""
         m = self.m
         s = s or m.fresh(0)
@@ -118,7 +118,7 @@ class Rates:
 
     # ---- client requests ----
 
-    def set_tracking(self, on: bool, owner: Optional[str] = None) -> None:
+    def set_tracking(self, on: bool, owner: str | None = None) -> None:
         m = self.m
         b = m.board()
         s = m.fresh()
@@ -163,7 +163,7 @@ class Rates:
 
     # ---- moving objects ----
 
-    def follow_ephemeris(self, path: str, owner: Optional[str] = None) -> dict:
+    def follow_ephemeris(self, path: str, owner: str | None = None) -> dict:
         """Slew to a moving object's topocentric apparent place now and track it: the rates
         (RightAscensionRate / DeclinationRate) follow its ephemeris, refreshed every update."""
         from host.ephemeris.ephemeris import Ephemeris

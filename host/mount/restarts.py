@@ -22,9 +22,9 @@ start-up when the power returns (IEC 60204-1 section 7.5).
 from __future__ import annotations
 
 import logging
-from typing import Optional
 
 from axis import codes as C
+
 from host.link.client import Status
 
 log = logging.getLogger("skyaxis.mount")
@@ -48,7 +48,11 @@ def restart_signs(prev: Status, s: Status, calibrating: bool, tick_s: float, spe
         # the least board time between the two reads: from prev's arrival to s's request leaving
         least_s = (s.tx_s - prev.rx_s) * speed
         up_s = s.uptime_ticks * tick_s
-        if least_s > 2 * SLACK_S and up_s < least_s - SLACK_S and s.uptime_ticks < prev.uptime_ticks + least_s / tick_s / 2:
+        if (
+            least_s > 2 * SLACK_S
+            and up_s < least_s - SLACK_S
+            and s.uptime_ticks < prev.uptime_ticks + least_s / tick_s / 2
+        ):
             why.append(f"uptime {up_s:.2f} s is shorter than the {least_s:.2f} s since the last read")
     if prev.time_set and not s.time_set:
         why.append("the board's clock was set and is not")
@@ -68,7 +72,7 @@ class Recovery:
     def __init__(self, m, auto_calibrate: bool):
         self.m = m
         self.auto_calibrate = auto_calibrate
-        self.step: Optional[str] = None           # "time", "calibrating", "restore" or None
+        self.step: str | None = None           # "time", "calibrating", "restore" or None
         self.restarts = 0
         self.last_signs: list[str] = []
 
@@ -107,7 +111,7 @@ class Recovery:
             m.motion.interrupted, m.motion.interrupted_owner = why, None
         log.error("board watchdog: %s", m.motion.interrupted or "a slew was stopped (host silent)")
 
-    def needs(self, s: Optional[Status]) -> Optional[str]:
+    def needs(self, s: Status | None) -> str | None:
         """What the mount needs before it can move, in words for the faces, or None."""
         if s is None:
             return None

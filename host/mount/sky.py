@@ -12,7 +12,6 @@ import datetime as dt
 import math
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Optional
 
 from host.link.client import Status
 from host.mount import errors as E
@@ -28,7 +27,7 @@ def board_mas(axis_rad: float) -> int:
     return int(round(G.wrap_pi(axis_rad) * MAS_PER_RAD))
 
 
-def axis_rad(axis_status, x: Optional[int] = None) -> float:
+def axis_rad(axis_status, x: int | None = None) -> float:
     """An axis's angle (at machine coordinate x, default X now), radians."""
     return float(axis_status.angle_mas(x)) / MAS_PER_RAD
 

@@ -16,7 +16,6 @@ import datetime as dt
 import logging
 import math
 from fractions import Fraction
-from typing import Optional
 
 import regmap as R
 from axis import codes as C
@@ -40,7 +39,7 @@ class Slews:
         self.landing_arcsec = 0.3          # a slew has landed when within this of the target
         self.max_touchups = 3
         self.settle_s = 0                  # ASCOM SlewSettleTime
-        self.target: tuple[Optional[float], Optional[float]] = (None, None)   # hours, degrees
+        self.target: tuple[float | None, float | None] = (None, None)   # hours, degrees
 
     # ---- checks ----
 
@@ -70,8 +69,8 @@ class Slews:
 
     # ---- gotos ----
 
-    def slew_to_apparent(self, ra_h: float, dec_deg: float, side: Optional[int] = None,
-                         owner: Optional[str] = None) -> None:
+    def slew_to_apparent(self, ra_h: float, dec_deg: float, side: int | None = None,
+                         owner: str | None = None) -> None:
         """SlewToCoordinatesAsync: topocentric apparent RA (hours) and Dec (degrees).
 
         side: force a pier side (writing SideOfPier); default: DestinationSideOfPier."""
@@ -94,7 +93,7 @@ class Slews:
         if m.motion.tracking_owner is None:
             m.motion.tracking_owner = owner or "a client"    # a tracking goto is a request to track
 
-    def slew_to_altaz(self, az_deg: float, alt_deg: float, owner: Optional[str] = None) -> None:
+    def slew_to_altaz(self, az_deg: float, alt_deg: float, owner: str | None = None) -> None:
         m = self.m
         b = m.board()
         s = m.fresh()
@@ -162,7 +161,7 @@ class Slews:
 
     # ---- MoveAxis and abort ----
 
-    def move_axis(self, axis: int, rate_deg_s: float, owner: Optional[str] = None) -> None:
+    def move_axis(self, axis: int, rate_deg_s: float, owner: str | None = None) -> None:
         m = self.m
         if axis not in (0, 1):
             raise E.InvalidValue(f"MoveAxis axis {axis} invalid: 0 primary (RA), 1 secondary (Dec)")
@@ -211,7 +210,7 @@ class Slews:
     def set_settle(self, seconds: int) -> None:
         self.settle_s = seconds
 
-    def wait(self, owner: Optional[str], timeout_s: float = 400) -> None:
+    def wait(self, owner: str | None, timeout_s: float = 400) -> None:
         """A synchronous slew's wait (on the mount's clock): until nothing moves, then the settle
         time; the motion's interruption, if reported to this client, is raised."""
         m = self.m

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import datetime as dt
 from dataclasses import dataclass, field
-from typing import Optional
 
 import regmap as R
 from axis import codes as C
+
 from host.link.client import Status
 from host.mount.sky import PIER_UNKNOWN, Pointing
 
@@ -32,14 +32,14 @@ class MountState:
     seq: int                              # publication number, from 1
     connected: bool
     mount_type: str                       # "german" or "altaz"
-    status: Optional[Status] = None       # the board's own read this state is built on
-    when: Optional[dt.datetime] = None    # UTC of the status's counters (the board's clock)
+    status: Status | None = None       # the board's own read this state is built on
+    when: dt.datetime | None = None    # UTC of the status's counters (the board's clock)
     read_s: float = -1e9                  # host monotonic() of the status's arrival
     counters_s: float = -1e9              # host monotonic() of the counters' tick
-    pointing: Optional[Pointing] = None
+    pointing: Pointing | None = None
     slewing: bool = False
     moving: str = ""                      # what moves, in words ("" when nothing)
-    intent: Optional[dict] = None         # the live motion intent (host/mount/intent.py)
+    intent: dict | None = None         # the live motion intent (host/mount/intent.py)
     move_rates_deg_s: tuple = (0.0, 0.0)  # MoveAxis rates in force
     tracking: bool = False
     tracking_rate: int = 0
@@ -53,24 +53,24 @@ class MountState:
     pier_side: int = PIER_UNKNOWN
     calibrated: bool = False
     link: str = "ok"                      # "ok", "degraded", "down"
-    link_since: Optional[str] = None
+    link_since: str | None = None
     link_error: str = ""
     faults: tuple = ()                    # what an observer must see in red
-    needs: Optional[str] = None           # what the mount needs before it can move
-    interrupted: Optional[str] = None     # an interrupted motion's report, until its client took it
+    needs: str | None = None           # what the mount needs before it can move
+    interrupted: str | None = None     # an interrupted motion's report, until its client took it
     restarts: int = 0
-    recovering: Optional[str] = None
-    limit_latched: Optional[str] = None
+    recovering: str | None = None
+    limit_latched: str | None = None
     target: tuple = (None, None)          # RA h, Dec deg of the last goto or Sync
-    time_offset_ms: Optional[float] = None
-    time_uncertainty_ms: Optional[float] = None
-    moving_object: Optional[str] = None
+    time_offset_ms: float | None = None
+    time_uncertainty_ms: float | None = None
+    moving_object: str | None = None
     settle_s: int = 0
     pad_rate: str = ""                    # the hand pad's rate: guide, centre, slew
     pad_moving: bool = False              # the hand pad moves an axis (Slewing then)
     st4_guiding: bool = False             # an ST-4 press guides an axis now
     inputs_note: str = ""                 # the last ST-4 / hand-pad press the board refused
-    park_position: Optional[dict] = None  # where it parks (host/mount/park.py position), None uncalibrated
+    park_position: dict | None = None  # where it parks (host/mount/park.py position), None uncalibrated
     pec: dict = field(default_factory=dict)             # record, model, playback (pec_state.summary)
     pointing_model: dict = field(default_factory=dict)  # points, fit, Sync mode (pointing_state.summary)
     limits: dict = field(default_factory=dict)          # the configured limits and a latched stop

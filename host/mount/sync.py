@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict
-from typing import Optional
 
 from axis import codes as C
+
 from host.link.client import Status
 from host.mount import errors as E
 from host.mount.sky import axis_rad, board_mas, separation_deg
@@ -29,7 +29,7 @@ class Syncs:
         self.radius_deg = radius_deg     # a Sync farther from the model's idea is refused
         self.since_connect = 0
 
-    def refusal(self, s: Status) -> Optional[str]:
+    def refusal(self, s: Status) -> str | None:
         """Why a Sync is refused in this state, or None."""
         m = self.m
         busy = [f"{n} axis {st.mode_name}" for n, st in (("RA", s.ra), ("Dec", s.dec)) if st.mode in MOVING]
@@ -45,7 +45,7 @@ class Syncs:
             return "Sync refused: " + m.recovery.needs(s)
         return None
 
-    def to_apparent(self, ra_h: float, dec_deg: float, rezero: bool = False) -> Optional[dict]:
+    def to_apparent(self, ra_h: float, dec_deg: float, rezero: bool = False) -> dict | None:
         """Re-zeroes the board on the first Sync since the bridge connected, in sync mode "zero",
         after a board restart, or when asked (rezero: the action skyaxis:sync.rezero); otherwise adds
         a pointing-model point and refits.  A Sync farther than ``radius_deg`` from where the model

@@ -29,10 +29,10 @@ import datetime as dt
 import math
 
 from host.pointing import geometry as G
+from host.units import SIDEREAL_ARCSEC_S
 
 MODES = ("off", "refraction", "full")
 KING_ARCSEC_S = 15.0369
-from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
 
 
 def axis_path(astro, model, ra: float, dec: float, ra_dot: float, dec_dot: float,

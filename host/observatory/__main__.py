@@ -17,9 +17,9 @@ import signal
 import sys
 import threading
 
-from host.wiring import WallClock
 from host.observatory.host import ObservatoryHost
 from host.observatory.plant import load_plant
+from host.wiring import WallClock
 
 
 def main(argv=None) -> int:

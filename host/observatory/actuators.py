@@ -17,12 +17,11 @@ import asyncio
 import os
 from dataclasses import dataclass, field
 
+from actuator import bank as A
 from pymodbus.client import AsyncModbusSerialClient
 from pymodbus.framer import FramerType
 
 from host.tools.fast_nodes import Q_PER_MM, radius_mm
-
-from actuator import bank as A  # noqa: E402  (firmware/actuator/bank.py: the board's own register map)
 
 STATE_AT = A.STATE_AS_HOLDING   # the state as holding registers (function 23 reads holding registers)
 STATE_N = A.STATE_COUNT

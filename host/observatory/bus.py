@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional
 
+import regmap as R
+from axis import codes as C
 from pymodbus.client import AsyncModbusSerialClient, AsyncModbusTcpClient
 from pymodbus.exceptions import ModbusException
 from pymodbus.framer import FramerType
@@ -27,9 +29,6 @@ from host.link.client import Status, command_words
 from host.link.errors import CommandRefused, LinkDown
 from host.observatory.plant import BoardSpec, BusSpec
 
-import regmap as R  # noqa: E402  (firmware/regmap.py, on the path through host.link)
-from axis import codes as C  # noqa: E402
-
 log = logging.getLogger("skyaxis.observatory")
 
 
@@ -37,8 +36,8 @@ log = logging.getLogger("skyaxis.observatory")
 class BoardState:
     spec: BoardSpec
     bus: str
-    status: Optional[Status] = None
-    profiles: Optional[tuple[dict, dict]] = None
+    status: Status | None = None
+    profiles: tuple[dict, dict] | None = None
     online: bool = False
     error: str = "not polled yet"
     fails: int = 0
@@ -59,7 +58,7 @@ class _Job:
 
 class AsyncBus:
     def __init__(self, spec: BusSpec, period_s: float = 0.2, timeout_s: float = 0.15,
-                 on_status: Optional[Callable[[BoardState], None]] = None):
+                 on_status: Callable[[BoardState], None] | None = None):
         self.spec = spec
         self.period_s, self.timeout_s = period_s, timeout_s
         self.boards = {b.unit: BoardState(b, spec.name) for b in spec.boards}
@@ -111,7 +110,7 @@ class AsyncBus:
         t0 = clock.time()
         try:
             rr = await getattr(self._client, method)(device_id=unit, **kw)
-        except (ModbusException, asyncio.TimeoutError, OSError) as e:
+        except (TimeoutError, ModbusException, OSError) as e:
             raise LinkDown(f"board {unit} on {self.spec.name} silent ({e})") from None
         finally:
             self.busy_s += clock.time() - t0
@@ -235,7 +234,7 @@ class AsyncBus:
                 try:                                      # a command wakes the bus at once
                     job = await asyncio.wait_for(self._jobs.get(), rest)
                     await self._run_job(job)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     pass
         self._close()
 
@@ -243,5 +242,5 @@ class AsyncBus:
 async def _wait(stop: asyncio.Event, seconds: float) -> None:
     try:
         await asyncio.wait_for(stop.wait(), seconds)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         pass

@@ -38,10 +38,9 @@ import asyncio
 import logging
 
 import caproto as ca
-
+from axis import codes as C
 from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger, ChannelString
 
-from axis import codes as C
 from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.epics")
@@ -97,7 +96,7 @@ class _QuietRefusals(logging.Filter):
 def guard_reads(pvdb: dict, access) -> None:
     """Reads from a network the access rule refuses fail (caproto's Forbidden: the circuit's request
     is refused), by the address of the client's circuit (host/access.py)."""
-    from caproto._data import Forbidden      # caproto's own refusal (not re-exported elsewhere)
+    from caproto._data import Forbidden  # caproto's own refusal (not re-exported elsewhere)
     if access is None:
         return
     circ = logging.getLogger("caproto.circ")
@@ -187,7 +186,7 @@ class EpicsFace:
     async def _update(self) -> None:
         h = self.host
         up_s = max(1e-9, h.clock.monotonic() - h.t0)
-        for bname, (bus, st) in h.by_name.items():
+        for bname, (_bus, st) in h.by_name.items():
             b = bname
             if not st.online:
                 await self._set(f"{b}:ONLINE", "offline", AlarmSeverity.INVALID_ALARM, AlarmStatus.COMM)
@@ -255,7 +254,7 @@ async def serve(pvdb: dict, interfaces, access, update, stop: asyncio.Event, per
                 log.exception("EPICS update failed")
             try:
                 await asyncio.wait_for(stop.wait(), period_s)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 pass
     finally:
         server.cancel()

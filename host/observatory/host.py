@@ -12,16 +12,15 @@ from __future__ import annotations
 import asyncio
 import math
 import threading
-from typing import Optional
 
+import regmap as R
 from axis import codes as C
+
 from host.mount import errors as E
 from host.mount.pulse_guiding import check_pulse, pulse_refusal
 from host.observatory.bus import AsyncBus, BoardState
 from host.observatory.plant import BusSpec
 from host.pointing import geometry as G
-
-import regmap as R  # noqa: E402
 
 MAS_PER_DEG = 3_600_000
 
@@ -32,9 +31,9 @@ class ObservatoryHost:
         self.period_s, self.timeout_s = period_s, timeout_s
         self.buses: dict[str, AsyncBus] = {}
         self.by_name: dict[str, tuple[AsyncBus, BoardState]] = {}
-        self.loop: Optional[asyncio.AbstractEventLoop] = None
-        self._stop: Optional[asyncio.Event] = None
-        self._thread: Optional[threading.Thread] = None
+        self.loop: asyncio.AbstractEventLoop | None = None
+        self._stop: asyncio.Event | None = None
+        self._thread: threading.Thread | None = None
         self._ready = threading.Event()
         self.faces = []                      # coroutines factories run on the loop (the EPICS face)
         self.clock = clock                   # monotonic(): handed in by host/wiring.py
@@ -42,7 +41,7 @@ class ObservatoryHost:
 
     # ---- lifecycle ----
 
-    def start(self, faces=()) -> "ObservatoryHost":
+    def start(self, faces=()) -> ObservatoryHost:
         self.faces = list(faces)
         self._thread = threading.Thread(target=self._main, name="observatory", daemon=True)
         self._thread.start()

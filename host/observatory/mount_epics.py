@@ -32,7 +32,6 @@ import asyncio
 import logging
 import math
 import threading
-from typing import Optional
 
 from caproto import AlarmSeverity, AlarmStatus, ChannelDouble, ChannelEnum, ChannelInteger
 
@@ -81,10 +80,10 @@ class MountEpicsFace:
         self.access = access                 # who may write the command PVs (host/access.py)
         self.interfaces, self.period_s = list(interfaces), period_s
         self.pvdb: dict = {}
-        self.loop: Optional[asyncio.AbstractEventLoop] = None
-        self.thread: Optional[threading.Thread] = None
+        self.loop: asyncio.AbstractEventLoop | None = None
+        self.thread: threading.Thread | None = None
         self.ready = threading.Event()
-        self.stopping: Optional[asyncio.Event] = None
+        self.stopping: asyncio.Event | None = None
 
     def _add(self, name: str, chan):
         self.pvdb[self.prefix + name] = chan
@@ -154,7 +153,7 @@ class MountEpicsFace:
 
     # ---- its own event loop, beside the bridge's threads ----
 
-    def start(self) -> "MountEpicsFace":
+    def start(self) -> MountEpicsFace:
         self.thread = threading.Thread(target=lambda: asyncio.run(self._main()), name="epics-mount", daemon=True)
         self.thread.start()
         if not self.ready.wait(10):

@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import re
 from dataclasses import dataclass, field
-from typing import Optional
 
 NAME = re.compile(r"^[A-Za-z0-9_-]{1,24}$")
 
@@ -29,8 +28,8 @@ class BoardSpec:
 @dataclass
 class BusSpec:
     name: str
-    port: Optional[str] = None
-    tcp: Optional[tuple[str, int]] = None
+    port: str | None = None
+    tcp: tuple[str, int] | None = None
     baud: int = 115200
     boards: list[BoardSpec] = field(default_factory=list)
 

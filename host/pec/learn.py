@@ -23,9 +23,9 @@ its ratio to the nearest known part.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -217,7 +217,7 @@ def learn(t_s: Sequence[float], motor: Sequence[float], y_pulses: Sequence[float
                    len(t), int((~keep).sum()), span, float(t[-1]), warnings)
 
 
-def describe(x: Component, parts: list[Part], ppr: Fraction, track_hz: Optional[float],
+def describe(x: Component, parts: list[Part], ppr: Fraction, track_hz: float | None,
              arcsec_per_pulse: float, span: float) -> dict:
     """A component as a report row: part, period in pulses and seconds, amplitude in arcsec."""
     per = float(x.period_pulses)

@@ -16,7 +16,6 @@ import math
 import os
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Optional
 
 from host.pec.learn import Component, Learned
 
@@ -37,13 +36,13 @@ class PecModel:
         return 1296000.0 / float(self.ppr)
 
     @classmethod
-    def from_learned(cls, axis: str, ppr: Fraction, track_hz: float, learned: Learned, **info) -> "PecModel":
+    def from_learned(cls, axis: str, ppr: Fraction, track_hz: float, learned: Learned, **info) -> PecModel:
         return cls(axis, Fraction(ppr), float(track_hz), list(learned.components),
                    dict(info, samples=learned.samples, rejected=learned.rejected,
                         rms_in_arcsec=learned.rms_in_pulses * 1296000.0 / float(ppr),
                         rms_out_arcsec=learned.rms_out_pulses * 1296000.0 / float(ppr)))
 
-    def correction_pulses(self, motor) -> "float":
+    def correction_pulses(self, motor) -> float:
         """c(M) as the firmware plays it (floats; numpy arrays welcome)."""
         import numpy as np
         mm = np.asarray(motor, dtype=float)
@@ -53,7 +52,7 @@ class PecModel:
             c = c + x.a_pulses * np.cos(w) + x.b_pulses * np.sin(w)
         return c
 
-    def refined(self, residual: "PecModel") -> "PecModel":
+    def refined(self, residual: PecModel) -> PecModel:
         """This model plus one learned while it played (same periods add, new ones append)."""
         out = [Component(x.part, x.harmonic, x.period_pulses, x.a_pulses, x.b_pulses, x.sigma_pulses)
                for x in self.components]
@@ -109,7 +108,7 @@ class PecModel:
                                for x in self.components]}
 
     @classmethod
-    def from_json(cls, d: dict) -> "PecModel":
+    def from_json(cls, d: dict) -> PecModel:
         if d.get("format") != FORMAT:
             raise ValueError(f"not a skyaxis PEC model (format {d.get('format')!r}, expected {FORMAT!r})")
         try:
@@ -127,7 +126,7 @@ class PecModel:
         os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path: str) -> "PecModel":
+    def load(cls, path: str) -> PecModel:
         try:
             with open(path) as f:
                 d = json.load(f)
@@ -135,7 +134,7 @@ class PecModel:
             raise ValueError(f"{path}: not JSON ({e})") from None
         return cls.from_json(d)
 
-    def check_board(self, ppr: Fraction, axis: Optional[str] = None) -> None:
+    def check_board(self, ppr: Fraction, axis: str | None = None) -> None:
         """Refuse a model learned on another drive train (its periods would be wrong)."""
         if Fraction(ppr) != self.ppr:
             raise ValueError(f"PEC model for {float(self.ppr):.0f} pulses per axis turn; this axis has "

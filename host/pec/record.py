@@ -80,7 +80,7 @@ class Recorder:
                 w.writerow(["pulse", f"{t:.4f}", f"{r:.6f}", f"{d:.4f}"])
 
     @classmethod
-    def load(cls, path: str) -> "Recorder":
+    def load(cls, path: str) -> Recorder:
         rec = cls()
         with open(path, newline="") as f:
             rows = list(csv.reader(f))

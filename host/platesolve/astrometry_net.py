@@ -24,7 +24,6 @@ import signal
 import subprocess
 import tempfile
 import warnings
-from typing import Optional
 
 import numpy as np
 
@@ -36,7 +35,7 @@ MIN_STARS = 8
 class AstrometryNet:
     name = "astrometry.net"
 
-    def __init__(self, *, clock, command: str = "solve-field", downsample: int = 1, keep_dir: Optional[str] = None,
+    def __init__(self, *, clock, command: str = "solve-field", downsample: int = 1, keep_dir: str | None = None,
                  refine: bool = True):
         self.clock = clock            # times the solve (monotonic()): handed in by host/wiring.py
         self.command = command
@@ -109,6 +108,7 @@ class AstrometryNet:
         sol = self._solution(base, out, when, width, height, solve_s, n_src)
         if self.refine:
             from astropy.io import fits
+
             from host.platesolve.refine import refine
             img = np.asarray(fits.getdata(path)).T.astype(np.float64)
             sol = refine(img, fits.getheader(base + ".wcs"), sol, when, saturation=hint.saturation_adu)
@@ -117,9 +117,9 @@ class AstrometryNet:
 
     @staticmethod
     def _solution(base, out, when, width, height, solve_s, n_src) -> Solution:
+        import numpy as np
         from astropy.io import fits
         from astropy.wcs import WCS
-        import numpy as np
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             w = WCS(fits.getheader(base + ".wcs"))
@@ -158,7 +158,9 @@ def _check_fits(path: str) -> tuple[int, int]:
                 h.verify("exception")
                 data = h[0].data
                 if data is None or data.ndim != 2:
-                    raise NotSolved(f"{path}: not a 2-D image (primary HDU data {None if data is None else data.shape})")
+                    raise NotSolved(
+                        f"{path}: not a 2-D image (primary HDU data {None if data is None else data.shape})"
+                    )
                 ny, nx = data.shape
                 if not (nx >= 16 and ny >= 16):
                     raise NotSolved(f"{path}: {nx} x {ny} pixels is too small to solve")
@@ -188,6 +190,7 @@ def _without_hot_pixels(path: str, out: str) -> str:
     """The frame with its hot pixels replaced by the background (a cosmetic correction, as a dark
     frame or a defect map does): the solver's brightest sources must be stars."""
     from astropy.io import fits
+
     from host.guiding.stars import background
     with fits.open(path) as h:
         data = np.asarray(h[0].data)
@@ -206,6 +209,7 @@ def _star_images(path: str) -> int:
     background whose light spreads over their neighbours as a star's image does (at least 4 of
     the 8 above 30 % of the peak); a hot pixel or a cosmic ray lights one pixel."""
     from astropy.io import fits
+
     from host.guiding.stars import background, detect
     img = np.asarray(fits.getdata(path)).T.astype(np.float64)
     level, _ = background(img)
@@ -219,7 +223,7 @@ def _star_images(path: str) -> int:
     return n
 
 
-def _count_rows(path: str) -> Optional[int]:
+def _count_rows(path: str) -> int | None:
     if not os.path.exists(path):
         return None
     from astropy.io import fits

@@ -12,7 +12,6 @@ from __future__ import annotations
 import datetime as dt
 import os
 import tempfile
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -20,16 +19,16 @@ from host.platesolve.solver import Hint, NotSolved, Solution
 
 
 def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float,
-               focal_mm: float, ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None,
-               saturate_adu: Optional[float] = None) -> str:
+               focal_mm: float, ra_hint_deg: float | None = None, dec_hint_deg: float | None = None,
+               saturate_adu: float | None = None) -> str:
     fits_hdu(img, exposure_s, mid_utc, pixel_um, focal_mm, ra_hint_deg, dec_hint_deg,
              saturate_adu).writeto(path, overwrite=True)
     return path
 
 
 def fits_hdu(img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float, focal_mm: float,
-             ra_hint_deg: Optional[float] = None, dec_hint_deg: Optional[float] = None,
-             saturate_adu: Optional[float] = None, extra: Optional[dict] = None):
+             ra_hint_deg: float | None = None, dec_hint_deg: float | None = None,
+             saturate_adu: float | None = None, extra: dict | None = None):
     """A frame ([x, y] as the cameras give it) as a FITS primary HDU: rows are y. extra: more
     header cards, key -> value or (value, comment)."""
     from astropy.io import fits
@@ -40,7 +39,7 @@ def fits_hdu(img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um:
         data = data.astype(np.int32)
     h = fits.PrimaryHDU(data).header
     h["EXPTIME"] = (float(exposure_s), "s")
-    h["DATE-OBS"] = (mid_utc.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3], "UTC, mid-exposure")
+    h["DATE-OBS"] = (mid_utc.astimezone(dt.UTC).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3], "UTC, mid-exposure")
     h["XPIXSZ"] = (float(pixel_um), "um")
     h["YPIXSZ"] = (float(pixel_um), "um")
     h["FOCALLEN"] = (float(focal_mm), "mm")
@@ -64,13 +63,13 @@ def expose(camera, seconds: float, *, clock, timeout_s: float = 120.0) -> tuple[
             raise NotSolved(f"no image within {timeout_s:g} s of the exposure's start")
         clock.sleep(0.02)
     img = np.asarray(camera.ImageArray, dtype=np.int64)
-    start = dt.datetime.fromisoformat(camera.LastExposureStartTime).replace(tzinfo=dt.timezone.utc)
+    start = dt.datetime.fromisoformat(camera.LastExposureStartTime).replace(tzinfo=dt.UTC)
     return img, start + dt.timedelta(seconds=camera.LastExposureDuration / 2)
 
 
-def solve_camera(camera, solver, focal_mm: float, exposure_s: float, near: Optional[tuple[float, float]] = None,
+def solve_camera(camera, solver, focal_mm: float, exposure_s: float, near: tuple[float, float] | None = None,
                  *, clock, radius_deg: float = 5.0, scale_tolerance: float = 0.1, timeout_s: float = 30.0,
-                 keep: Optional[str] = None) -> Solution:
+                 keep: str | None = None) -> Solution:
     """Expose, write FITS, solve with the scale from the camera and focal_mm (+- scale_tolerance) and an
     optional position hint near = (RA h, Dec deg), apparent."""
     img, mid = expose(camera, exposure_s, clock=clock)

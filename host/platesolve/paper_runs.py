@@ -41,7 +41,7 @@ import datetime as dt
 import json
 import math
 import statistics
-from typing import Callable, Optional
+from collections.abc import Callable
 
 from host.platesolve.frames import solve_camera
 from host.platesolve.solver import NotSolved
@@ -208,8 +208,8 @@ def _observed_ra_arcsec(astro, sol) -> float:
 
 
 def kx_tracking_run(tel, camera, solver, focal_mm: float, exposure_s: float, t1_h: float = -2.0,
-                    t2_h: float = 2.0, dec_deg: Optional[float] = None, repeats: int = 2,
-                    log_path: Optional[str] = None, progress: Callable[[str], None] = lambda s: None,
+                    t2_h: float = 2.0, dec_deg: float | None = None, repeats: int = 2,
+                    log_path: str | None = None, progress: Callable[[str], None] = lambda s: None,
                     **kw) -> dict:
     """P0-5 with tracking on: (dX, dt) pairs, dt = the observed hour-angle change (arcsec) at fixed time."""
     from host.astro.astrometry import Astrometry, Site

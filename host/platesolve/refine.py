@@ -85,7 +85,7 @@ def refine(img: np.ndarray, wcs_header, sol: Solution, when: dt.datetime, satura
     # the catalogue at the date: proper motion, then the apparent place (what the frame shows)
     ra_a, dec_a = apparent_of_icrs(h["ra"][sel], h["dec"][sel], when, h["pmra"][sel], h["pmde"][sel])
     # pixels predicted by the solver's WCS (ICRS): the same stars with proper motion, in ICRS
-    years = (when - dt.datetime(1991, 4, 2, 13, 30, tzinfo=dt.timezone.utc)).days / 365.25
+    years = (when - dt.datetime(1991, 4, 2, 13, 30, tzinfo=dt.UTC)).days / 365.25
     mas = math.pi / (180 * 3600 * 1000)
     dec_i = h["dec"][sel] + h["pmde"][sel] * mas * years
     ra_i = h["ra"][sel] + h["pmra"][sel] * mas * years / np.cos(dec_i)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import datetime as dt
 import math
 from dataclasses import dataclass, field
-from typing import Optional
 
 
 class NotSolved(Exception):
@@ -29,8 +28,8 @@ class NotSolved(Exception):
 class Hint:
     scale_low_arcsec: float
     scale_high_arcsec: float
-    ra_deg: Optional[float] = None          # approximate centre, ICRS or apparent (a few arcmin apart)
-    dec_deg: Optional[float] = None
+    ra_deg: float | None = None          # approximate centre, ICRS or apparent (a few arcmin apart)
+    dec_deg: float | None = None
     radius_deg: float = 10.0
     timeout_s: float = 30.0
     saturation_adu: float = 0.9 * 65535      # stars this bright are flat-topped: not used to refine
@@ -49,13 +48,14 @@ class Solution:
     sigma_arcsec: float               # uncertainty of the centre (per coordinate)
     residual_arcsec: float            # RMS of the matched stars' residuals
     solve_s: float
-    when: Optional[str] = None
+    when: str | None = None
     pa_sigma_deg: float = float("nan")  # uncertainty of pa_deg (from the refinement's residuals)
     extra: dict = field(default_factory=dict)
 
 
 def icrs_to_apparent(ra_deg: float, dec_deg: float, when: dt.datetime) -> tuple[float, float]:
     import numpy as np
+
     from host.astro.astrometry import apparent_of_icrs
     r, d = apparent_of_icrs(np.array([math.radians(ra_deg)]), np.array([math.radians(dec_deg)]), when)
     return math.degrees(float(r[0])) % 360, math.degrees(float(d[0]))

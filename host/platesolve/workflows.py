@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import csv
 import math
-from typing import Callable, Optional
+from collections.abc import Callable
 
 from host.platesolve.frames import solve_camera
 from host.platesolve.solver import NotSolved, Solution
@@ -122,7 +122,7 @@ def model_points(tel, camera, solver, focal_mm: float, exposure_s: float, n: int
 
 
 def error_run(tel, camera, solver, focal_mm: float, exposure_s: float, targets: list[tuple[float, float]],
-              offset_arcmin: float = 1.0, log_path: Optional[str] = None,
+              offset_arcmin: float = 1.0, log_path: str | None = None,
               progress: Callable[[str], None] = lambda s: None, **kw) -> dict:
     """Seed 000 §5.3 with real solves: targets are (hour angle h, Dec deg); each one's absolute error
     (solved minus commanded, arcsec) and relative error (a Dec offset of offset_arcmin, measured
@@ -157,11 +157,12 @@ def error_run(tel, camera, solver, focal_mm: float, exposure_s: float, targets: 
 
 
 def kx_run(tel, camera, solver, focal_mm: float, exposure_s: float, has_h: list[float], dec_deg: float = 20.0,
-           log_path: Optional[str] = None, progress: Callable[[str], None] = lambda s: None, **kw) -> dict:
+           log_path: str | None = None, progress: Callable[[str], None] = lambda s: None, **kw) -> dict:
     """Seed 000 §5.2 with real solves: for each hour angle (h) goto there, switch tracking off and
     let the axis stop, read X, solve; dt = the astrometric change of hour angle (arcsec) for the
     change dX of the machine coordinate against the first position."""
     import json
+
     from host.astro.astrometry import Astrometry, Site
     astro = Astrometry(Site(latitude_deg=tel.SiteLatitude, longitude_deg=tel.SiteLongitude,
                             elevation_m=tel.SiteElevation))

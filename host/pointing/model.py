@@ -21,7 +21,6 @@ import json
 import math
 import os
 from dataclasses import asdict, dataclass, field
-from typing import Optional
 
 import erfa
 import numpy as np
@@ -58,7 +57,7 @@ class Fit:
 
 
 class PointingModel:
-    def __init__(self, mount: str = EQ, lat_deg: float = 44.7277, terms: Optional[list[str]] = None):
+    def __init__(self, mount: str = EQ, lat_deg: float = 44.7277, terms: list[str] | None = None):
         if mount not in (EQ, ALTAZ):
             raise ValueError(f"mount type {mount!r}: expected {EQ!r} or {ALTAZ!r}")
         self.mount = mount
@@ -66,7 +65,7 @@ class PointingModel:
         self.requested = list(terms or TERM_SETS[mount])
         lookup(self.requested)
         self.coef_arcsec: dict[str, float] = {}
-        self.fit_result: Optional[Fit] = None
+        self.fit_result: Fit | None = None
 
     # ---- geometry ----
 
@@ -261,7 +260,7 @@ class PointingModel:
                 "fit": asdict(self.fit_result) if self.fit_result else None}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "PointingModel":
+    def from_dict(cls, d: dict) -> PointingModel:
         if d.get("format") != FORMAT:
             raise ValueError(f"not a skyaxis pointing model (format {d.get('format')!r}, expected {FORMAT!r})")
         m = cls(d["mount"], float(d["latitude_deg"]), d.get("requested_terms"))
@@ -278,7 +277,7 @@ class PointingModel:
         os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path: str) -> "PointingModel":
+    def load(cls, path: str) -> PointingModel:
         with open(path, encoding="utf-8") as f:
             try:
                 d = json.load(f)

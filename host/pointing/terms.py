@@ -29,8 +29,8 @@ of ERFA's hd <-> ae transform (``host.pointing.model``).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 EQ, ALTAZ = "equatorial", "altaz"
 

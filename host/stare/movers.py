@@ -3,7 +3,8 @@
 Every frame's detections have their ICRS places through its plate constants.  A detection
 is fixed (a star) if it is one of the frame's reference stars or if the other frames have a
 detection within ``static_arcsec`` of it in all of them but at most one (a star the
-catalogue lacks; a slow mover is near itself only in the neighbouring frames).  What is left are candidates.  Any two candidates in two different
+catalogue lacks; a slow mover is near itself only in the neighbouring frames).  What is left are candidates.
+Any two candidates in two different
 frames define a uniform motion; it is kept if it is no faster than ``max_rate_arcsec_h`` and
 moves at least ``min_motion_arcsec`` over the series (else it cannot be told from a star),
 and counts the frames in which a candidate lies within ``tol_arcsec`` of the predicted
@@ -73,7 +74,10 @@ def find_mover(frames: list[FrameSources], static_arcsec: float = 1.5, tol_arcse
     n = len(frames)
     if n < 2:
         raise ValueError("a moving object needs at least 2 frames (seed 002: a series of 2 to 10)")
-    ra0, dec0 = float(frames[0].ra[0]) if len(frames[0].ra) else 0.0, float(frames[0].dec[0]) if len(frames[0].dec) else 0.0
+    ra0, dec0 = (
+        float(frames[0].ra[0]) if len(frames[0].ra) else 0.0,
+        float(frames[0].dec[0]) if len(frames[0].dec) else 0.0,
+    )
     pts = _plane(frames, ra0, dec0)
     cands = _candidates(pts, [f.is_reference for f in frames], n, static_arcsec)
     t = np.array([f.t_s for f in frames])

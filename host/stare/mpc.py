@@ -26,7 +26,7 @@ def pack_number(n: int) -> str:
 
 
 def _date(when: dt.datetime) -> str:
-    w = when.astimezone(dt.timezone.utc)
+    w = when.astimezone(dt.UTC)
     day = w.day + (w.hour * 3600 + w.minute * 60 + w.second + w.microsecond * 1e-6) / 86400
     s = f"{w.year:04d} {w.month:02d} {day:08.5f}"
     if s.endswith("32.00000") or day >= 32:          # cannot happen from a real date; guard the width
@@ -72,7 +72,7 @@ def parse_observation(line: str) -> dict:
         raise ValueError(f"an MPC observation line has 80 columns, this one {len(line)}")
     y, mo, d = line[15:32].split()
     day = float(d)
-    when = dt.datetime(int(y), int(mo), int(day), tzinfo=dt.timezone.utc) + dt.timedelta(days=day - int(day))
+    when = dt.datetime(int(y), int(mo), int(day), tzinfo=dt.UTC) + dt.timedelta(days=day - int(day))
     h, m, s = line[32:44].split()
     ra = math.radians((int(h) + int(m) / 60 + float(s) / 3600) * 15)
     dd, dm, dsec = line[44:56].split()

@@ -74,7 +74,9 @@ def plan_series(eph, astro, refcat: RefCat, start: dt.datetime, end: dt.datetime
     # frames spread so that the series shows the motion (gap in slots), up to an hour's span
     gap = 1
     need_s = detect_arcsec / rate * 3600 if rate > 0 else float("inf")
-    while (frames - 1) * gap * step.total_seconds() < need_s and (frames - 1) * (gap + 1) * step.total_seconds() <= 3600:
+    while (frames - 1) * gap * step.total_seconds() < need_s and (frames - 1) * (
+        gap + 1
+    ) * step.total_seconds() <= 3600:
         gap += 1
     best = None
     for i in range(len(slots) - (frames - 1) * gap):

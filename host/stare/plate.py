@@ -14,7 +14,8 @@ the stars matched again with the fitted model and fitted again (three rounds).  
 reference stars are needed (6 constants), and a 4th that the orientation search agrees on
 (3 random pairs always fit); the fitted plate must be what a telescope makes (equal scales
 within 2 %, the nominal scale within 5 %), else the frame is refused as the wrong field.
-The residual RMS and the number used are reported.  Any detection then has its ICRS place through the constants; a magnitude from
+The residual RMS and the number used are reported.  Any detection then has its ICRS place through the
+constants; a magnitude from
 the frame's zero point (the median over the reference stars of mag + 2.5 log10 flux).
 """
 
@@ -172,7 +173,9 @@ def solve_plate(det_xy: np.ndarray, det_flux: np.ndarray, det_ok: np.ndarray, re
     sv = np.linalg.svd(np.array([[a[1], a[2]], [b[1], b[2]]]), compute_uv=False)
     fit_scale = math.sqrt(sv[0] * sv[1]) / ARCSEC
     if sv[0] / sv[1] - 1 > 0.02 or abs(fit_scale / scale_arcsec - 1) > 0.05:
-        raise PlateError(f"the fitted plate is no telescope's ({fit_scale:.3f}\"/px against {scale_arcsec:.3f}, "
-                         f"{100 * (sv[0] / sv[1] - 1):.1f} % anisotropy over {len(pairs)} stars): wrong field or catalogue?")
+        raise PlateError(
+            f"the fitted plate is no telescope's ({fit_scale:.3f}\"/px against {scale_arcsec:.3f}, "
+            f"{100 * (sv[0] / sv[1] - 1):.1f} % anisotropy over {len(pairs)} stars): wrong field or catalogue?"
+        )
     zp = float(np.median([ref_mag[j] + 2.5 * math.log10(max(det_flux[i], 1e-9)) for i, j in pairs]))
     return Plate(ra0, dec0, a, b, len(pairs), rms, zp, pairs)

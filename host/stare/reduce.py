@@ -16,7 +16,6 @@ from __future__ import annotations
 import datetime as dt
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -42,6 +41,7 @@ class Frame:
 
 def read_frame(path: str) -> Frame:
     from astropy.io import fits
+
     from host.astro.astrometry import icrs_of_apparent
     try:
         with fits.open(path) as hd:
@@ -56,7 +56,7 @@ def read_frame(path: str) -> Frame:
         raise ValueError(f"{path}: the header lacks {', '.join(missing)} (mid-exposure time, exposure, pixel size, "
                          "focal length and the pointing are needed)")
     try:
-        mid = dt.datetime.fromisoformat(str(h["DATE-OBS"])).replace(tzinfo=dt.timezone.utc)
+        mid = dt.datetime.fromisoformat(str(h["DATE-OBS"])).replace(tzinfo=dt.UTC)
     except ValueError:
         raise ValueError(f"{path}: DATE-OBS {h['DATE-OBS']!r} is not an ISO time") from None
     scale = float(h["XPIXSZ"]) * 1e-3 / float(h["FOCALLEN"]) * 206264.806
@@ -68,7 +68,7 @@ def read_frame(path: str) -> Frame:
 @dataclass
 class Reduced:
     frame: Frame
-    plate: Optional[Plate]
+    plate: Plate | None
     error: str
     ra: np.ndarray
     dec: np.ndarray

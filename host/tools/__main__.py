@@ -10,8 +10,26 @@ import argparse
 import json
 import sys
 
-from host.tools import (axis_errors, backlash, calibrate_tracking, drift_scan, ephemeris, fast_nodes, guide, guidelog,
-                        kx, pad_plane, pec, pointing_errors, pointing_model, rates, sizing, solve, stare, stare_plan)
+from host.tools import (
+    axis_errors,
+    backlash,
+    calibrate_tracking,
+    drift_scan,
+    ephemeris,
+    fast_nodes,
+    guide,
+    guidelog,
+    kx,
+    pad_plane,
+    pec,
+    pointing_errors,
+    pointing_model,
+    rates,
+    sizing,
+    solve,
+    stare,
+    stare_plan,
+)
 
 COMMANDS = {
     "sizing": sizing,

@@ -27,4 +27,4 @@ def utc(text: str, what: str) -> dt.datetime:
         t = dt.datetime.fromisoformat(text.replace("Z", "+00:00"))
     except ValueError:
         raise ValueError(f"{what} {text!r}: not an ISO time (e.g. 2005-03-10T22:00:00Z)") from None
-    return t if t.tzinfo else t.replace(tzinfo=dt.timezone.utc)
+    return t if t.tzinfo else t.replace(tzinfo=dt.UTC)

@@ -68,7 +68,8 @@ def paper_delta(a_deg, z_deg, alpha, beta, gamma_deg):
 
 def rigorous_delta(a_deg: float, z_deg: float, alpha: float, beta: float, gamma_deg: float) -> float:
     """The same with rotation matrices: the angle between the ideal and the real optical axis."""
-    from host.pointing.axis_chain import rotation as _rot, tube as _tube
+    from host.pointing.axis_chain import rotation as _rot
+    from host.pointing.axis_chain import tube as _tube
     e = math.radians(90 - z_deg)
     a = math.radians(a_deg)
     rz = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
@@ -129,9 +130,11 @@ def run(a) -> dict:
            "table2_rms_diff_model": math.sqrt(sum(x * x for x in d_m) / len(d_m)),
            "table2_rms_diff_rigorous": math.sqrt(sum(x * x for x in d_r) / len(d_r)),
            "table2_max": max(r["model"] for r in t2), "table3": t3, "windows_dec50": windows,
-           "table1": {"tilt_arcsec": round(t1["tilt_arcsec"], 3), "rise_over_base_um": round(t1["rise_over_base_um"], 2),
+           "table1": {"tilt_arcsec": round(t1["tilt_arcsec"], 3),
+                      "rise_over_base_um": round(t1["rise_over_base_um"], 2),
                       "geometry": t1["geometry"], "paper_tilt_arcsec": 1.09, "paper_rise_mm": 2.1e-2},
-           "table4": {"windows_dec50": doubled, "pointing_max": round(d_max, 3), "paper_pointing_max": PAPER_DOUBLED_MAX},
+           "table4": {"windows_dec50": doubled, "pointing_max": round(d_max, 3),
+                      "paper_pointing_max": PAPER_DOUBLED_MAX},
            "table": getattr(a, "table", "all")}
     if a.plot:
         plot(res, a, a.plot)
@@ -181,15 +184,20 @@ def plot(res: dict, a, path: str) -> None:
 
 def report(r: dict) -> str:
     which = r.get("table", "all")
-    lines = [f"Seed 003 axis errors: alpha {r['alpha_arcsec']}\", beta {r['beta_arcsec']}\", gamma {r['gamma_deg']} deg"]
+    lines = [f"Seed 003 axis errors: alpha {r['alpha_arcsec']}\", beta {r['beta_arcsec']}\", gamma {r['gamma_deg']} "
+             f"deg"]
     if which in ("1", "all"):
         t1 = r["table1"]
-        lines += [f"  Table 1 (oil-pad heights, least-squares plane, {t1['geometry']}: the pads' middles 800 mm apart):",
-                  f"    tilt {t1['tilt_arcsec']:.2f}\" (paper 1.09\"), rise across the 4 m base {t1['rise_over_base_um'] / 1000:.4f} mm "
+        lines += [f"  Table 1 (oil-pad heights, least-squares plane, {t1['geometry']}: the pads' middles 800 mm "
+                  f"apart):",
+                  f"    tilt {t1['tilt_arcsec']:.2f}\" (paper 1.09\"), rise across the 4 m base "
+                  f"{t1['rise_over_base_um'] / 1000:.4f} mm "
                   f"(paper 2.1e-2 mm; its own tan = 2.1e-2 / 4.0e3 is 1.08\")"]
     if which in ("2", "all"):
-        lines.append(f"  Table 2 (35 positions): max {r['table2_max']:.2f}\" (paper 3.23, text 3.3); RMS difference from "
-                     f"the paper {r['table2_rms_diff_model']:.4f}\" (model), {r['table2_rms_diff_rigorous']:.4f}\" (rigorous)")
+        lines.append(f"  Table 2 (35 positions): max {r['table2_max']:.2f}\" (paper 3.23, text 3.3); RMS difference "
+                     f"from "
+                     f"the paper {r['table2_rms_diff_model']:.4f}\" (model), {r['table2_rms_diff_rigorous']:.4f}\" "
+                     f"(rigorous)")
     if which in ("3", "all"):
         lines.append("  Table 3 (24 h track):  dec    max   (paper)   RMS   folded-A RMS  (paper)")
         for t in r["table3"]:
@@ -201,14 +209,17 @@ def report(r: dict) -> str:
                          f"{w['rms_min_over_starts']:.4f}\"  ({w['paper']})")
     if which in ("4", "all"):
         t4 = r["table4"]
-        lines.append(f"  Table 4 (errors doubled): pointing max {t4['pointing_max']:.2f}\" = exactly 2 x {r['table2_max']:.2f}\" "
+        lines.append(f"  Table 4 (errors doubled): pointing max {t4['pointing_max']:.2f}\" = exactly 2 x "
+                     f"{r['table2_max']:.2f}\" "
                      f"(the model is linear in alpha, beta at arcsec scale; the paper's {t4['paper_pointing_max']}\" = "
                      f"{t4['paper_pointing_max'] / r['table2_max']:.3f} x is not reproducible from its own Table 2)")
         for dur, w in t4["windows_dec50"].items():
             lines.append(f"    {int(dur):5d} s: {w['rms_max_over_starts']:.4f} / {w['rms_median_over_starts']:.4f} / "
                          f"{w['rms_min_over_starts']:.4f}\"  (paper {w['paper']}: twice its own 1-x figure)")
-        lines.append("    the 2 h figure is open-loop here: the paper calls it closed-loop but gives no guider model; any "
-                     "guider correcting at practical rates leaves far less, so its 0.149/0.298\" are the error a guider "
+        lines.append("    the 2 h figure is open-loop here: the paper calls it closed-loop but gives no guider model; "
+                     "any "
+                     "guider correcting at practical rates leaves far less, so its 0.149/0.298\" are the error a "
+                     "guider "
                      "must take out (our median over start times: "
                      f"{r['windows_dec50']['7200']['rms_median_over_starts']:.3f}/{t4['windows_dec50']['7200']['rms_median_over_starts']:.3f}\")")
     if "plot" in r:

@@ -156,7 +156,7 @@ def measure(source: str) -> tuple[str, float, float]:
 
 
 def run(a) -> dict:
-    import profiles                               # firmware/profiles.py: the board's RA profile
+    import profiles  # firmware/profiles.py: the board's RA profile
     p = profiles.RA_DEFAULT
     F = a.track_hz or p["track_hz"]
     c_gear = a.egear_c or p["egear_c"]
@@ -198,9 +198,12 @@ def report(r: dict) -> str:
     lines = [f"tracking-rate calibration (seed 000 §5.1) at F = {r['track_hz']} Hz:"]
     for n, x in enumerate(r["runs"]):
         mark = " *" if n in r["used"] else ""
-        lines.append(f"  run {n + 1}: j/k {x['j']}/{x['k']} (W {x['W']:.5f} Hz): drift {x['drift_per_s']:+.5f} {u}/s = "
-                     f"{x['drift_per_20min']:+.3f} {u} per 20 min" + (f" over {x['run_s']:.0f} s" if x['run_s'] == x['run_s'] else "")
-                     + f"  [{x['kind']} {x['source']}]{mark}")
+        lines.append(
+            f"  run {n + 1}: j/k {x['j']}/{x['k']} (W {x['W']:.5f} Hz): drift {x['drift_per_s']:+.5f} {u}/s = "
+            f"{x['drift_per_20min']:+.3f} {u} per 20 min"
+            + (f" over {x['run_s']:.0f} s" if x["run_s"] == x["run_s"] else "")
+            + f"  [{x['kind']} {x['source']}]{mark}"
+        )
     if r["converged"]:
         b = r["runs"][r["best_run"]]
         lines.append(f"  converged: run {r['best_run'] + 1} drifts less than {r['goal']:g} {u} per 20 min; keep "

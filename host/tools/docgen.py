@@ -16,10 +16,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, os.path.join(ROOT, "firmware"))
 
 import profiles as fw_profile  # noqa: E402  (firmware/profiles.py)
-from axis.config import AxisConfig  # noqa: E402
+from axis.config import AxisConfig  # noqa: E402  (after the sys.path set-up above)
 
-from host.tools.lx200doc import render_lx200  # noqa: E402
-from host.tools.regdoc import render_registers  # noqa: E402
+from host.tools.lx200doc import render_lx200  # noqa: E402  (after the sys.path set-up above)
+from host.tools.regdoc import render_registers  # noqa: E402  (after the sys.path set-up above)
 
 TARGET = os.path.join(ROOT, "docs", "profile.md")
 REG_TARGET = os.path.join(ROOT, "docs", "registers.md")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from host.units import SIDEREAL_ARCSEC_S  # noqa: E402
+from host.units import SIDEREAL_ARCSEC_S
 
 
 def add_arguments(p) -> None:

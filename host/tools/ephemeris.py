@@ -15,9 +15,9 @@ from __future__ import annotations
 import datetime as dt
 import math
 
-from host.tools.args import add_site_arguments, site_of, utc
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
+from host.tools.args import add_site_arguments, site_of, utc
 
 
 def add_arguments(p) -> None:

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 
-import host  # noqa: F401  (firmware/ on sys.path)
 from planner.levels import LevelPlanner
+
+import host  # noqa: F401  (firmware/ on sys.path)
 
 R_MM = 300000.0
 F_MM = 0.467 * R_MM
@@ -205,15 +206,18 @@ def run(a) -> dict:
 
 def report(r: dict) -> str:
     m = r["model"]
-    lines = [f"FAST node (seed 001 eqs 5-10): R = {m['R_m']:.0f} m, F = {m['F_over_R']:.3f} R, "
-             f"0..{m['duration_s']:.0f} s; peak speed {m['max_speed_mm_s']:.4f} mm/s (paper 0.6992)",
-             "  Table 2, v = dr/dt at t = 1..7200 s per 0.1 mm/s bin (0-0.1 .. 0.6-0.7): "
-             + " ".join(str(c) for c in m["table2_counts"]),
-             "    paper (six columns): 0-0.1 1987, 0.1-0.2 3170, 0.2-0.3 962, 0.3-0.4 303, '0.5-0.6' 278, 0.6-0.7 241:"
-             " equal, with the paper's 278 being the 0.4-0.5 bin and its 0.5-0.6 column (259) left out",
-             "    by the backward difference r(t) - r(t-1) instead: " + " ".join(str(c) for c in m["table2_counts_by_difference"])
-             + "; the seconds on a bin edge: " + ", ".join(f"t = {t} s ({d:.5f} vs {v:.5f} across {e:g})"
-                                                            for t, d, v, e in m["table2_edge_samples"])]
+    lines = [
+        f"FAST node (seed 001 eqs 5-10): R = {m['R_m']:.0f} m, F = {m['F_over_R']:.3f} R, "
+        f"0..{m['duration_s']:.0f} s; peak speed {m['max_speed_mm_s']:.4f} mm/s (paper 0.6992)",
+        "  Table 2, v = dr/dt at t = 1..7200 s per 0.1 mm/s bin (0-0.1 .. 0.6-0.7): "
+        + " ".join(str(c) for c in m["table2_counts"]),
+        "    paper (six columns): 0-0.1 1987, 0.1-0.2 3170, 0.2-0.3 962, 0.3-0.4 303, '0.5-0.6' 278, 0.6-0.7 241:"
+        " equal, with the paper's 278 being the 0.4-0.5 bin and its 0.5-0.6 column (259) left out",
+        "    by the backward difference r(t) - r(t-1) instead: "
+        + " ".join(str(c) for c in m["table2_counts_by_difference"])
+        + "; the seconds on a bin edge: "
+        + ", ".join(f"t = {t} s ({d:.5f} vs {v:.5f} across {e:g})" for t, d, v, e in m["table2_edge_samples"]),
+    ]
     for name in ("table1", "table3", "table4"):
         if name not in r:
             continue
@@ -228,11 +232,13 @@ def report(r: dict) -> str:
                          + (f"  (paper row flagged: {g['flagged']})" if g["flagged"] else ""))
     o = r.get("optimal")
     if o:
-        lines.append(f"\noptimal planner (DP, horizon {o['horizon']}, grid {o['grid_mm']:g} mm), T = 1 s, limit 0.7 mm, "
-                     f"levels 0.25, 0.7 mm/s: break_n {o['break_n']} (paper's best 574: "
-                     f"{(o['break_n'] / 574 - 1) * 100:+.0f} %), RMS_R {o['rms_mm']:.4f} mm, k_0 {o['k0']}, "
-                     f"k_1 {o['k1']}, k_n {o['kn']}, largest period-end error {o['max_period_end_error_mm']:.3f} mm, "
-                     f"{o['violations']} periods beyond the limit")
+        lines.append(
+            f"\noptimal planner (DP, horizon {o['horizon']}, grid {o['grid_mm']:g} mm), T = 1 s, limit 0.7 mm, "
+            f"levels 0.25, 0.7 mm/s: break_n {o['break_n']} (paper's best 574: "
+            f"{(o['break_n'] / 574 - 1) * 100:+.0f} %), RMS_R {o['rms_mm']:.4f} mm, k_0 {o['k0']}, "
+            f"k_1 {o['k1']}, k_n {o['kn']}, largest period-end error {o['max_period_end_error_mm']:.3f} mm, "
+            f"{o['violations']} periods beyond the limit"
+        )
     return "\n".join(lines)
 
 

@@ -96,7 +96,7 @@ def build(out_dir: str, source: bool, native=True) -> list[tuple[str, str]]:
 
 STAGE = ".new"          # the new firmware is copied here first; the old one runs until the swap
 
-CLEAR_STAGE = """
+CLEAR_STAGE = f"""
 import os
 def rm(d):
     for name, kind, *_ in os.ilistdir(d):
@@ -107,14 +107,14 @@ def rm(d):
             os.remove(p)
     os.rmdir(d)
 try:
-    rm('%s')
+    rm('{STAGE}')
 except OSError:
     pass
-""" % STAGE
+"""
 
-SWAP = """
+SWAP = f"""
 import os
-S = '%s'
+S = '{STAGE}'
 keep = ('boot.py',)
 new = []
 def collect(d):
@@ -157,7 +157,7 @@ def rm(d):
     os.rmdir(d)
 rm(S)
 print('skyaxis firmware swapped in:', len(new), 'files')
-""" % STAGE
+"""
 
 
 # mpremote's `fs cp` sends a file 256 bytes per exec as a Python bytes literal (about 4 characters
@@ -212,7 +212,7 @@ def copy_steps(pairs: list[tuple[str, str]]):
 
 def verify_expr(pairs: list[tuple[str, str]]) -> str:
     """The board's sha256 of every staged file, as one list."""
-    return "[_h(p) for p in %r]" % ([stage_path(b) for _, b in pairs],)
+    return f"[_h(p) for p in {[stage_path(b) for _, b in pairs]!r}]"
 
 
 def sha256s(pairs: list[tuple[str, str]]) -> list[bytes]:
@@ -289,7 +289,7 @@ def main(argv=None) -> int:
     ap.add_argument("--source", action="store_true", help="copy .py sources instead of compiled .mpy")
     ap.add_argument("--no-native", action="store_true",
                     help="compile the control tick's modules to bytecode too (default: RP2040 machine code, "
-                         "%s)" % ", ".join(NATIVE))
+                         "{})".format(", ".join(NATIVE)))
     ap.add_argument("--native", metavar="MODULES",
                     help="compile these firmware modules (comma-separated paths under firmware/, e.g. "
                          "axis/axis.py,mount.py) to machine code instead of the default set")

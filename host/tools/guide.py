@@ -29,7 +29,9 @@ def add_arguments(p) -> None:
     p.add_argument("--calib-step-ms", type=int, default=1500, help="calibration pulse, ms (default 1500)")
     p.add_argument("--calib-px", type=float, default=20.0,
                    help="calibration distance, pixels of star motion per axis (default 20)")
-    p.add_argument("--aggressiveness", type=float, default=0.7, help="fraction of the offset corrected, 0..1 (default 0.7)")
+    p.add_argument(
+        "--aggressiveness", type=float, default=0.7, help="fraction of the offset corrected, 0..1 (default 0.7)"
+    )
     p.add_argument("--hysteresis", type=float, default=0.1, help="RA hysteresis, 0..1 (default 0.1)")
     p.add_argument("--min-move", type=float, default=0.15, help="smallest corrected offset, pixels (default 0.15)")
     p.add_argument("--log", metavar="FILE", help="write a PHD2-format guide log here")
@@ -75,10 +77,12 @@ def run(a) -> dict:
 
 def report(r: dict) -> str:
     c = r["calibration"]
-    lines = [f"guided {r['frames']} frames at {r['pixel_scale_arcsec']:.2f}\"/px:",
-             f"  RMS RA {r['ra_rms_arcsec']:.2f}\", Dec {r['dec_rms_arcsec']:.2f}\", total {r['total_rms_arcsec']:.2f}\"",
-             f"  calibration: RA at {c['ra_angle_deg']:.1f} deg, {c['ra_px_per_s']:.2f} px/s; "
-             f"Dec at {c['dec_angle_deg']:.1f} deg, {c['dec_px_per_s']:.2f} px/s"]
+    lines = [
+        f'guided {r["frames"]} frames at {r["pixel_scale_arcsec"]:.2f}"/px:',
+        f'  RMS RA {r["ra_rms_arcsec"]:.2f}", Dec {r["dec_rms_arcsec"]:.2f}", total {r["total_rms_arcsec"]:.2f}"',
+        f"  calibration: RA at {c['ra_angle_deg']:.1f} deg, {c['ra_px_per_s']:.2f} px/s; "
+        f"Dec at {c['dec_angle_deg']:.1f} deg, {c['dec_px_per_s']:.2f} px/s",
+    ]
     if r.get("log"):
         lines.append(f"  guide log (PHD2 format): {r['log']}  ->  python -m host.tools guidelog {r['log']}")
     return "\n".join(lines)

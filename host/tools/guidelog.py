@@ -199,21 +199,29 @@ def plot(r: dict, directory: str) -> list[str]:
     ax.plot(t, ra * sc, lw=0.7, label=f"RA (RMS {r['ra_rms_arcsec']:.2f}\")")
     ax.plot(t, dec * sc, lw=0.7, label=f"Dec (RMS {r['dec_rms_arcsec']:.2f}\")")
     ax.set(xlabel="time, s", ylabel="offset, arcsec", title=f"guide graph, section {r['section']} ({r['started']})")
-    ax.legend(); ax.grid(alpha=0.3)
+    ax.legend()
+    ax.grid(alpha=0.3)
     files.append(_save(fig, directory, f"section{r['section']:02d}_guide.png"))
     fig, ax = plt.subplots(figsize=(10, 3.8))
     ax.plot(t, u_ra * sc, lw=0.8, label=f"RA unguided ({r['ra_drift_arcsec_s']:+.4f}\"/s)")
     ax.plot(t, u_dec * sc, lw=0.8, label=f"Dec unguided ({r['dec_drift_arcsec_s']:+.4f}\"/s)")
     ax.set(xlabel="time, s", ylabel="reconstructed drift, arcsec", title="offsets + applied guide corrections")
-    ax.legend(); ax.grid(alpha=0.3)
+    ax.legend()
+    ax.grid(alpha=0.3)
     files.append(_save(fig, directory, f"section{r['section']:02d}_drift.png"))
     if periods is not None:
         fig, ax = plt.subplots(figsize=(10, 3.8))
         ax.semilogx(periods, amps * sc)
-        ax.axvline(r["pe_period_s"], color="r", ls="--", label=f"{r['pe_period_s']:.1f} s, "
-                   f"{r['pe_amplitude_arcsec']:.2f}\" ({r['pe_part']['part'] or 'no known part'} x{r['pe_part']['harmonic']})")
+        ax.axvline(
+            r["pe_period_s"],
+            color="r",
+            ls="--",
+            label=f"{r['pe_period_s']:.1f} s, "
+            f'{r["pe_amplitude_arcsec"]:.2f}" ({r["pe_part"]["part"] or "no known part"} x{r["pe_part"]["harmonic"]})',
+        )
         ax.set(xlabel="period, s", ylabel="amplitude, arcsec", title="periodogram of the detrended RA drift")
-        ax.legend(); ax.grid(alpha=0.3, which="both")
+        ax.legend()
+        ax.grid(alpha=0.3, which="both")
         files.append(_save(fig, directory, f"section{r['section']:02d}_periodogram.png"))
     return files
 
@@ -246,12 +254,16 @@ def report(r: dict) -> str:
         if "pe_period_s" in s:
             p = s["pe_part"]
             if p["part"] is not None:
-                lines.append(f"   periodic error {s['pe_amplitude_arcsec']:.2f}\" at {s['pe_period_s']:.1f} s: part "
-                             f"{p['part']} (x{p['harmonic']}, {p['part_period_s']:.1f} s, off by {100 * p['mismatch']:.1f} %)")
+                lines.append(
+                    f'   periodic error {s["pe_amplitude_arcsec"]:.2f}" at {s["pe_period_s"]:.1f} s: part '
+                    f"{p['part']} (x{p['harmonic']}, {p['part_period_s']:.1f} s, off by {100 * p['mismatch']:.1f} %)"
+                )
             else:
-                lines.append(f"   periodic error {s['pe_amplitude_arcsec']:.2f}\" at {s['pe_period_s']:.1f} s: no known part "
-                             f"within {100 * p['tolerance']:.0f} % (the nearest, {p['nearest']} x{p['harmonic']} at "
-                             f"{p['part_period_s']:.1f} s, is {100 * p['mismatch']:.0f} % off: add the part with --parts)")
+                lines.append(
+                    f'   periodic error {s["pe_amplitude_arcsec"]:.2f}" at {s["pe_period_s"]:.1f} s: no known part '
+                    f"within {100 * p['tolerance']:.0f} % (the nearest, {p['nearest']} x{p['harmonic']} at "
+                    f"{p['part_period_s']:.1f} s, is {100 * p['mismatch']:.0f} % off: add the part with --parts)"
+                )
         for f in s.get("plots", []):
             lines.append(f"   plot {f}")
     return "\n".join(lines)

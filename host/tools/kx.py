@@ -66,12 +66,14 @@ def run(a) -> dict:
 
 
 def report(r: dict) -> str:
-    lines = [f"K_x from {r['used']} of {r['n']} measurements (seed 000 eq 19):",
-             f"  K_x = {r['kx_arcsec_per_pulse']:.8f} +- {r['kx_sigma']:.8f} arcsec per pulse "
-             f"(scatter {r['scatter_sd']:.2e})",
-             f"      = {r['pulses_per_arcsec']:.5f} +- {r['pulses_per_arcsec_sigma']:.5f} pulses per arcsec (eq 11 form)",
-             f"  pulses per axis revolution: {r['pulses_per_rev']:.1f} +- {r['pulses_per_rev_sigma']:.1f} "
-             "(the value the board's set_kx takes)"]
+    lines = [
+        f"K_x from {r['used']} of {r['n']} measurements (seed 000 eq 19):",
+        f"  K_x = {r['kx_arcsec_per_pulse']:.8f} +- {r['kx_sigma']:.8f} arcsec per pulse "
+        f"(scatter {r['scatter_sd']:.2e})",
+        f"      = {r['pulses_per_arcsec']:.5f} +- {r['pulses_per_arcsec_sigma']:.5f} pulses per arcsec (eq 11 form)",
+        f"  pulses per axis revolution: {r['pulses_per_rev']:.1f} +- {r['pulses_per_rev_sigma']:.1f} "
+        "(the value the board's set_kx takes)",
+    ]
     for o in r["outliers"]:
         lines.append(f"  outlier, left out: row {o['row']} (K_x {o['kx']:.8f}, robust z {o['robust_z']:+.1f})")
     return "\n".join(lines)

@@ -22,7 +22,6 @@ The seed's Table 1 with the chord of 800 mm gives 1.13", a rise of 21.9 um over 
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -110,7 +109,7 @@ def report(r: dict) -> str:
         "  = the azimuth-axis verticality error (the axis stands perpendicular to the base)"])
 
 
-def table1(chord_mm: Optional[float] = 800.0) -> dict:
+def table1(chord_mm: float | None = 800.0) -> dict:
     """Seed 003 Table 1 as the paper measured it."""
     import argparse
     return run(argparse.Namespace(heights=",".join(map(str, TABLE1_UM)), radius=None, chord=chord_mm, xy=None,

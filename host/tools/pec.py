@@ -43,7 +43,9 @@ def add_arguments(p) -> None:
     p.add_argument("--phd2-utc-offset", type=float,
                    help="PHD2 log: hours to add to the log's local time for UTC (default: this computer's zone)")
     p.add_argument("--parts", default="", help="extra rotating parts, name:turns_per_axis_turn, comma separated")
-    p.add_argument("--worm-ratio", type=int, help="the mount's worm ratio (default: the record's, else the MTM-500's 338)")
+    p.add_argument(
+        "--worm-ratio", type=int, help="the mount's worm ratio (default: the record's, else the MTM-500's 338)"
+    )
     p.add_argument("--gearbox-ratio", type=int, help="the motor-to-worm reduction (default: the record's, else 10)")
     p.add_argument("--harmonics", type=int, default=3, help="harmonics fitted per declared part (default 3)")
     p.add_argument("--save", help="write the learned model (JSON) here")
@@ -59,9 +61,10 @@ def _profile_parts(meta: dict, extra: str):
 
 
 def _default_meta() -> dict:
-    import host  # noqa: F401  (firmware/ on sys.path)
     import profiles
     from axis.config import AxisConfig
+
+    import host  # noqa: F401  (firmware/ on sys.path)
     cfg = AxisConfig(profiles.RA_DEFAULT, "ra")
     p = profiles.RA_DEFAULT
     return {"ppr": str(Fraction(cfg.ppr_num, cfg.ppr_den)), "worm_ratio": p["worm_ratio"],
@@ -111,13 +114,13 @@ def _phd2_series(a, meta, rec):
     off_h = a.phd2_utc_offset
     if off_h is None:
         off_h = -(local.astimezone().utcoffset().total_seconds() / 3600)   # this zone on the log's date
-    t0 = (local.replace(tzinfo=dt.timezone.utc) + dt.timedelta(hours=off_h)).timestamp()
+    t0 = (local.replace(tzinfo=dt.UTC) + dt.timedelta(hours=off_h)).timestamp()
     rt = np.array([s[0] for s in rec.samples])
     rm = np.array([s[1] for s in rec.samples], dtype=float)
     tu = t0 + t
     inside = (tu >= rt[0]) & (tu <= rt[-1])
     if inside.sum() < 30:
-        raise ValueError(f"the log's frames ({dt.datetime.fromtimestamp(tu[0], dt.timezone.utc):%H:%M:%S}.. UTC) "
+        raise ValueError(f"the log's frames ({dt.datetime.fromtimestamp(tu[0], dt.UTC):%H:%M:%S}.. UTC) "
                          "do not overlap the record's samples: check --phd2-utc-offset")
     info["frames_on_record"] = int(inside.sum())
     return t[inside], np.interp(tu[inside], rt, rm), y[inside], info, True

@@ -12,7 +12,6 @@ import csv
 import io
 import re
 from dataclasses import dataclass, field
-from typing import Optional
 
 _KV = re.compile(r"\s*([A-Za-z][\w .()/#-]*?)\s*=\s*([^,]*)")
 
@@ -25,7 +24,7 @@ def parse_kv(line: str) -> dict:
     return out
 
 
-def number(text: str) -> Optional[float]:
+def number(text: str) -> float | None:
     m = re.match(r"\s*([-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)", text or "")
     return float(m.group(1)) if m else None
 
@@ -35,8 +34,8 @@ class Row:
     frame: int
     time_s: float
     mount: str
-    ra_raw_px: Optional[float]
-    dec_raw_px: Optional[float]
+    ra_raw_px: float | None
+    dec_raw_px: float | None
     ra_ms: int
     ra_dir: str
     dec_ms: int
@@ -60,20 +59,20 @@ class Calibration:
 @dataclass
 class Section:
     started: str
-    ended: Optional[str] = None
+    ended: str | None = None
     header: dict = field(default_factory=dict)
     rows: list = field(default_factory=list)
     info: list = field(default_factory=list)        # (time_s of the last row, text)
     truncated: bool = False
 
     @property
-    def pixel_scale(self) -> Optional[float]:
+    def pixel_scale(self) -> float | None:
         return number(self.header.get("Pixel scale", ""))
 
-    def rate_px_s(self, axis: str) -> Optional[float]:
+    def rate_px_s(self, axis: str) -> float | None:
         return number(self.header.get("xRate" if axis == "ra" else "yRate", ""))
 
-    def guide_speed_arcsec_s(self, axis: str) -> Optional[float]:
+    def guide_speed_arcsec_s(self, axis: str) -> float | None:
         """'RA Guide Speed = 7.5 a-s/s' -> 7.5; 'Unknown' -> None."""
         v = self.header.get("RA Guide Speed" if axis == "ra" else "Dec Guide Speed", "")
         return None if "unknown" in v.lower() else number(v)
@@ -94,7 +93,7 @@ def _int(v: str) -> int:
         return 0
 
 
-def _float(v: str) -> Optional[float]:
+def _float(v: str) -> float | None:
     try:
         return float(v) if v.strip() else None
     except ValueError:
@@ -103,9 +102,9 @@ def _float(v: str) -> Optional[float]:
 
 def parse(text: str) -> list[Log]:
     logs: list[Log] = []
-    sec: Optional[Section] = None
-    cal: Optional[Calibration] = None
-    cols: Optional[list[str]] = None
+    sec: Section | None = None
+    cal: Calibration | None = None
+    cols: list[str] | None = None
     lines = text.splitlines()
     cut_off = bool(text) and not text.endswith("\n")
     for n, line in enumerate(lines):

@@ -9,8 +9,8 @@ _FW = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 if _FW not in sys.path:
     sys.path.insert(0, _FW)
 
-import regmap as R  # noqa: E402
-from axis import codes as C  # noqa: E402
+import regmap as R  # noqa: E402  (after the sys.path set-up above)
+from axis import codes as C  # noqa: E402  (after the sys.path set-up above)
 
 _WORDS = {"u16": 1, "s16": 1, "u32": 2, "s32": 2, "u64": 4}
 

@@ -95,7 +95,7 @@ def run(a) -> dict:
 def _when(a) -> dt.datetime:
     if a.when:
         w = dt.datetime.fromisoformat(a.when)
-        return w if w.tzinfo else w.replace(tzinfo=dt.timezone.utc)
+        return w if w.tzinfo else w.replace(tzinfo=dt.UTC)
     from astropy.io import fits
     try:
         v = fits.getheader(a.fits).get("DATE-OBS")
@@ -103,7 +103,7 @@ def _when(a) -> dt.datetime:
         v = None
     if not v:
         raise ValueError(f"{a.fits}: no DATE-OBS in the header: give --when (mid-exposure UTC)")
-    return dt.datetime.fromisoformat(v).replace(tzinfo=dt.timezone.utc)
+    return dt.datetime.fromisoformat(v).replace(tzinfo=dt.UTC)
 
 
 def _with_mount(a, solver) -> dict:
@@ -209,7 +209,9 @@ def report(r: dict) -> str:
     if "error_run" in r:
         rows = r["error_run"]["rows"]
         import math
-        rms = lambda k: math.sqrt(sum(x[k] ** 2 for x in rows) / len(rows)) if rows else float("nan")
+
+        def rms(k):
+            return math.sqrt(sum(x[k] ** 2 for x in rows) / len(rows)) if rows else float("nan")
         return (f"{len(rows)} targets: absolute error {rms('absolute_arcsec'):.2f}\" RMS, relative (1') "
                 f"{rms('relative_arcsec'):.3f}\" RMS" + (f"; log {r['error_run']['log']} -> python -m host.tools "
                                                       f"pointing-errors {r['error_run']['log']}"

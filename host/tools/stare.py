@@ -72,8 +72,10 @@ def plot(r: dict, path: str) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     places = r["object"]["places"]
-    t = [(dt.datetime.fromisoformat(p["mid_utc"]) - dt.datetime.fromisoformat(places[0]["mid_utc"])).total_seconds() / 60
-         for p in places]
+    t = [
+        (dt.datetime.fromisoformat(p["mid_utc"]) - dt.datetime.fromisoformat(places[0]["mid_utc"])).total_seconds() / 60
+        for p in places
+    ]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     if "o_c_ra_arcsec" in places[0]:
         axes[0].plot(t, [p["o_c_ra_arcsec"] for p in places], "o-", label="RA cos Dec")

@@ -52,8 +52,10 @@ def report(r: dict) -> str:
     if not r["series"]:
         lines.append(f"  no series: {r['why']}")
     else:
-        lines.append(f"  {len(r['series'])} frames, {r['gap_slots']} slot(s) apart, over {r['span_s'] / 60:.1f} min "
-                     f"({r['motion_arcsec']:.1f}\" of motion); poorest field {r['poorest_field_stars']} reference stars")
+        lines.append(
+            f"  {len(r['series'])} frames, {r['gap_slots']} slot(s) apart, over {r['span_s'] / 60:.1f} min "
+            f'({r["motion_arcsec"]:.1f}" of motion); poorest field {r["poorest_field_stars"]} reference stars'
+        )
         for k, s in enumerate(r["series"], start=1):
             lines.append(f"  frame {k}: start {s['start'][:19]} UTC, mid {s['mid'][11:19]}, object at RA "
                          f"{s['ra_deg']:.5f} Dec {s['dec_deg']:+.5f} (ICRS), altitude {s['alt_deg']:.1f} deg, "

@@ -40,7 +40,7 @@ def record(backlash_arcsec: float, path: str, seed: int = 4) -> int:
     dec_sim.mech.backlash_arcsec = backlash_arcsec
     b = Board(dec=dec_sim, seed=12)
     b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
+    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC))
     b.mount.set_tracking(True)
     b.run(3)
     cam = GuideCamera(b, 30.0, seeing_rms_arcsec=0.2, seed=5)

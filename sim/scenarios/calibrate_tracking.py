@@ -60,8 +60,9 @@ def drift_arcsec(board, seconds: float, noise_arcsec: float = 0.0, rng=None) -> 
 
 
 def make_board(true_ratio_error: float, seed: int):
-    from sim.board import Board, default_ra
     from axis import codes as C
+
+    from sim.board import Board, default_ra
     ra = default_ra()
     ra.mech.worm_ratio = 338.0 * (1 + true_ratio_error)
     b = Board(ra, seed=seed)
@@ -139,10 +140,12 @@ def report(r: dict) -> str:
     lines = [f"tracking-rate calibration (seed 000 §5.1): nominal W {r['nominal_W']:.4f} Hz, the simulated "
              f"mount really needs {r['true_W']:.4f} Hz"]
     for it in r["iterations"]:
-        lines.append(f"  iteration {it['iteration']}: W1 {it['W1']:.4f} (Q1 {it['Q1_arcsec_per_20min']:+.2f}\"/20 min), "
-                     f"W2 {it['W2']:.4f} (Q2 {it['Q2_arcsec_per_20min']:+.2f}\"/20 min) -> W3 {it['W3']:.5f} Hz (eq 18) -> "
-                     f"F {it['F']} j {it['j']} k {it['k']}: {it['run_s']:.0f} s run, drift "
-                     f"{it['drift_arcsec_per_20min']:+.3f}\" per 20 min")
+        lines.append(
+            f'  iteration {it["iteration"]}: W1 {it["W1"]:.4f} (Q1 {it["Q1_arcsec_per_20min"]:+.2f}"/20 min), '
+            f'W2 {it["W2"]:.4f} (Q2 {it["Q2_arcsec_per_20min"]:+.2f}"/20 min) -> W3 {it["W3"]:.5f} Hz (eq 18) -> '
+            f"F {it['F']} j {it['j']} k {it['k']}: {it['run_s']:.0f} s run, drift "
+            f'{it["drift_arcsec_per_20min"]:+.3f}" per 20 min'
+        )
     f = r["final"]
     lines.append(f"  {'converged' if r['converged'] else 'NOT converged'} (goal {r['goal_arcsec_per_20min']}\" per "
                  f"20 min): program F = {f['F']} Hz, j = {f['j']}, k = {f['k']}")

@@ -36,7 +36,9 @@ def add_arguments(p) -> None:
     p.add_argument("--rows", type=int, default=1024, help="rows along the scan (default 1024)")
     p.add_argument("--mode", choices=("still", "scan-rate"), default="still",
                    help="telescope standing still (tracking off) or tracking at a scan rate (default still)")
-    p.add_argument("--scan-rate", type=float, default=5.0, help="--mode scan-rate: the sky's drift, arcsec/s (default 5)")
+    p.add_argument(
+        "--scan-rate", type=float, default=5.0, help="--mode scan-rate: the sky's drift, arcsec/s (default 5)"
+    )
     p.add_argument("--errors", default="0.001,0.01", help="line-rate errors to compare, relative, comma separated")
     p.add_argument("--seed", type=int, default=5, help="noise seed")
 
@@ -88,9 +90,11 @@ def run(a) -> dict:
     drift = None if a.mode == "still" else a.scan_rate
     if drift is not None and not 0.1 <= drift <= 14.0:
         raise ValueError(f"--scan-rate {drift}: 0.1..14 arcsec/s")
-    calc = tool.run(argparse.Namespace(pixel_um=cam.pixel_um, focal_mm=cam.focal_mm, dec=a.dec, rows=a.rows, rate=drift))
+    calc = tool.run(
+        argparse.Namespace(pixel_um=cam.pixel_um, focal_mm=cam.focal_mm, dec=a.dec, rows=a.rows, rate=drift)
+    )
     site = Site()
-    utc0 = dt.datetime(2026, 12, 16, 21, 0, tzinfo=dt.timezone.utc)
+    utc0 = dt.datetime(2026, 12, 16, 21, 0, tzinfo=dt.UTC)
     d = tempfile.mkdtemp(prefix="skyaxis-scan-")
     try:
         b, clock, m = _stack(site, utc0, d)
@@ -147,9 +151,12 @@ def run(a) -> dict:
 
 def report(r: dict) -> str:
     c = r["calculator"]
-    lines = [f"drift scan at Dec {r['dec_deg']:+.1f} deg, telescope {'standing still' if r['mode'] == 'still' else 'at the scan rate'}: "
-             f"sky drift {c['drift_arcsec_s']:.4f}\"/s, line rate {c['line_rate_hz']:.4f} rows/s (drift-scan tool), "
-             f"{c['exposure_s']:.1f} s per star over {r['rows']} rows; the PSF alone {r['psf_fwhm_px']:.2f} px FWHM"]
+    lines = [
+        f"drift scan at Dec {r['dec_deg']:+.1f} deg, "
+        f"telescope {'standing still' if r['mode'] == 'still' else 'at the scan rate'}: "
+        f'sky drift {c["drift_arcsec_s"]:.4f}"/s, line rate {c["line_rate_hz"]:.4f} rows/s (drift-scan tool), '
+        f"{c['exposure_s']:.1f} s per star over {r['rows']} rows; the PSF alone {r['psf_fwhm_px']:.2f} px FWHM"
+    ]
     for s in r["scans"]:
         which = "exact" if s["rate_error"] == 0 else f"{s['rate_error']:+.1%} off"
         lines.append(f"  line rate {which}: "

@@ -37,7 +37,7 @@ def run(a) -> dict:
     from sim.pec_run import detrended_rms, guide_and_record, unguided_error
     b = Board()
     b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
+    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC))
     b.mount.set_tracking(True)
     b.run(5)
     ax = b.mount.ra

@@ -65,8 +65,8 @@ def write_path_refcat(path: str, eph, site, start: dt.datetime, end: dt.datetime
 
 
 def _stack(site, utc0: dt.datetime, tmp: str):
-    from host.mount.model import MountModel
     from host.link.client import BoardClient
+    from host.mount.model import MountModel
     from sim.board import Board
     from sim.inproc import InProcessPort, VirtualHostClock
     from sim.world import World
@@ -129,7 +129,7 @@ def observe(a, eph, site, series: list[dict], directory: str) -> list[str]:
         _poll_until(m, clock, t0)
         samples, belief = [], []
 
-        def take():
+        def take(samples=samples, belief=belief):       # this exposure's lists
             when = clock.utc()
             belief.append(m.pointing())              # the mount's own idea, dated by its status read
             r1 = (refs[0] + b.true_angle_arcsec("ra")) * AS2R

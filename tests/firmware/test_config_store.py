@@ -53,6 +53,7 @@ def test_corrupt_or_foreign_records_are_refused():
 def _old_record(seq, ra, dec, drop=0):
     """A record as the firmware wrote it before the LEGACY fields existed (fewer fields)."""
     import struct
+
     from modbus.crc import crc16
     names = [f[0] for f in profiles.FIELDS][:len(profiles.FIELDS) - len(profiles.LEGACY) - drop]
     n = 2 * len(names)

@@ -85,11 +85,11 @@ def test_silent_host_stops_a_slew_but_keeps_tracking():
     assert cmd(link, R.CMD_GOTO_AXES, 0x0040, 0, 0x0030, 0, 1) == (0, C.OK)   # X = 4 194 304, 3 145 728
     link.slave.last_valid_us = clock.now
     link.slave.valid_seen = True                # as after the host's first frame
-    for i in range(150):                        # 1.5 s: still slewing, watchdog quiet
+    for _i in range(150):                        # 1.5 s: still slewing, watchdog quiet
         step(m, clock, hals, 1)
         link.poll()
     assert m.ra.mode == C.MODE_SLEWING
-    for i in range(700):                        # host silent past 2 s
+    for _i in range(700):                        # host silent past 2 s
         step(m, clock, hals, 1)
         link.poll()
     assert link.watchdog_trips >= 1

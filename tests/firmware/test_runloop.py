@@ -1,6 +1,6 @@
 """The main loop's tick cadence, overrun handling and services (both lanes)."""
 
-from fw_fakes import FakeClock, ticks_diff, MASK
+from fw_fakes import MASK, FakeClock, ticks_diff
 
 
 def ticks_add(a, d):
@@ -31,7 +31,7 @@ def test_ticks_on_cadence_across_the_wrap():
     s = Service()
     loop = RunLoop(m, 10000, lambda: clock.now, ticks_diff, ticks_add, (s,))
     ticked = 0
-    for i in range(10000):                 # 1 ms loop passes for 10 s: crosses the 2**30 wrap
+    for _i in range(10000):                 # 1 ms loop passes for 10 s: crosses the 2**30 wrap
         clock.advance(1000)
         if loop.poll():
             ticked += 1
@@ -78,7 +78,7 @@ def test_idles_between_ticks_but_never_makes_one_late():
     """An idle wait (machine.idle: up to 1 ms) only while the next tick is more than the margin
     away: with every wait taking the whole 1 ms and every pass 100 us, no tick is late by more
     than a pass and the loop spends most of the period idle."""
-    from runloop import RunLoop, IDLE_MARGIN_US
+    from runloop import IDLE_MARGIN_US, RunLoop
     clock = FakeClock(MASK - 35000)
     m = CountingMount()
     waits = [0, 0]                          # idle calls, and how many began within the margin
@@ -105,7 +105,7 @@ def test_idles_between_ticks_but_never_makes_one_late():
 
 
 def test_no_idle_without_an_idle_function_or_close_to_a_tick():
-    from runloop import RunLoop, IDLE_MARGIN_US
+    from runloop import IDLE_MARGIN_US, RunLoop
     for spent, waits in ((10000 - IDLE_MARGIN_US, 0), (10000 - IDLE_MARGIN_US - 1, 1)):
         clock = FakeClock()
         calls = []

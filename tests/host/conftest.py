@@ -11,7 +11,7 @@ def virtual_board():
     """A calibrated virtual board serving Modbus RTU on a pty and TCP, in real time."""
     b = Board(link=True, seed=5)
     b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
+    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC))
     srv = VirtualBoardServer(b, pty=True, tcp_port=0, speed=1.0).start()
     yield b, srv
     srv.stop()

@@ -7,8 +7,8 @@ from alpaca.telescope import Telescope
 
 from host import wiring
 from host.ascom_bridge.alpaca import AlpacaServer
-from host.mount.model import MountModel
 from host.ascom_bridge.telescope import TelescopeDevice
+from host.mount.model import MountModel
 from sim.board import Board
 from sim.serve import VirtualBoardServer
 
@@ -40,7 +40,8 @@ def pty_mount(path, clock=None, **kw):
 
 
 def fast_board(seed=4, clean_mechanics=True):
-    """A board whose axes slew at 2.5 deg/s (the pulse output allows 2.7) and accelerate at 3 deg/s^2, for tests where the slew
+    """A board whose axes slew at 2.5 deg/s (the pulse output allows 2.7) and accelerate at 3 deg/s^2, for
+    tests where the slew
     itself is not the subject; clean_mechanics: no backlash and no periodic error (pointing
     tests: they are not pointing-model terms)."""
     from sim.board import default_dec, default_ra
@@ -60,9 +61,10 @@ def vobservatory(tmp_path, board, sky=None, utc0=None, seed=11, **mount_kw):
     driven in-process member by member (VAlpaca), and the clock for the actors beside it (a guider,
     a plate-solving run), which runs the bridge's poller while they wait. Returns (vs, telescope,
     cameras, clock)."""
+    from valpaca import VAlpaca
+
     from host.ascom_bridge.camera import CameraDevice
     from sim.vstack import UTC0, vstack
-    from valpaca import VAlpaca
     vs = vstack(tmp_path, board=board, seed=seed, utc0=utc0 or UTC0, **mount_kw)
     t = VAlpaca(TelescopeDevice(vs.mount))
     cams = [VAlpaca(CameraDevice(c, c.name)) for c in vs.cameras(sky)] if sky is not None else []

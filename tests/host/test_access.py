@@ -12,15 +12,13 @@ the log names the refused clients without flooding.
 import base64
 import json
 import os
-import socket
 import subprocess
 import sys
 import time
 from urllib.parse import urlencode
 
-import pytest
-
 import netns
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TOKEN = "observatory-night-7f3a91c2"
@@ -99,7 +97,7 @@ def http(net, method, path, params=None, auth=None, timeout=10.0):
         while True:
             try:
                 chunk = s.recv(65536)
-            except (ConnectionResetError, socket.timeout):
+            except (TimeoutError, ConnectionResetError):
                 break
             if not chunk:
                 break
@@ -138,7 +136,7 @@ def lx200(net, text: bytes, wait_s: float = 0.6) -> bytes:
                 if not chunk:
                     break
                 out += chunk
-            except socket.timeout:
+            except TimeoutError:
                 continue
         return out
     finally:

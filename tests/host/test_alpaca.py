@@ -16,8 +16,8 @@ import requests
 from alpaca import exceptions as AE
 from alpaca.management import apiversions, configureddevices, description
 from alpaca.telescope import DriveRates, GuideDirections, TelescopeAxes
-
 from hostutil import alpaca_stack, vobservatory, wait
+
 from sim.board import Board
 
 
@@ -92,7 +92,7 @@ def test_every_member_answers(stack):
     assert T.AxisRates(P)[0].Maximum == 1.0 and list(T.AxisRates(TT)) == []
     lst = T.SiderealTime
     assert 0 <= lst < 24
-    assert abs((T.UTCDate - dt.datetime.now(dt.timezone.utc)).total_seconds()) < 2
+    assert abs((T.UTCDate - dt.datetime.now(dt.UTC)).total_seconds()) < 2
     with pytest.raises(AE.ValueNotSetException):
         T.TargetRightAscension
     off = T.Action("skyaxis:timeoffset", "")
@@ -152,7 +152,7 @@ def test_board_clock_within_1ms_of_the_host(stack):
             c = b.mount.clock
             sim_us = b.clock.t_us
             since = b.clock.ticks_diff(b.clock.ticks_us(), b.mount.last_us)
-            board = (dt.datetime(2000, 1, 1, tzinfo=dt.timezone.utc)
+            board = (dt.datetime(2000, 1, 1, tzinfo=dt.UTC)
                      + dt.timedelta(days=c.day, milliseconds=c.ms, microseconds=c._us + since)).timestamp()
             host_then = time.time() - (time.monotonic() - srv.wall_of(sim_us))
             true_ms = (board - host_then) * 1000

@@ -1,20 +1,21 @@
 """Pier side across a meridian flip, Park kept across a bridge restart, MoveAxis, SlewToAltAz, FindHome.
 
 Over HTTP with alpyca, the virtual board ten times faster than real time; the flip, the
-restart and MoveAxis (whose distance a late request under load would change) in virtual time (sim/vstack.py: the same Alpaca device driven member by member).
+restart and MoveAxis (whose distance a late request under load would change) in virtual time (sim/vstack.py:
+the same Alpaca device driven member by member).
 Positions that do not move with the sky (Dec, Alt/Az with tracking off, axis angles) are checked.
 """
 
 
 import pytest
 from alpaca.telescope import PierSide, TelescopeAxes
+from hostutil import alpaca_stack, fast_board, vobservatory, wait
+from valpaca import VAlpaca
 
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.link.client import BoardClient
 from host.mount import errors as E
 from host.mount.model import MountModel
-from hostutil import alpaca_stack, fast_board, vobservatory, wait
-from valpaca import VAlpaca
 
 SPEED = 10
 

@@ -12,15 +12,15 @@ import os
 
 import erfa
 from alpaca.telescope import GuideDirections
+from valpaca import VAlpaca
 
+from host.ascom_bridge.telescope import TelescopeDevice
+from host.astro.astrometry import Site
+from host.lx200.session import Lx200Session
 from sim.board import Board, altaz_axes
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, Sky, board_axes
 from sim.vstack import vstack
-from valpaca import VAlpaca
-from host.ascom_bridge.telescope import TelescopeDevice
-from host.astro.astrometry import Site
-from host.lx200.session import Lx200Session
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

@@ -5,7 +5,7 @@ import math
 
 from host.astro.astrometry import Astrometry, Site, seed002_refraction_arcsec
 
-WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_apparent_observed_round_trip_below_5_milliarcseconds():

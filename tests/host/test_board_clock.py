@@ -5,11 +5,10 @@ late it leaves. Virtual time: the truth is the simulated board's own clock again
 
 import datetime as dt
 
+from host.link.client import J2000  # the board counts UT1 days from 2000-01-01 0h
 from sim.clock import VirtualClock
 from sim.scenarios.whole_stack import StallingPort
 from sim.vstack import vstack
-
-from host.link.client import J2000          # the board counts UT1 days from 2000-01-01 0h
 
 
 def _true_offset_ms(vs) -> float:

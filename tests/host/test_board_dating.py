@@ -8,9 +8,10 @@ In virtual time (tests/host/vstack.py): the delays are virtual seconds, the runs
 import math
 import random
 
-from host.ascom_bridge.telescope import TelescopeDevice
 from test_link_health import alpaca
 from vstack import vstack
+
+from host.ascom_bridge.telescope import TelescopeDevice
 
 
 class LateHost:
@@ -72,7 +73,9 @@ def scenario(tmp_path, late_s):
 def test_a_late_host_lands_and_tracks_as_a_prompt_one(tmp_path):
     prompt = scenario(tmp_path / "a", 0.0)
     late = scenario(tmp_path / "b", 0.3)
-    print(f"\nmean pointing error (RA, Dec) over 30 s of tracking after a goto and guiding: prompt host "
-          f"{prompt[0]:+.3f}\", {prompt[1]:+.3f}\"; host late by 0-300 ms at every read {late[0]:+.3f}\", {late[1]:+.3f}\"")
+    print(
+        f"\nmean pointing error (RA, Dec) over 30 s of tracking after a goto and guiding: prompt host "
+        f'{prompt[0]:+.3f}", {prompt[1]:+.3f}"; host late by 0-300 ms at every read {late[0]:+.3f}", {late[1]:+.3f}"'
+    )
     assert all(abs(v) < 0.5 for v in prompt + late)          # on the target
     assert abs(late[0] - prompt[0]) < 0.1 and abs(late[1] - prompt[1]) < 0.1

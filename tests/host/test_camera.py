@@ -16,13 +16,13 @@ import pytest
 from alpaca.camera import Camera
 from alpaca.exceptions import InvalidOperationException, InvalidValueException, NotConnectedException
 from alpaca.telescope import GuideDirections as GD
-
 from hostutil import alpaca_stack, fast_board, wait
+
 from host.astro.astrometry import Site
 from host.guiding.stars import centroid, detect
 from sim.sky import MountErrors, Sky
 
-UTC0 = dt.datetime(2026, 12, 13, 19, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 19, 0, tzinfo=dt.UTC)
 SIDEREAL = 15.041067178669
 
 
@@ -87,7 +87,11 @@ def test_imagebytes_and_json_carry_the_same_image(stack):
 
 
 def _guide_star(img):
-    good = [s for s in detect(img, saturation=54000) if not s.saturated and s.snr > 50 and 60 < s.x < 1220 and 60 < s.y < 900]
+    good = [
+        s
+        for s in detect(img, saturation=54000)
+        if not s.saturated and s.snr > 50 and 60 < s.x < 1220 and 60 < s.y < 900
+    ]
     assert good, "no unsaturated guide star in the field"
     return good[0]
 

@@ -7,21 +7,20 @@ import datetime as dt
 import math
 
 import pytest
-
 from hostutil import fast_board
+from valpaca import VAlpaca
+
 from host.ascom_bridge.camera import CameraDevice
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.astro.astrometry import Site
 from host.guiding.loop import AlpacaGuider, GuideSettings
 from host.tools import guidelog, phd2log
-
 from sim.sky import MountErrors, Sky
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 # 20:00: the field where two hot pixels 6 px apart passed for a star until auto-select looked for
 # peaks in the 3x3 median, as PHD2 does (tests/host/test_guide_star_select.py)
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def _on_a_star(vs):

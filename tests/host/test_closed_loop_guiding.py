@@ -14,13 +14,13 @@ import os
 import statistics
 
 from alpaca.telescope import GuideDirections
-
 from hostutil import fast_board
+from valpaca import VAlpaca
+
 from host.ascom_bridge.telescope import TelescopeDevice
 from sim.guide_camera import GuideCamera
 from sim.guider import Guider, PredictiveGuider
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 EXPOSURE_S = 2.0
 GUIDED_S = 360.0

@@ -8,12 +8,12 @@ import math
 import time
 
 import pytest
-
 from hostutil import alpaca_stack, wait
+
 from host.console import catalog
 from host.console.snapshot import snapshot
 
-WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 VEGA_J2000 = "18 36 56.33635 +38 47 01.2802"        # Hipparcos (ICRS) at J2000
 VEGA_PM_MAS_YR = (200.94, 286.23)                    # mu_alpha* and mu_delta
 
@@ -24,14 +24,13 @@ def test_names_numbers_and_coordinates_resolve_to_the_apparent_place_of_date():
     assert catalog.resolve("HIP 91262", WHEN)["ra_h"] == vega["ra_h"]
     # typed J2000 catalogue place: the same star without its 27 years of proper motion
     typed = catalog.resolve(VEGA_J2000, WHEN)
-    years = (WHEN - dt.datetime(2000, 1, 1, 12, tzinfo=dt.timezone.utc)).days / 365.25
+    years = (WHEN - dt.datetime(2000, 1, 1, 12, tzinfo=dt.UTC)).days / 365.25
     d_dec = (vega["dec_deg"] - typed["dec_deg"]) * 3600
     d_ra = (vega["ra_h"] - typed["ra_h"]) * 15 * 3600 * math.cos(math.radians(vega["dec_deg"]))
     assert d_dec == pytest.approx(VEGA_PM_MAS_YR[1] / 1000 * years, abs=0.3)
     assert d_ra == pytest.approx(VEGA_PM_MAS_YR[0] / 1000 * years, abs=0.3)
     # J2000 -> of date is precession-nutation-aberration: compare with astropy's apparent (TETE) frame
-    from astropy import units as u
-    from astropy.coordinates import SkyCoord, TETE
+    from astropy.coordinates import TETE, SkyCoord
     from astropy.time import Time
     c = SkyCoord("18h36m56.33635s", "+38d47m01.2802s", frame="icrs").transform_to(TETE(obstime=Time(WHEN)))
     assert typed["ra_h"] * 15 == pytest.approx(c.ra.deg, abs=0.05 / 3600)
@@ -39,7 +38,9 @@ def test_names_numbers_and_coordinates_resolve_to_the_apparent_place_of_date():
     # every spelling of one place is that place
     for text in ("18h36m56.33635s +38d47m01.2802s", "18:36:56.33635, 38:47:01.2802", "18.6156489861 38.7836889444"):
         r = catalog.resolve(text, WHEN)
-        assert r["ra_h"] == pytest.approx(typed["ra_h"], abs=1e-7) and r["dec_deg"] == pytest.approx(typed["dec_deg"], abs=1e-6)
+        assert r["ra_h"] == pytest.approx(typed["ra_h"], abs=1e-7) and r["dec_deg"] == pytest.approx(
+            typed["dec_deg"], abs=1e-6
+        )
     # JNow is taken as given; out-of-range numbers pass to the telescope unchanged, for it to refuse
     assert catalog.resolve("12 30 00 -05 30", WHEN, "JNow")["dec_deg"] == pytest.approx(-5.5)
     assert catalog.resolve("12 00 00 +95 00 00", WHEN)["dec_deg"] == 95.0
@@ -179,15 +180,22 @@ def test_faults_an_observer_must_see():
     """Latched faults and limits with their reasons, drive alarms, a limit that stopped tracking
     and a restart being recovered, named per axis (alt-az: azimuth and altitude)."""
     from types import SimpleNamespace as NS
+
     from axis import codes as C
+
     from host.mount.state import faults
 
     def axis(mode, reason=0, alarm=False):
         return NS(mode=mode, reason=reason, drive_alarm=alarm, mode_name=C.MODE_NAMES[mode],
                   reason_name=C.REASON_NAMES[reason])
     def mount(altaz=False, limit_latched=None, recovering=None, health=None, interrupted=None):
-        return NS(axes=NS(axis_names=("azimuth", "altitude") if altaz else ("RA", "Dec")), limits_watch=NS(latched=limit_latched), recovery=NS(step=recovering),
-                  poller=NS(health=health or good), motion=NS(interrupted=interrupted))
+        return NS(
+            axes=NS(axis_names=("azimuth", "altitude") if altaz else ("RA", "Dec")),
+            limits_watch=NS(latched=limit_latched),
+            recovery=NS(step=recovering),
+            poller=NS(health=health or good),
+            motion=NS(interrupted=interrupted),
+        )
     good = NS(state="ok")
     io = dict(inputs_unreachable=False, input_state=0)   # the ST-4 port and hand pad answer
     quiet = mount()
@@ -201,7 +209,9 @@ def test_faults_an_observer_must_see():
     assert "horizon at az 120" in out[3] and "calibrating" in out[4] and len(out) == 5
     assert faults(mount(altaz=True), bad)[0].startswith("azimuth axis fault")
     # the emergency stop comes first, and says what the operator must do next
-    stopped = NS(ra=axis(C.MODE_LIMIT, C.REASON_ESTOP), dec=axis(C.MODE_LIMIT, C.REASON_ESTOP), estop=True, estop_open=True, **io)
+    stopped = NS(
+        ra=axis(C.MODE_LIMIT, C.REASON_ESTOP), dec=axis(C.MODE_LIMIT, C.REASON_ESTOP), estop=True, estop_open=True, **io
+    )
     out = faults(quiet, stopped)
     assert out[0] == "EMERGENCY STOP latched - the loop is open" and "emergency stop" in out[1].lower()
     stopped.estop_open = False

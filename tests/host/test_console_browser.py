@@ -11,13 +11,13 @@ from pathlib import Path
 
 import pytest
 from alpaca.exceptions import InvalidValueException
-
 from hostutil import alpaca_stack, fast_board, wait
+
 from host.console import catalog
 
 CHROMIUM = os.environ.get("SKYAXIS_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "build" / "artifacts"
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 if not CHROMIUM and os.environ.get("SKYAXIS_REQUIRE_BROWSER"):
     raise RuntimeError("SKYAXIS_REQUIRE_BROWSER is set but no chromium is installed (apt install chromium)")
@@ -91,11 +91,18 @@ def test_goto_from_the_page_moves_the_axes_and_converges(tmp_path, browser):
             f = _frame(page)
             return (abs(f["ra_h"] - want["ra_h"]) * 15 * math.cos(math.radians(want["dec_deg"])) * 3600,
                     abs(f["dec_deg"] - want["dec_deg"]) * 3600)
-        assert wait(lambda: max(off_arcsec()) < 2.0, 10), (off_arcsec(), {k: _frame(page)[k] for k in ("ra_h", "dec_deg", "target", "slewing", "axes")}, want, T.RightAscension, T.Declination)
+
+        assert wait(lambda: max(off_arcsec()) < 2.0, 10), (
+            off_arcsec(),
+            {k: _frame(page)[k] for k in ("ra_h", "dec_deg", "target", "slewing", "axes")},
+            want,
+            T.RightAscension,
+            T.Declination,
+        )
         f = _frame(page)
         assert f["tracking"] and f["target"]["ra_h"] == pytest.approx(want["ra_h"], abs=1e-6)
         assert _tube_vs_sky(page) < 0.5
-        import re                                              # the panel shows what the frame says
+        import re  # the panel shows what the frame says
         d, m, sec = map(int, re.match(r"^\+(\d+)°(\d+)'(\d+)\"$", page.text_content("#pos-dec")).groups())
         assert d + m / 60 + sec / 3600 == pytest.approx(_frame(page)["dec_deg"], abs=1.5 / 3600)
         assert page.text_content("#pos-side") in ("east", "west")
@@ -162,7 +169,7 @@ def test_panels_and_the_other_controls(tmp_path, browser):
     pointing panel, the tracking-rate control, park (and a goto refused while parked), unpark."""
     import json
     table = str(Path(__file__).parent / "data" / "aurora_seed002.txt")
-    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
+    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.UTC)
     with alpaca_stack(tmp_path, board=fast_board(seed=7), speed=8.0, utc0=utc0, track_correction="full",
                       console_hz=10) as (b, srv, mount, server, T):
         page, errors = _open_console(browser, server, T)
@@ -174,7 +181,12 @@ def test_panels_and_the_other_controls(tmp_path, browser):
         f = _frame(page)
         now = min(path, key=lambda p: abs(p[0] - f["t"]))           # the path passes through the object now
         assert abs(now[0] - f["t"]) < 600
-        assert abs(now[2] - f["dec_deg"]) * 3600 < 20 and abs(now[1] - f["ra_h"]) * 54000 < 20, (now, f["ra_h"], f["dec_deg"], f["t"])
+        assert abs(now[2] - f["dec_deg"]) * 3600 < 20 and abs(now[1] - f["ra_h"]) * 54000 < 20, (
+            now,
+            f["ra_h"],
+            f["dec_deg"],
+            f["t"],
+        )
 
         # Sync 30" north of where it points: one point in the model, shown in the pointing panel
         page.select_option("#equinox", "JNow")

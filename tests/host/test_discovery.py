@@ -11,9 +11,8 @@ import subprocess
 import sys
 import time
 
-import pytest
-
 import netns
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 pytestmark = pytest.mark.skipif(not netns.available(), reason="needs root and iproute2 for network namespaces")

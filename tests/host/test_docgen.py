@@ -25,7 +25,7 @@ def test_every_register_and_command_is_documented():
     text = docgen.render_registers()
     for name, *_ in R.INPUTS + R.HOLDINGS + R.AFTER_AXES:
         assert f"`{name}`" in text
-    for code, name, layout, _ in R.COMMANDS:
+    for code, name, _layout, _ in R.COMMANDS:
         assert f"| {code} | `{name}` |" in text
 
 

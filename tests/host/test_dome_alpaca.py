@@ -9,17 +9,17 @@ import json
 import pytest
 from alpaca.dome import Dome
 from alpaca.exceptions import InvalidOperationException, InvalidValueException, NotImplementedException
+from hostutil import alpaca_stack, fast_board, vobservatory
+from valpaca import VAlpaca
 
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.dome import DomeDevice
-from host.dome.model import DomeModel
 from host.ascom_bridge.telescope import TelescopeDevice
+from host.dome.model import DomeModel
 from host.mount import errors as E
-from hostutil import alpaca_stack, fast_board, vobservatory
 from sim.dome import SimDome
-from valpaca import VAlpaca
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_dome_members_and_refusals_over_http(tmp_path):

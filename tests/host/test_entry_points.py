@@ -29,7 +29,9 @@ def test_pointing_model_tool_fits_simulated_points_and_refuses_bad_input(tmp_pat
     assert res["points"] == 20 and res["rms_arcsec"] < 1.0 and "MA" in res["terms"]
     assert (tmp_path / "r.png").stat().st_size > 10000
     again = run("host.tools", "pointing-model", str(pts), "--json")
-    assert abs(json.loads(again.stdout)["rms_arcsec"] - res["rms_arcsec"]) < 1e-4, again.stderr   # the file holds the points
+    assert abs(json.loads(again.stdout)["rms_arcsec"] - res["rms_arcsec"]) < 1e-4, (
+        again.stderr
+    )  # the file holds the points
     wrong = run("host.tools", "pointing-model", str(pts), "--mount", "altaz")
     assert wrong.returncode == 2 and "wrong mount type" in wrong.stderr
     bad = tmp_path / "bad.csv"

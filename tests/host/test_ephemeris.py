@@ -50,7 +50,14 @@ def kepler_truth(tt_jd):
         e_an = m + ecc * math.sin(e_an)
     x, y = a * (math.cos(e_an) - ecc), a * math.sqrt(1 - ecc * ecc) * math.sin(e_an)
     # orbit plane -> ecliptic -> equator (J2000 obliquity)
-    cw, sw, cn, sn, ci, si = math.cos(peri), math.sin(peri), math.cos(node), math.sin(node), math.cos(inc), math.sin(inc)
+    cw, sw, cn, sn, ci, si = (
+        math.cos(peri),
+        math.sin(peri),
+        math.cos(node),
+        math.sin(node),
+        math.cos(inc),
+        math.sin(inc),
+    )
     xe = (cw * cn - sw * sn * ci) * x + (-sw * cn - cw * sn * ci) * y
     ye = (cw * sn + sw * cn * ci) * x + (-sw * sn + cw * cn * ci) * y
     ze = (sw * si) * x + (cw * si) * y
@@ -98,12 +105,12 @@ def test_interpolation_at_a_2_day_spacing_is_good_to_0_02_arcsec(tmp_path):
 def test_outside_the_table_is_refused():
     e = Ephemeris(read(os.path.join(DATA, "aurora_seed002.txt")))
     with pytest.raises(ValueError, match="no extrapolation"):
-        e.apparent(dt.datetime(2005, 4, 2, tzinfo=dt.timezone.utc))
+        e.apparent(dt.datetime(2005, 4, 2, tzinfo=dt.UTC))
 
 
 def test_topocentric_parallax_of_an_asteroid_at_2_5_au():
     e = Ephemeris(read(os.path.join(DATA, "aurora_seed002.txt")))
-    when = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
+    when = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.UTC)
     geo = e.apparent(when)
     topo = e.apparent(when, Site())
     shift = sep_arcsec(*geo, *topo)
@@ -112,7 +119,7 @@ def test_topocentric_parallax_of_an_asteroid_at_2_5_au():
 
 def test_rates_in_ascom_units_match_the_tables_motion():
     e = Ephemeris(read(os.path.join(DATA, "aurora_seed002.txt")))
-    when = dt.datetime(2005, 3, 16, 0, 0, tzinfo=dt.timezone.utc)
+    when = dt.datetime(2005, 3, 16, 0, 0, tzinfo=dt.UTC)
     ra_rate, dec_rate = e.rates(when)
     # Table 1 from 03-15 to 03-17: RA -74.74 s of time in 2 days, Dec +165.06" in 2 days
     assert ra_rate == pytest.approx(-74.7382 / (2 * 86400) / 1.00273790935, rel=0.02)
@@ -135,7 +142,7 @@ $$EOE
 
 MPC = """(94) Aurora
 Date       UT      R.A. (J2000) Decl.    Delta     r     El.    Ph.   V
-            h m s                                                      
+            h m s
 2005 03 01 000000 13 28 09.7 -11 08 31   2.541   3.325  136.0  12.0  12.9
 2005 03 03 000000 13 27 24.6 -11 08 43   2.522   3.326  138.1  11.5  12.9
 2005 03 05 000000 13 26 34.9 -11 08 28   2.503   3.328  140.3  11.0  12.9
@@ -154,7 +161,7 @@ def test_horizons_and_mpc_tables_read_and_agree_with_each_other(tmp_path):
     f = tmp_path / "h.txt"
     f.write_text(HORIZONS)
     e = Ephemeris(read(str(f)))
-    app = e.apparent(dt.datetime(2005, 3, 2, tzinfo=dt.timezone.utc))
+    app = e.apparent(dt.datetime(2005, 3, 2, tzinfo=dt.UTC))
     ast = e.interpolate(e.t0 + 1.0)
     assert 100 < sep_arcsec(*app, ast[0], ast[1]) < 400
 

@@ -5,6 +5,7 @@ again after the drives were off - which the bridge does not mistake for a board 
 import json
 
 import pytest
+from valpaca import VAlpaca
 
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.console.snapshot import snapshot
@@ -12,7 +13,6 @@ from host.lx200.session import Lx200Session
 from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 
 def test_an_emergency_stop_is_reported_everywhere_and_cleared_only_with_its_loop_closed(tmp_path):

@@ -5,9 +5,9 @@ when run directly; the wire's pace must be the real one; a late bus must count, 
 references.  (The figures at 10..2300 boards: bench/fast_scale.py.)"""
 
 import pytest
+from planner.levels import LevelPlanner
 
 from host.observatory.actuators import drive, spread_nodes
-from planner.levels import LevelPlanner
 from sim.actuator_bus import ActuatorBoard, build
 
 

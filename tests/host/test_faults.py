@@ -6,13 +6,13 @@ import random
 import time
 
 import pytest
-from alpaca.telescope import Telescope, GuideDirections
-
+from alpaca.telescope import GuideDirections, Telescope
 from axis import codes as C
+from hostutil import alpaca_stack, pty_mount, vobservatory, wait
+
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.mount import errors as E
-from hostutil import alpaca_stack, pty_mount, vobservatory, wait
 from sim.board import Board
 
 SPEED = 10

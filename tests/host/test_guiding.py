@@ -11,7 +11,6 @@ from fractions import Fraction
 import pytest
 from alpaca import exceptions as AE
 from alpaca.telescope import GuideDirections as G
-
 from hostutil import alpaca_stack, fast_board, vobservatory, wait
 
 

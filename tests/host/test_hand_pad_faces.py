@@ -5,8 +5,9 @@ face and kept across a board restart, and the ST-4 port is off on an alt-az moun
 import json
 
 import pytest
-
 import regmap as R
+from valpaca import VAlpaca
+
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.console.snapshot import snapshot
 from host.lx200.session import Lx200Session
@@ -14,7 +15,6 @@ from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
 from sim.board import Board, altaz_axes
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 PAD_W, ST4_N = 4, 2                                  # input bit numbers (regmap.INP_*)
 

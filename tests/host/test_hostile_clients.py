@@ -70,7 +70,7 @@ def raw(srv, data: bytes, half_close=False, wait_s=3.0) -> bytes:
         while time.monotonic() < t_end:
             try:
                 chunk = s.recv(65536)
-            except (socket.timeout, ConnectionResetError):
+            except (TimeoutError, ConnectionResetError):
                 break
             if not chunk:
                 break

@@ -63,7 +63,9 @@ def wall_clock_reads(path):
 
 def test_no_host_module_but_the_wiring_reads_the_wall_clock():
     """Time is handed in (host/wiring.py's WallClock, a simulation's, a virtual one), never read."""
-    found = {f"{rel}:{line}: {what}" for rel, p in host_modules() if rel != WIRING for line, what in wall_clock_reads(p)}
+    found = {
+        f"{rel}:{line}: {what}" for rel, p in host_modules() if rel != WIRING for line, what in wall_clock_reads(p)
+    }
     assert found == set()
 
 
@@ -145,7 +147,9 @@ def test_the_face_rule_catches_a_face_importing_another_and_the_simulator_import
     (host / "bridge.py").write_text("from host.lx200.server import start_lx200\n")
     sim = tmp_path / "sim"
     sim.mkdir()
-    (sim / "camera.py").write_text("from host.ascom_bridge.camera import CameraDevice\nfrom host.camera import camera\n")
+    (sim / "camera.py").write_text(
+        "from host.ascom_bridge.camera import CameraDevice\nfrom host.camera import camera\n"
+    )
     global ROOT
     saved, ROOT = ROOT, str(tmp_path)
     try:

@@ -15,13 +15,13 @@ import os
 import subprocess
 import time
 
+import netns
 import pytest
-
 from axis import codes as C
-from host.lx200.server import Lx200SerialServer, Lx200Server
 from hostutil import alpaca_stack, goto_miss_arcsec, wait
 from indi_tools import IndiTools, indi_mark
-import netns
+
+from host.lx200.server import Lx200SerialServer, Lx200Server
 
 DEV = "Standard LX200"
 
@@ -65,7 +65,7 @@ def indi_tcp(tmp_path_factory):
 
 
 def _lst_h(mount):
-    return math.degrees(mount.astro.last_rad(dt.datetime.now(dt.timezone.utc))) / 15
+    return math.degrees(mount.astro.last_rad(dt.datetime.now(dt.UTC))) / 15
 
 
 def _settled(b, srv):

@@ -6,6 +6,7 @@ Virtual time (sim/vstack.py)."""
 import math
 
 import regmap as R
+
 from sim.vstack import UTC0, vstack
 
 

@@ -6,16 +6,16 @@ driven member by member, and the LX200 session)."""
 import datetime as dt
 import json
 import math
+
 import pytest
-
-from host.mount import errors as E
-
-from host.mount.limits import Horizon, Limits
-from host.lx200.session import Lx200Session, dms, hms
-from host.pointing.geometry import PIER_WEST
 from hostutil import fast_board, vobservatory
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+from host.lx200.session import Lx200Session, dms, hms
+from host.mount import errors as E
+from host.mount.limits import Horizon, Limits
+from host.pointing.geometry import PIER_WEST
+
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_horizon_profile_parsing_and_interpolation(tmp_path):

@@ -5,13 +5,13 @@ import time
 from fractions import Fraction
 
 import pytest
-
 import regmap as R
 from axis import codes as C
-from host.link import CommandRefused, ModbusExceptionError
-from host.wiring import board_client as BoardClient
-from host.link.errors import LinkDown
 from hostutil import wait
+
+from host.link import CommandRefused, ModbusExceptionError
+from host.link.errors import LinkDown
+from host.wiring import board_client as BoardClient
 
 
 def test_status_decodes_the_boards_state(virtual_board):

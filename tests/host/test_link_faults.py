@@ -20,6 +20,7 @@ from fractions import Fraction
 
 import regmap as R
 from axis import codes as C
+
 from host.link.client import BoardClient
 from host.link.errors import CommandRefused, LinkDown
 from sim.board import Board
@@ -27,7 +28,7 @@ from sim.faulty_line import FaultMix, FaultyLine
 from sim.inproc import InProcessPort, VirtualHostClock
 from sim.world import World
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 HOUR_MAS = 54_000_000
 DEG_MAS = 3_600_000
 
@@ -63,10 +64,10 @@ def status(c, tries=20):
 
 def command_mix(rng):
     """(name, call(client)) for every command the board has, arguments drawn to stay mostly legal."""
-    ha = lambda: rng.randint(-3 * HOUR_MAS, 3 * HOUR_MAS)     # noqa: E731
-    dec = lambda: rng.randint(-10 * DEG_MAS, 70 * DEG_MAS)     # noqa: E731
-    rate = lambda: Fraction(rng.randint(90_000, 110_000), 1000)  # noqa: E731
-    x = lambda: rng.randint(-2_000_000, 2_000_000)              # noqa: E731
+    ha = lambda: rng.randint(-3 * HOUR_MAS, 3 * HOUR_MAS)     # noqa: E731  (a one-line local helper)
+    dec = lambda: rng.randint(-10 * DEG_MAS, 70 * DEG_MAS)     # noqa: E731  (a one-line local helper)
+    rate = lambda: Fraction(rng.randint(90_000, 110_000), 1000)  # noqa: E731  (a one-line local helper)
+    x = lambda: rng.randint(-2_000_000, 2_000_000)              # noqa: E731  (a one-line local helper)
     return [
         ("goto_hadec", lambda c: c.goto_hadec(ha(), dec(), rng.random() < 0.8)),
         ("goto_radec", lambda c: c.goto_radec(rng.randint(0, 24 * HOUR_MAS - 1), dec())),
@@ -144,7 +145,7 @@ def test_ten_thousand_commands_under_faults_each_run_exactly_once():
             # the status the host takes next is the board's own, after this command
             assert status(c).last_cmd_id == cid, (name, cid)
     ran = {}
-    for cid, code, err in executed:
+    for cid, _code, err in executed:
         assert cid not in ran, f"command id {cid} ({names.get(cid)}) ran twice"
         ran[cid] = err
     for cid, out in outcome.items():
@@ -155,10 +156,13 @@ def test_ten_thousand_commands_under_faults_each_run_exactly_once():
     bank = b.link.bank
     assert bank.cmd_seq == len(executed) % 65536
     st = c.stats
-    print(f"\ncommands sent {len(outcome)}, executed {len(executed)}, told down {sum(o == 'down' for o in outcome.values())}, "
-          f"duplicates suppressed by the board {bank.dup_cmds}, stale copies refused {bank.stale_cmds}, "
-          f"replies discarded {st.frames_discarded}, bytes dropped {st.bytes_dropped + st.stale_dropped}, "
-          f"stale statuses dropped {c.stale_statuses}, retries {st.retries}; line faults {dict(line.counts)}")
+    print(
+        f"\ncommands sent {len(outcome)}, executed {len(executed)}, "
+        f"told down {sum(o == 'down' for o in outcome.values())}, "
+        f"duplicates suppressed by the board {bank.dup_cmds}, stale copies refused {bank.stale_cmds}, "
+        f"replies discarded {st.frames_discarded}, bytes dropped {st.bytes_dropped + st.stale_dropped}, "
+        f"stale statuses dropped {c.stale_statuses}, retries {st.retries}; line faults {dict(line.counts)}"
+    )
     # the faults really happened, and the defences really worked
     assert sum(line.counts.values()) > 2000
     assert bank.dup_cmds > 100 and st.frames_discarded > 50 and st.retries > 500

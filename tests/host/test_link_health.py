@@ -5,14 +5,14 @@ poller is driven by the test, so what it does at each virtual instant is the sam
 """
 
 import pytest
-
 import regmap as R
 from axis import codes as C
-from host.mount import errors as E
+from vstack import vstack
+
 from host.ascom_bridge.alpaca import Params
 from host.ascom_bridge.telescope import TelescopeDevice
+from host.mount import errors as E
 from sim.faulty_line import FaultMix
-from vstack import vstack
 
 
 def alpaca(dev, method, member, client="7", **params):

@@ -6,10 +6,12 @@ import socket
 import time
 
 import pytest
-
-from host.lx200.session import dms, hms, parse_dms, parse_hms
-from host.lx200.server import Lx200Server
 from hostutil import alpaca_stack, wait
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from host.lx200.server import Lx200Server
+from host.lx200.session import dms, hms, parse_dms, parse_hms
 
 
 def test_formats_round_trip():
@@ -146,6 +148,7 @@ def test_refused_values_change_nothing(lx):
 def test_noise_never_moves_the_mount(lx):
     """Binary noise, partial and overlong commands, malformed pulses: no motion, no crash."""
     import random
+
     from axis import codes as C
     b, srv, mount, c = lx
     assert c.ask(b"\x06", "1") == "G"                   # the first bytes connect the bridge
@@ -211,7 +214,7 @@ class _RecordingMount:
         self.calls = []
         import datetime as dt
         import types
-        utc = dt.datetime(2026, 12, 16, 22, 0, tzinfo=dt.timezone.utc)
+        utc = dt.datetime(2026, 12, 16, 22, 0, tzinfo=dt.UTC)
         self.clock = types.SimpleNamespace(now=lambda: utc)       # a mount is handed its clock
 
     def __getattr__(self, name):
@@ -221,7 +224,6 @@ class _RecordingMount:
         return call
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
 
 
 @settings(max_examples=300, deadline=None)
@@ -254,6 +256,7 @@ def test_idle_connections_never_lock_a_working_client_out():
     has accepted it), so which connection goes is exact however late a loaded machine accepts
     them; only the idle timeout is the socket's own, in real time."""
     from types import SimpleNamespace as NS
+
     from host import wiring
     from host.mount.model import MountModel  # noqa: F401  (the sessions' mount type)
     now = [1000.0]
@@ -274,7 +277,7 @@ def test_idle_connections_never_lock_a_working_client_out():
             sock.settimeout(0.05)
             try:
                 hung_up = sock.recv(1) == b""
-            except socket.timeout:
+            except TimeoutError:
                 hung_up = False
             except OSError:
                 hung_up = True

@@ -1,12 +1,11 @@
 """The mount's EPICS face (host/observatory/mount_epics.py) read and written by a Channel Access
 client, beside Alpaca on the same bridge: the same state, the domain's refusals, in real time."""
 
-import os
 import socket
 
 import pytest
-
 from hostutil import alpaca_stack, fast_board, wait
+
 from sim.vstack import UTC0
 
 
@@ -34,6 +33,7 @@ def ca_env(monkeypatch):
 def test_the_mount_pvs_say_what_alpaca_says_and_take_commands(tmp_path, ca_env):
     from caproto import ChannelType
     from caproto.sync.client import read, write
+
     from host.observatory.mount_epics import MountEpicsFace
 
     def get(name, text=False):

@@ -9,16 +9,16 @@ import socket
 import time
 
 import pytest
-
 from hostutil import wait
+
 from host.mount import errors as E
-from host.wiring import WallClock
 from host.observatory.host import ObservatoryHost
 from host.observatory.plant import parse_plant
+from host.wiring import WallClock
 from sim.board import Board, default_dec, default_ra
 from sim.bus import VirtualBus
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def _free_port() -> int:
@@ -143,9 +143,10 @@ def test_many_boards_on_two_buses_concurrently_and_a_failure_stays_where_it_is(t
 
 @pytest.mark.serial
 def test_epics_face_read_and_written_with_channel_access_clients():
-    import epics                                          # pyepics: EPICS base's libca
+    import epics  # pyepics: EPICS base's libca
     from caproto import ChannelType
     from caproto.threading.client import Context
+
     from host.observatory.epics import EpicsFace
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # where beacons go (no caRepeater here)
     sink.bind(("127.0.0.1", REPEATER_PORT))
@@ -170,7 +171,7 @@ def test_epics_face_read_and_written_with_channel_access_clients():
         track.write([1], wait=True, timeout=3)
         assert wait(lambda: epics.caget("TST:T1:TRACKING", as_string=True) == "on", 3)
         assert pulse.write([70000], wait=True, timeout=3).status.name == "ECA_PUTFAIL"   # refused
-        text = lambda: bytes(msg.read(data_type=ChannelType.CHAR).data).rstrip(b"\0").decode()   # noqa: E731
+        text = lambda: bytes(msg.read(data_type=ChannelType.CHAR).data).rstrip(b"\0").decode()   # noqa: E731  (a one-line local helper)
         assert text() == "PulseGuide duration 70000 ms out of range 0..65535 ms"
         assert wait(lambda: st["T1"].status.dec.mode_name == "tracking", 10)   # locked on: pulses taken
         guiding = []

@@ -6,11 +6,11 @@ import json
 import math
 
 import pytest
+from test_link_health import alpaca
+from vstack import vstack
 
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.mount import errors as E
-from test_link_health import alpaca
-from vstack import vstack
 
 
 @pytest.fixture

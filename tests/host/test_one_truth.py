@@ -9,7 +9,7 @@ says so. The faces read the one published state (host/mount/state.py); none comp
 
 import math
 
-import pytest
+from valpaca import VAlpaca
 
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.console.snapshot import snapshot
@@ -18,7 +18,6 @@ from host.mount import errors as E
 from host.observatory.mount_epics import values as epics_values
 from sim.faulty_line import FaultMix
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 
 class Faces:

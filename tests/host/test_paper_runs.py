@@ -1,7 +1,8 @@
 """Seed 000's own procedures P0-5 … P0-9 with real plate solves (issue 27): finder frames rendered at the
 simulated mount's true pointing, solved by astrometry.net, through the bridge's Alpaca telescope and
 camera - in virtual time (tests/host/hostutil.py vobservatory: board, bridge and the run on one clock,
-in-process; a solve takes no simulated time, its frame is dated by its exposure).  The simulated sky has the default mount errors (polar misalignment, collimation,
+in-process; a solve takes no simulated time, its frame is dated by its exposure).  The simulated sky has the
+default mount errors (polar misalignment, collimation,
 non-perpendicularity, tube flexure, air the bridge misjudges), so each run has something to find."""
 
 import math
@@ -9,8 +10,9 @@ import os
 import shutil
 
 import pytest
-
 from hostutil import fast_board, vobservatory
+from test_platesolve import FINDER_MM, UTC0
+
 from host.astro.astrometry import Site
 from host.platesolve import paper_runs as P
 from host.platesolve.astrometry_net import AstrometryNet
@@ -18,7 +20,6 @@ from host.tools import kx
 from host.tools import solve as solve_tool
 from host.tools.pointing_errors import PAPER_TABLE2
 from sim.sky import MountErrors, Sky
-from test_platesolve import FINDER_MM, UTC0
 
 if shutil.which("solve-field") is None:
     if os.environ.get("SKYAXIS_REQUIRE_ASTROMETRY"):

@@ -9,15 +9,15 @@ from fractions import Fraction
 
 import pytest
 from alpaca.telescope import GuideDirections
-
 from hostutil import vobservatory
+
 from host.ascom_bridge.alpaca import AlpacaServer
 from host.mount import errors as E
 from sim.board import Board, default_dec, default_ra
 from sim.guide_camera import GuideCamera
 from sim.servo import PeriodicTerm
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 MOTOR_TURNS = 3380                  # motor turns per axis turn: a 25.5 s period at sidereal
 
 

@@ -7,23 +7,23 @@ dated by its exposure; the Alpaca HTTP path of the cameras is tested in tests/ho
 import datetime as dt
 import json
 import math
-import re
 import os
+import re
 import shutil
 import stat
 import time
 
 import pytest
-
 from hostutil import fast_board, vobservatory
+
 from host.astro.astrometry import Site
 from host.platesolve.astrometry_net import AstrometryNet
 from host.platesolve.frames import expose, solve_camera, write_fits
-from host.platesolve.workflows import center, separation_arcsec, solve_and_sync
 from host.platesolve.solver import Hint, NotSolved
+from host.platesolve.workflows import center, separation_arcsec, solve_and_sync
 from sim.sky import MountErrors, Sky
 
-UTC0 = dt.datetime(2026, 12, 13, 22, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 22, 0, tzinfo=dt.UTC)
 FINDER_MM = 55.0
 
 if shutil.which("solve-field") is None:

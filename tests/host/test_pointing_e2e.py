@@ -16,13 +16,13 @@ import json
 import math
 
 import erfa
-
 from hostutil import fast_board, vobservatory
+
+from host.astro.astrometry import Site
 from sim.pointing_session import separation_arcsec
 from sim.sky import MountErrors, PlateSolver, Sky, board_axes
-from host.astro.astrometry import Site
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_syncs_build_a_model_that_every_goto_uses(tmp_path):

@@ -10,14 +10,14 @@ is reported once, to the client that asked for it.
 import random
 
 import pytest
-
 import regmap as R
 from axis import codes as C
+from valpaca import VAlpaca
+
 from host.ascom_bridge.telescope import TelescopeDevice
 from host.mount import errors as E
 from sim.faulty_line import FaultMix
 from sim.vstack import vstack
-from valpaca import VAlpaca
 
 # the commands that move an axis (CMD_TRACKING only when it turns tracking on; a rate sent to a
 # board that tracks by itself changes its motion too)

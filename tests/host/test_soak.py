@@ -11,10 +11,13 @@ from sim import soak
 @pytest.mark.soak
 def test_short_soak(tmp_path):
     r = soak.run(sim_hours=4 / 60, speed=8, clients=20, poll_hz=10, tmp_state=str(tmp_path / "b.json"))
-    print(f"\nsoak: {r.sim_s:.0f} s simulated in {r.wall_s:.0f} s; {r.alpaca_requests} Alpaca reads, "
-          f"{r.lx200_requests} LX200 reads, {r.guide_pulses} guide pulses; object counter error "
-          f"{r.obj_counter_error} pulses; RSS {r.rss_mb[0][1]:.0f} -> {r.rss_mb[-1][1]:.0f} MB; "
-          f"clients {min(r.client_hz):.1f}..{max(r.client_hz):.1f} Hz; Python heap {r.py_heap_mb[1][1]:.1f} -> {r.py_heap_mb[-1][1]:.1f} MB")
+    print(
+        f"\nsoak: {r.sim_s:.0f} s simulated in {r.wall_s:.0f} s; {r.alpaca_requests} Alpaca reads, "
+        f"{r.lx200_requests} LX200 reads, {r.guide_pulses} guide pulses; object counter error "
+        f"{r.obj_counter_error} pulses; RSS {r.rss_mb[0][1]:.0f} -> {r.rss_mb[-1][1]:.0f} MB; "
+        f"clients {min(r.client_hz):.1f}..{max(r.client_hz):.1f} Hz; "
+        f"Python heap {r.py_heap_mb[1][1]:.1f} -> {r.py_heap_mb[-1][1]:.1f} MB"
+    )
     assert r.sim_s >= 240
     assert not r.alpaca_errors, r.alpaca_errors[:5]
     assert not r.lx200_errors, r.lx200_errors[:5]

@@ -8,12 +8,14 @@ In virtual time on the in-process board (tests/host/vstack.py)."""
 import json
 
 import pytest
-
-from host.mount import errors as E
-from host.lx200.session import Lx200Session, dms as format_dms, hms as format_hms
-from host.ascom_bridge.telescope import TelescopeDevice
 from test_link_health import alpaca
 from vstack import vstack
+
+from host.ascom_bridge.telescope import TelescopeDevice
+from host.lx200.session import Lx200Session
+from host.lx200.session import dms as format_dms
+from host.lx200.session import hms as format_hms
+from host.mount import errors as E
 
 
 def zeros(st):

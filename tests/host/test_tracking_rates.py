@@ -13,16 +13,16 @@ import math
 
 import erfa
 import pytest
-
+from axis import codes as C
 from hostutil import fast_board
-from sim.vstack import vstack
-from sim.sky import AS2R, MountErrors, Sky, board_axes
+
 from host.astro.astrometry import Site
 from host.mount import tracking
 from host.pointing.model import PointingModel
-from axis import codes as C
+from sim.sky import AS2R, MountErrors, Sky, board_axes
+from sim.vstack import vstack
 
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_tracking_follows_the_refracted_path(tmp_path):
@@ -97,12 +97,14 @@ def test_following_a_moving_object_from_its_ephemeris(tmp_path):
     time: board, bridge and its Alpaca telescope in-process on one clock)."""
     import json
     import os
+
     from hostutil import vobservatory
+
     from host.ephemeris.ephemeris import Ephemeris
     from host.ephemeris.formats import read
     table = os.path.join(os.path.dirname(__file__), "data", "aurora_seed002.txt")
     eph = Ephemeris(read(table))
-    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.timezone.utc)
+    utc0 = dt.datetime(2005, 3, 10, 22, 0, tzinfo=dt.UTC)
     site = Site()
     sky = Sky(site, MountErrors.none())
     vs, t, _, _ = vobservatory(tmp_path, fast_board(seed=7), utc0=utc0, track_correction="full")

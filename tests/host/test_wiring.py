@@ -20,10 +20,32 @@ def _link():
 def test_the_options_reach_the_mount_and_the_server(tmp_path):
     horizon = tmp_path / "horizon.txt"
     horizon.write_text("0 20\n180 10\n")
-    args = bridge_options(["--min-alt", "12", "--horizon", str(horizon), "--max-alt", "85", "--lat", "40.5",
-                           "--sync-radius", "1.5", "--time-check", "0", "--no-console", "--alpaca-port", "0", "--no-discovery",
-                           "--state", str(tmp_path / "s.json"), "--pointing-model", str(tmp_path / "p.json"),
-                           "--pec-model", str(tmp_path / "pec.json")])
+    args = bridge_options(
+        [
+            "--min-alt",
+            "12",
+            "--horizon",
+            str(horizon),
+            "--max-alt",
+            "85",
+            "--lat",
+            "40.5",
+            "--sync-radius",
+            "1.5",
+            "--time-check",
+            "0",
+            "--no-console",
+            "--alpaca-port",
+            "0",
+            "--no-discovery",
+            "--state",
+            str(tmp_path / "s.json"),
+            "--pointing-model",
+            str(tmp_path / "p.json"),
+            "--pec-model",
+            str(tmp_path / "pec.json"),
+        ]
+    )
     b = build(args, _link(), wiring.WallClock())
     mount, server = b.mount, b.alpaca
     assert mount.limits.min_alt_deg == 12 and mount.limits.max_alt_deg == 85 and mount.limits.horizon is not None

@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from emu import Rp2040, flash  # noqa: E402
+from emu import Rp2040, flash
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,6 @@ import termios
 import threading
 import time
 import tty
-from typing import Optional
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -36,7 +35,7 @@ UF2 = os.path.join(HERE, "micropython-v1.27.0-RPI_PICO.uf2")
 RUNNER = os.path.join(HERE, "runner", "runner.mjs")
 
 # RP2040 GPIO function select values (datasheet 2.19.2, IO_BANK0 GPIOx_CTRL.FUNCSEL)
-UTC0 = dt.datetime(2026, 12, 16, 20, 0, tzinfo=dt.timezone.utc)   # the emulated host clock's start
+UTC0 = dt.datetime(2026, 12, 16, 20, 0, tzinfo=dt.UTC)   # the emulated host clock's start
 
 FUNCSEL = {1: "SPI", 2: "UART", 3: "I2C", 5: "SIO", 6: "PIO0", 7: "PIO1", 31: "NULL"}
 
@@ -50,7 +49,7 @@ def _free_port() -> int:
 class Rp2040:
     """One emulated Pico: node runner, REPL pseudo-terminal, control connection."""
 
-    def __init__(self, workdir: str, flash_image: Optional[str] = None):
+    def __init__(self, workdir: str, flash_image: str | None = None):
         self.workdir = workdir
         os.makedirs(workdir, exist_ok=True)
         self.log_path = os.path.join(workdir, "events.log")
@@ -282,7 +281,7 @@ def flash(board: Rp2040, build_dir: str, extra=()) -> subprocess.CompletedProces
                           cwd=ROOT, capture_output=True, text=True, timeout=900)
 
 
-def client(board: Rp2040, utc0: dt.datetime, ports: Optional[list] = None):
+def client(board: Rp2040, utc0: dt.datetime, ports: list | None = None):
     """The host's own BoardClient on the board's UART pins, in emulated time (its port is
     appended to ports: the RS-485 timing of every exchange is checked at the end)."""
     from host.link.client import BoardClient

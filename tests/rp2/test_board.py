@@ -12,15 +12,13 @@ alarm inputs on their GPIOs.  The emulator runs ~0.05-0.2x real time; every
 duration here is emulated time.
 """
 
-import math
 import os
 import re
 from fractions import Fraction
 
 import pytest
-
-from axis import codes as C
 import regmap as R
+from axis import codes as C
 from emu import ROOT, UTC0, client, flash
 
 pytestmark = pytest.mark.rp2

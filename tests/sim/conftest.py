@@ -4,7 +4,7 @@ import pytest
 
 from sim.board import Board
 
-NIGHT = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+NIGHT = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 @pytest.fixture

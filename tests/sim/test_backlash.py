@@ -5,8 +5,8 @@ the take-up never shows in X."""
 import datetime as dt
 
 import pytest
-
 from axis import codes as C
+
 from sim.board import Board
 
 BACKLASH_ARCSEC = 4.0
@@ -16,7 +16,7 @@ def _board():
     b = Board(seed=7)
     assert b.dec_sim.mech.backlash_arcsec == BACKLASH_ARCSEC
     b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
+    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC))
     return b
 
 

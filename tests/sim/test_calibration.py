@@ -8,6 +8,7 @@ import random
 import statistics
 
 from axis import codes as C
+
 from sim.board import Board, default_dec, default_ra
 
 

@@ -1,9 +1,9 @@
 """Configuration over Modbus registers: unlock, commit, and a power cut in the middle of the write."""
 
-import pytest
-
 import profiles
+import pytest
 import regmap as R
+
 from sim.board import Board
 from sim.flash import PowerCut, SimFlash
 

@@ -11,6 +11,7 @@ import random
 
 from axis import codes as C
 from axis.nco import Nco
+
 from sim.clock import VirtualClock
 from sim.pulse_engine import SimPulseEngine
 

@@ -1,6 +1,7 @@
 """Seed 000 §3.2 and §6: drive torque in each mode, and the overload alarm."""
 
 from axis import codes as C
+
 from sim.board import Board, default_ra
 
 

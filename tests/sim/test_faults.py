@@ -1,7 +1,6 @@
 """Fault injection on the simulated board (issue 9): a dead or slipped absolute encoder."""
 
 import pytest
-
 from axis import codes as C
 
 

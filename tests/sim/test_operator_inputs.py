@@ -4,7 +4,6 @@
 import random
 
 import pytest
-
 import regmap as R
 from axis import codes as C
 

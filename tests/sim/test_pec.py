@@ -20,7 +20,7 @@ WORM_S = 86164.0905 / 338
 def _tracking_board(seed):
     b = Board(seed=seed)
     b.calibrate()
-    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc))
+    b.set_time(dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC))
     b.mount.set_tracking(True)
     b.run(5)
     return b

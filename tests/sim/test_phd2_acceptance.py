@@ -11,7 +11,7 @@ import numpy as np
 from host.guiding import phd2_rules as P
 from sim.render import ARCSEC, CameraModel, render
 
-WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 RA0, DEC0 = math.radians(83.8), math.radians(-5.4)
 
 

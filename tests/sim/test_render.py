@@ -11,7 +11,7 @@ from host.guiding.stars import background, centroid, detect
 from sim import stars
 from sim.render import ARCSEC, CameraModel, _add_stars, project, render
 
-WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+WHEN = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 RA0, DEC0 = math.radians(83.8), math.radians(-5.4)        # Orion's sword
 
 

@@ -88,8 +88,13 @@ def test_random_goto_abort_sequences_never_cross_reference(sim_board):
         b.run(rng.uniform(0.05, 3.0) if rng.random() < 0.9 else rng.uniform(3.0, 30.0))
         if rng.random() < 0.5:
             sw.forced_pos = sw.forced_neg = False
-    print("random sequences:", stats, "true angle range: RA %.2f..%.2f deg, Dec %.2f..%.2f deg"
-          % (lowest["ra"] / 3600, highest["ra"] / 3600, lowest["dec"] / 3600, highest["dec"] / 3600))
+    print(
+        "random sequences:",
+        stats,
+        "true angle range: RA {:.2f}..{:.2f} deg, Dec {:.2f}..{:.2f} deg".format(
+            lowest["ra"] / 3600, highest["ra"] / 3600, lowest["dec"] / 3600, highest["dec"] / 3600
+        ),
+    )
     assert stats["refused_limit"] > 100 and stats["accepted"] > 100 and stats["trips"] > 50
     # the sequences really went to both ends of the travel
     for name in ("ra", "dec"):

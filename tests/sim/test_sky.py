@@ -11,10 +11,10 @@ import math
 
 import pytest
 
+from host.astro.astrometry import Site
 from host.pointing import geometry as G
 from sim.pointing_session import Session
 from sim.sky import AS2R, MountErrors, Sky
-from host.astro.astrometry import Site
 
 
 def rms(v):

@@ -3,7 +3,6 @@
 import math
 
 import pytest
-
 from axis import codes as C
 
 

@@ -4,9 +4,9 @@ allocation per transaction (MicroPython lane: the heap is locked)."""
 
 import gc
 
-from actuator.bank import ActuatorBank, HOLD_COUNT, STATE_AS_HOLDING, STATE_COUNT
-from planner.levels import LevelPlanner
+from actuator.bank import HOLD_COUNT, STATE_AS_HOLDING, STATE_COUNT, ActuatorBank
 from fw_fakes import words
+from planner.levels import LevelPlanner
 
 
 class Motor:

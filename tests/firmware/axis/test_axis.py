@@ -46,7 +46,7 @@ def test_abort_brakes_to_rest():
     ra.abort()
     assert ra.mode == C.MODE_STOPPING
     prev = ra.v_hz
-    for i in range(300):
+    for _i in range(300):
         step(m, clock, (ra_hal, dec_hal), 1)
         assert prev - ra.v_hz <= ra.cfg.dv_tick_hz      # braking within the deceleration limit
         prev = ra.v_hz

@@ -1,8 +1,8 @@
 """Integer square root and the braking curve (runs in both lanes)."""
 
+import profiles as profile
 from axis import brake
 from axis.config import AxisConfig
-import profiles as profile
 
 
 def test_isqrt_exact():

@@ -31,7 +31,7 @@ def test_same_rate_counters_agree_whatever_the_tick_split():
     b = Nco()
     a.set_rate(100, 12345, 65536)
     b.set_rate(100, 12345, 65536)
-    for i in range(60000):
+    for _i in range(60000):
         a.advance(10000)
         b.advance(3001)
         b.advance(6999)

@@ -4,9 +4,9 @@
 from fractions import Fraction
 from math import floor
 
-from hypothesis import given, settings, strategies as st
-
 from axis.nco import Nco
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 segment = st.tuples(
     st.integers(-65536, 65535),          # hz

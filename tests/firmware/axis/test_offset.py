@@ -1,8 +1,8 @@
 """Offset moves (CMD_OFFSET_AXES): seed 000 P0-5's "with tracking on, move by dX", P0-7's 1-minute
 step with Dec clamped, §5.4's "move by the measured error" (both lanes)."""
 
-from axis import codes as C
 import regmap as R
+from axis import codes as C
 from fw_fakes import FakeClock, cmd, make_link, make_mount, step, tracking_mount
 
 

@@ -53,15 +53,15 @@ def test_longitude_shifts_lmst():
     day, ms = 9496, 43200000
     g = S.gmst_u(day, ms)
     # 15 deg east = 1 h of sidereal time; 54 000 000 mas = 15 deg
-    l = S.lmst_u(day, ms, 54000000)
-    assert (l - g) % (86400000 * 1000000000) == 3600000 * 1000000000
+    lm = S.lmst_u(day, ms, 54000000)
+    assert (lm - g) % (86400000 * 1000000000) == 3600000 * 1000000000
 
 
 def test_running_clock_eq10_tracks_absolute_over_24h():
     c = S.SiderealClock()
     day, ms, lon = 9843, 64800000, 122457600     # 2026-12-13 18:00 UT1, 34.016 deg E
     c.set_ut1(day, ms, lon)
-    for i in range(86400):                 # 24 h in 1 s ticks
+    for _i in range(86400):                 # 24 h in 1 s ticks
         c.tick(1000000)
     assert c.day == day + 1 and c.ms == ms and c.rt_ms == 86400000
     ref_ms = S.lmst_u(day + 1, ms, lon) // 1000000000
@@ -72,7 +72,7 @@ def test_running_clock_carries_sub_ms_ticks():
     c = S.SiderealClock()
     c.set_ut1(0, 0, 0)
     s0 = c.lst_ms
-    for i in range(1000):
+    for _i in range(1000):
         c.tick(999)                        # 999 us steps: ms carried, not lost
     assert c.rt_ms == 999
     assert c.ms == 999
@@ -93,7 +93,7 @@ def test_a_clock_shift_is_a_setting_moved_by_d_and_the_clock_runs_on():
         assert (c.day, c.ms, c._us) == (want.day, want.ms, total % 1000)
         assert c.lst_ms == want.lst_ms and c._s_acc == want._s_acc
         assert c.rt_ms == rt                # R_t runs on: not a new setting
-        for i in range(250):
+        for _i in range(250):
             c.tick(10000)
             want.tick(10000)
         # the shifted clock is the setting plus its sub-ms part, ticking alike

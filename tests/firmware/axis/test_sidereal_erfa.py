@@ -1,14 +1,14 @@
 # lane: cpython
 """CPython lane: the firmware's integer GMST/LMST against live pyerfa."""
 
+import importlib.util
 import math
+import os
 import random
 
 import erfa
-
 from axis import sidereal as S
 
-import importlib.util, os
 _spec = importlib.util.spec_from_file_location(
     "fw_sidereal_vectors", os.path.join(os.path.dirname(__file__), "test_sidereal.py"))
 _vec = importlib.util.module_from_spec(_spec)

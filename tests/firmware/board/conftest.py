@@ -12,9 +12,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-import fake_machine  # noqa: E402
-import fake_rp2  # noqa: E402
-import pio_emu  # noqa: E402
+import fake_machine  # noqa: E402  (after the sys.path set-up above)
+import fake_rp2  # noqa: E402  (after the sys.path set-up above)
+import pio_emu  # noqa: E402  (after the sys.path set-up above)
 
 BOARD_MODULES = ("hal_rp2", "hal_rp2_axis", "hal_rp2_pio", "main")
 

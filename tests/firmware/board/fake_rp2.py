@@ -182,7 +182,7 @@ class StateMachine:
     def __init__(self, sm_id, prog, freq=-1, *, in_base=None, out_base=None, set_base=None, jmp_pin=None,
                  sideset_base=None, in_shiftdir=None, out_shiftdir=None, push_thresh=None, pull_thresh=None):
         emu = pio_emu.current()
-        pin = lambda p: None if p is None else p.id   # noqa: E731
+        pin = lambda p: None if p is None else p.id   # noqa: E731  (a one-line local helper)
         self.sm_id, self.prog, self.freq = sm_id, prog, freq
         self.config = dict(in_base=pin(in_base), out_base=pin(out_base), set_base=pin(set_base),
                            jmp_pin=pin(jmp_pin), sideset_base=pin(sideset_base))

@@ -8,9 +8,8 @@ configured.  A wrong program, clock divider, pin or formula fails here."""
 import math
 from fractions import Fraction
 
-import pytest
-
 import fake_machine
+import pytest
 
 STEP, DIR = 3, 4
 TICK_US = 10_000
@@ -472,6 +471,7 @@ def test_boot_id_changes_at_every_power_up_even_when_the_noise_repeats(emu, monk
     """The emulated RP2040's os.urandom gives the same bytes at every boot; the persisted
     power-up counter still makes each boot's id new."""
     import os
+
     import hal_rp2
     fs = _Files()
     monkeypatch.setattr(os, "urandom", lambda n: b"\x2a\x2a\x2a\x2a"[:n])
@@ -485,6 +485,7 @@ def test_boot_id_changes_at_every_power_up_even_when_the_noise_repeats(emu, monk
 
 def test_boot_id_survives_a_filesystem_that_refuses_writes(emu, monkeypatch):
     import os
+
     import hal_rp2
 
     class ReadOnly(_Files):

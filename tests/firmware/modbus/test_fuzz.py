@@ -10,11 +10,10 @@ nothing ever raises.  CRCs are cross-checked against pymodbus's own.
 
 import random
 
-from pymodbus.framer.rtu import FramerRTU
-
 import regmap as R
 from fw_fakes import make_link
 from modbus.crc import crc16
+from pymodbus.framer.rtu import FramerRTU
 
 UNIT = 17
 
@@ -120,7 +119,7 @@ def test_100k_random_and_mutated_frames():
     m, link, uart, clock, hals = make_link(unit_id=UNIT)
     rng = random.Random(100_000)
     stats = {"answered": 0, "exceptions": 0, "silent_corrupt": 0, "silent_other": 0}
-    for i in range(100_000):
+    for _i in range(100_000):
         body = valid_request(rng)
         frame = body + crc_bytes(body)
         mutate = rng.random()

@@ -4,7 +4,7 @@ import gc
 
 import regmap as R
 from axis import codes as C
-from fw_fakes import make_link, step
+from fw_fakes import make_link
 from modbus.crc import crc16
 
 
@@ -161,7 +161,7 @@ def test_status_reads_allocate_nothing():
     gc.collect()
     micropython.heap_lock()
     try:
-        for i in range(50):
+        for _i in range(50):
             for k in range(n):
                 rx[k] = req[k]
             link.slave.n = n

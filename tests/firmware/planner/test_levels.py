@@ -79,7 +79,7 @@ def test_bad_settings_refused():
             LevelPlanner(*args)
         except ValueError:
             continue
-        raise AssertionError("accepted %r" % (args,))
+        raise AssertionError(f"accepted {args!r}")
     try:
         OptimalPlanner((2500,), 7000, 1000, 5000, 8)       # grid too coarse for the limit
     except ValueError:

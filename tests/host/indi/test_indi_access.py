@@ -33,7 +33,7 @@ def _talk(port, data: bytes, until: bytes, timeout_s=5.0) -> bytes:
     while until not in got and time.monotonic() < t_end:
         try:
             chunk = s.recv(65536)
-        except (socket.timeout, ConnectionResetError):     # a refused or dropped client
+        except (TimeoutError, ConnectionResetError):     # a refused or dropped client
             break
         if not chunk:
             break

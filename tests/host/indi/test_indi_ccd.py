@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 import pytest
-
 from hostutil import alpaca_stack, wait
-from host.indi.server import IndiServer
 from indi_tools import IndiTools, indi_mark
+
+from host.indi.server import IndiServer
 
 pytestmark = indi_mark("indi_getprop", "indi_setprop")
 CAM = "skyaxis guide camera"
@@ -42,7 +42,8 @@ def _frame(port, seconds: float, timeout_s: float = 60.0):
     s = socket.create_connection(("127.0.0.1", port), timeout=timeout_s)
     q = f'"{CAM}"'
     s.sendall(f"<getProperties version='1.7' device={q}/><enableBLOB device={q}>Also</enableBLOB>"
-              f"<newSwitchVector device={q} name='CONNECTION'><oneSwitch name='CONNECT'>On</oneSwitch></newSwitchVector>"
+              f"<newSwitchVector device={q} name='CONNECTION'><oneSwitch "
+              f"name='CONNECT'>On</oneSwitch></newSwitchVector>"
               f"<newNumberVector device={q} name='CCD_EXPOSURE'><oneNumber name='CCD_EXPOSURE_VALUE'>{seconds}"
               f"</oneNumber></newNumberVector>".encode())
     got = b""
@@ -64,7 +65,8 @@ def _frame(port, seconds: float, timeout_s: float = 60.0):
 def test_the_ccd_vectors_through_indis_tools(ccd):
     b, srv, mount, face, cam, t = ccd
     props = t.all(f"{CAM}.*.*")
-    for name in ("CCD_EXPOSURE.CCD_EXPOSURE_VALUE", "CCD_ABORT_EXPOSURE.ABORT", "CCD_FRAME.WIDTH", "CCD_BINNING.HOR_BIN",
+    for name in ("CCD_EXPOSURE.CCD_EXPOSURE_VALUE", "CCD_ABORT_EXPOSURE.ABORT", "CCD_FRAME.WIDTH",
+                 "CCD_BINNING.HOR_BIN",
                  "CCD_INFO.CCD_PIXEL_SIZE", "CCD_TEMPERATURE.CCD_TEMPERATURE_VALUE", "CCD_COOLER.COOLER_ON",
                  "CCD_FRAME_TYPE.FRAME_DARK", "CCD_CONTROLS.Gain", "UPLOAD_MODE.UPLOAD_CLIENT",
                  "TELESCOPE_TIMED_GUIDE_WE.TIMED_GUIDE_W", "DRIVER_INFO.DRIVER_INTERFACE"):
@@ -94,7 +96,8 @@ def test_an_exposure_comes_back_as_a_fits_blob_with_indis_header(ccd):
     assert hdu.data.shape == (300, 400)                                # rows y, columns x, binned
     assert h["EXPTIME"] == pytest.approx(1.0) and h["XBINNING"] == 2 and h["YBINNING"] == 2
     assert h["PIXSIZE1"] == pytest.approx(2 * m.pixel_um) and h["FOCALLEN"] == pytest.approx(m.focal_mm)
-    assert h["FRAME"] == "Light" and "OBJCTRA" in h and "OBJCTDEC" in h and abs(h["DEC"] - mount.pointing().dec_app * 57.29578) < 0.1
+    assert h["FRAME"] == "Light" and "OBJCTRA" in h and "OBJCTDEC" in h
+    assert abs(h["DEC"] - mount.pointing().dec_app * 57.29578) < 0.1
     assert re.match(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}$", h["DATE-OBS"])
     assert np.percentile(hdu.data, 99.99) > 3 * np.median(hdu.data)   # stars on the frame
     assert b'name="CCD_EXPOSURE" state="Ok"' in raw

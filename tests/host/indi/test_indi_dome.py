@@ -4,15 +4,16 @@ slaving to the telescope (DOME_AUTOSYNC), and the domain's refusals as Alert."""
 
 import datetime as dt
 
-from host.dome.model import DomeModel
-from host.indi.server import IndiServer
 from hostutil import alpaca_stack, fast_board, wait
 from indi_tools import IndiTools, indi_mark
+
+from host.dome.model import DomeModel
+from host.indi.server import IndiServer
 from sim.dome import SimDome
 
 pytestmark = indi_mark("indi_getprop", "indi_setprop")
 DOME = "skyaxis dome"
-UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.timezone.utc)
+UTC0 = dt.datetime(2026, 12, 13, 20, 0, tzinfo=dt.UTC)
 
 
 def test_the_dome_through_indis_tools(tmp_path):

@@ -6,11 +6,11 @@ vectors over the wire with INDI's own tools: tests/host/indi/test_indi_telescope
 import math
 
 import pytest
+from hostutil import fast_board
 
 from host.indi.telescope import IndiTelescope
 from host.mount import errors as E
 from host.mount.limits import Limits
-from hostutil import fast_board
 from sim.vstack import vstack
 
 

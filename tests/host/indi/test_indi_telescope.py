@@ -11,13 +11,14 @@ import math
 import os
 import subprocess
 
-import pytest
-
-from axis import codes as C
-from host.indi.server import IndiServer
-from hostutil import alpaca_stack, goto_miss_arcsec, wait
-from indi_tools import IndiTools as Tools, indi_mark
 import netns
+import pytest
+from axis import codes as C
+from hostutil import alpaca_stack, goto_miss_arcsec, wait
+from indi_tools import IndiTools as Tools
+from indi_tools import indi_mark
+
+from host.indi.server import IndiServer
 
 DEV = "skyaxis"
 
@@ -56,7 +57,8 @@ def test_the_standard_telescope_vectors_are_offered_and_connect_works(indi):
     b, srv, mount, face, t = indi
     props = t.all(f"{DEV}.*.*")
     for name in ("CONNECTION.CONNECT", "EQUATORIAL_EOD_COORD.RA", "ON_COORD_SET.SYNC", "TELESCOPE_ABORT_MOTION.ABORT",
-                 "TELESCOPE_TRACK_STATE.TRACK_ON", "TELESCOPE_TRACK_MODE.TRACK_KING", "TELESCOPE_TRACK_RATE.TRACK_RATE_RA",
+                 "TELESCOPE_TRACK_STATE.TRACK_ON", "TELESCOPE_TRACK_MODE.TRACK_KING",
+                 "TELESCOPE_TRACK_RATE.TRACK_RATE_RA",
                  "TELESCOPE_MOTION_NS.MOTION_NORTH", "TELESCOPE_MOTION_WE.MOTION_EAST", "TELESCOPE_SLEW_RATE.SLEW_MAX",
                  "TELESCOPE_TIMED_GUIDE_NS.TIMED_GUIDE_N", "TELESCOPE_TIMED_GUIDE_WE.TIMED_GUIDE_W",
                  "GUIDE_RATE.GUIDE_RATE_WE", "TELESCOPE_PARK.PARK", "TELESCOPE_PARK_OPTION.PARK_CURRENT",
@@ -162,7 +164,8 @@ def test_tracking_park_and_the_hand_pad_rate_follow_the_mount(indi):
         t.set(f"{DEV}.TELESCOPE_TRACK_STATE.TRACK_ON=On")
         assert wait(lambda: mount.state().tracking, 20, 0.1)
     t.set(f"{DEV}.SKYAXIS_PEC.RECORD_START=On")
-    assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC_STATUS.RECORDING") == "yes", 5, 0.1) and mount.state().pec["recording"]
+    assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC_STATUS.RECORDING") == "yes", 5,
+                0.1) and mount.state().pec["recording"]
     t.set(f"{DEV}.SKYAXIS_PEC.RECORD_STOP=On")
     assert wait(lambda: t.get(f"{DEV}.SKYAXIS_PEC_STATUS.RECORDING") == "no", 5, 0.1)
     t.set(f"{DEV}.SKYAXIS_SYNC_MODE.ZERO=On")

@@ -9,9 +9,9 @@ import pytest
 from host.stare import mpc
 from host.stare.movers import FrameSources, find_mover
 from host.stare.plate import ARCSEC, PlateError, solve_plate
-from host.stare.refcat import RefCat, deproject, project
+from host.stare.refcat import deproject, project
 
-UTC = dt.timezone.utc
+UTC = dt.UTC
 
 
 # ---- MPC ----
@@ -38,7 +38,9 @@ def test_mpc_rounding_carries_and_packing():
     line = mpc.observation(dt.datetime(2026, 1, 1, tzinfo=UTC), math.radians(359.9999999), -0.04 * ARCSEC, "I41",
                            designation="K26A01B")
     assert line[32:44] == "00 00 00.00 " and line[44:56] == "+00 00 00.0 " and line[5:12] == "K26A01B"
-    assert mpc.pack_number(94) == "00094" and mpc.pack_number(100_000) == "A0000" and mpc.pack_number(619_999) == "z9999"
+    assert (
+        mpc.pack_number(94) == "00094" and mpc.pack_number(100_000) == "A0000" and mpc.pack_number(619_999) == "z9999"
+    )
     for bad in (0, 620_000):
         with pytest.raises(ValueError):
             mpc.pack_number(bad)

@@ -74,7 +74,7 @@ def test_plot(tmp_path):
 
 def test_table1_the_base_plane_from_the_pad_heights():
     import argparse
-    import math
+
     from host.tools import pad_plane as pp
     t1 = pp.table1()                    # the pads' middles 800 mm apart: a circle of radius 1545.5 mm
     assert abs(t1["tilt_arcsec"] - 1.13) < 0.005 and abs(t1["rise_over_base_um"] - 21.9) < 0.1
@@ -94,6 +94,7 @@ def test_table1_the_base_plane_from_the_pad_heights():
 
 def test_table4_doubling_is_exactly_linear_and_the_paper_doubled_its_own_figures():
     import argparse
+
     from host.tools import axis_errors as ae
     r = ae.run(argparse.Namespace(alpha=1.1, beta=1.09, gamma=0.0, lat=40.0, step_s=1.0, plot=None, table="4"))
     assert abs(r["table4"]["pointing_max"] - 2 * r["table2_max"]) < 1e-3        # 6.46, not the paper's 6.27
@@ -104,5 +105,5 @@ def test_table4_doubling_is_exactly_linear_and_the_paper_doubled_its_own_figures
         # the paper's Table 4 is twice its 1x figures, to its rounding
         assert abs(w["paper"] - 2 * ae.PAPER_WINDOWS[int(dur)]) <= 0.0015
     # the paper's 1x windows lie within the spread over start times, near the median
-    for dur, w in r["windows_dec50"].items():
+    for _dur, w in r["windows_dec50"].items():
         assert w["rms_min_over_starts"] <= w["paper"] <= w["rms_max_over_starts"]

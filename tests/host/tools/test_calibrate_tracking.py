@@ -25,7 +25,7 @@ def axis_rate_error(j, k):
 def solves_csv(path, j, k, seconds=600, every_s=10, noise_arcsec=0.3, seed=1):
     """The finder's solved centres while tracking: RA falls when the axis runs fast."""
     rng = np.random.default_rng(seed)
-    t0 = dt.datetime(2026, 12, 16, 21, 0, tzinfo=dt.timezone.utc)
+    t0 = dt.datetime(2026, 12, 16, 21, 0, tzinfo=dt.UTC)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["when_utc", "ra_deg", "dec_deg"])
@@ -40,7 +40,7 @@ HEAD = """PHD2 version 2.6.11, Log version 2.5. Log enabled at 2026-12-16 20:00:
 
 Guiding Begins at 2026-12-16 20:01:00
 Pixel scale = 1.20 arc-sec/px, Binning = 1, Focal length = 1000 mm
-Mount = Alpaca, connected, guiding enabled, xAngle = 0.0, xRate = 5.000, yAngle = 90.0, yRate = 5.000, parity = +/+, 
+Mount = Alpaca, connected, guiding enabled, xAngle = 0.0, xRate = 5.000, yAngle = 90.0, yRate = 5.000, parity = +/+,
 RA Guide Speed = 7.5 a-s/s, Dec Guide Speed = 7.5 a-s/s, Cal Dec = 30.0
 Frame,Time,mount,dx,dy,RARawDistance,DECRawDistance,RAGuideDistance,DECGuideDistance,RADuration,RADirection,DECDuration,DECDirection,XStep,YStep,StarMass,SNR,ErrorCode
 """

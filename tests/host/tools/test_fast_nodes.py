@@ -39,6 +39,7 @@ def test_dr_dt_is_the_derivative_of_eq7():
 
 def test_eqs_1_to_4_vertex_direction_and_hour_angle_against_erfa():
     import math
+
     import erfa
     lat = math.radians(25.65)                    # FAST, Guizhou
     for dec_deg, ha_deg in ((10, -40), (45, 30), (-20, 170), (60, -120), (25.65, 0.5)):

@@ -67,7 +67,7 @@ Calibration complete, mount = Sim.
 
 Guiding Begins at 2024-01-01 20:01:00
 Pixel scale = 1.00 arc-sec/px, Binning = 1, Focal length = 1000 mm
-Mount = Sim, connected, guiding enabled, xAngle = 0.0, xRate = 5.000, yAngle = 90.0, yRate = 5.000, parity = +/+, 
+Mount = Sim, connected, guiding enabled, xAngle = 0.0, xRate = 5.000, yAngle = 90.0, yRate = 5.000, parity = +/+,
 RA Guide Speed = 7.5 a-s/s, Dec Guide Speed = 7.5 a-s/s, Cal Dec = 10.0
 Frame,Time,mount,dx,dy,RARawDistance,DECRawDistance,RAGuideDistance,DECGuideDistance,RADuration,RADirection,DECDuration,DECDirection,XStep,YStep,StarMass,SNR,ErrorCode
 """

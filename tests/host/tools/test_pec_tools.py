@@ -7,8 +7,8 @@ import os
 import numpy as np
 import pytest
 
-from host.tools.__main__ import main
 from host.tools import backlash as bl
+from host.tools.__main__ import main
 
 LOG = os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "shared", "data", "phd2",
                    "PHD2_GuideLog_2022-03-18_210258.txt")

@@ -90,7 +90,10 @@ def test_the_planner_on_the_night_and_when_it_cannot(night, tmp_path, capsys):
     # a slow object (or a demand for more motion than an hour shows): revisit, with the interval
     assert tools(base + ["--detect-arcsec", "100"]) == 0
     slow = json.loads(capsys.readouterr().out)
-    assert slow["revisit_h"] == pytest.approx(100 / p["rate_arcsec_h"], rel=1e-6) and "revisit the field" in slow["revisit"]
+    assert (
+        slow["revisit_h"] == pytest.approx(100 / p["rate_arcsec_h"], rel=1e-6)
+        and "revisit the field" in slow["revisit"]
+    )
     # a catalogue too sparse for 3 reference stars a field: no series, and why
     sparse = tmp_path / "sparse.csv"
     lines = open(out / "refcat.csv").read().splitlines()
