@@ -22,11 +22,10 @@ from axis import codes as C
 from axis.axis import Axis
 from axis.sidereal import K_ST_DEN, K_ST_NUM, SiderealClock
 from guide.inputs import OperatorInputs
+from regmap import REV_MAS, SHIFT_CLOCK_MAX_US
 
 _MODE_FAULT = const(7)            # codes.MODE_FAULT / MODE_STOPPING as compile-time constants (tick path)
 _MODE_STOPPING = const(6)
-REV_MAS = 1296000000
-SHIFT_CLOCK_MAX_US = 10000000     # a larger error is a setting, not a correction: set_utc
 _MAS_PER_MDEG = 3600
 
 

@@ -20,6 +20,10 @@ except ImportError:
 
 PROTOCOL_VERSION = const(1)
 
+# the board's units, for the host as for the firmware
+REV_MAS = 1296000000               # one turn of an axis (24 h of hour angle), mas
+SHIFT_CLOCK_MAX_US = const(10000000)   # CMD_SHIFT_CLOCK's range, |d|: a larger error is set anew (set_utc)
+
 # ---- input registers (FC 04): the status block, readable in one request ----
 IN_PROTOCOL = const(0)        # u16
 IN_FIRMWARE = const(1)        # u16 major*10000+minor*100+patch

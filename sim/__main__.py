@@ -23,6 +23,7 @@ import sys
 
 from axis import codes as C
 
+from host.units import REV_MAS
 from sim.board import Board
 from sim.serve import VirtualBoardServer
 
@@ -47,7 +48,7 @@ def status(b: Board, altaz: bool = False) -> str:
     m = b.mount
     parts = [f"t={b.elapsed_s:8.1f}s LST {fmt_ha(m.lst_mas()).lstrip('+')}"]
     if altaz:
-        axes = (("Az", "ra", m.ra, lambda x: fmt_deg(m.x_to_angle(m.ra, x, m.ha_zero_mas) % 1296000000)),
+        axes = (("Az", "ra", m.ra, lambda x: fmt_deg(m.x_to_angle(m.ra, x, m.ha_zero_mas) % REV_MAS)),
                 ("Alt", "dec", m.dec, lambda x: fmt_deg(m.x_to_dec(x))))
     else:
         axes = (("RA", "ra", m.ra, lambda x: fmt_ha(m.x_to_ha(x))),

@@ -14,9 +14,9 @@ import math
 from host.dome.geometry import DomeGeometry
 from host.dome.slaving import DomeSlaver, _near
 from host.pointing.geometry import PIER_EAST, PIER_WEST
+from host.units import SIDEREAL_RAD_S
 from sim.dome import SimDome
 
-SIDEREAL_RAD_S = 2 * math.pi / 86164.0905
 # (hour angle at the start of its two hours, deg; declination, deg)
 TARGETS = ((-22.5, 20.0), (-7.5, 60.0), (-30.0, -10.0), (-15.0, 44.0))
 BLOCK_S = 7200.0

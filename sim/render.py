@@ -47,9 +47,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from host.units import ARCSEC, AS_PER_RAD, pixel_scale_arcsec
 from sim import stars
 
-ARCSEC = math.pi / (180 * 3600)
 PHOTONS_MAG0 = 8.8e9                # photons / s / m^2, V band, mag 0
 
 
@@ -88,7 +88,7 @@ class CameraModel:
     @property
     def scale_arcsec(self) -> float:
         """Pixel scale, arcsec per (unbinned) pixel."""
-        return 206264.806 * self.pixel_um * 1e-3 / self.focal_mm
+        return pixel_scale_arcsec(self.pixel_um, self.focal_mm)
 
     @property
     def fov_radius(self) -> float:
@@ -99,9 +99,9 @@ class CameraModel:
     def psf_sigma_arcsec(self) -> float:
         """The star image's per-axis sigma, arcsec: seeing, diffraction, focus blur and aberration."""
         seeing = self.seeing_fwhm_arcsec / 2.3548
-        diffraction = 0.42 * self.wavelength_nm * 1e-9 / (self.aperture_mm * 1e-3) * 206264.806
+        diffraction = 0.42 * self.wavelength_nm * 1e-9 / (self.aperture_mm * 1e-3) * AS_PER_RAD
         focal_ratio = self.focal_mm / self.aperture_mm
-        disc_arcsec = abs(self.focus_offset_mm) / focal_ratio / self.focal_mm * 206264.806
+        disc_arcsec = abs(self.focus_offset_mm) / focal_ratio / self.focal_mm * AS_PER_RAD
         extra = math.hypot(self.defocus_fwhm_arcsec, self.aberration_fwhm_arcsec) / 2.3548
         return math.sqrt(seeing ** 2 + diffraction ** 2 + (disc_arcsec / 4) ** 2 + extra ** 2)
 

@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from host.units import SIDEREAL_DAY_S
+
 ARCSEC_PER_REV = 1_296_000.0
-SIDEREAL_DAY_S = 86164.0905
 
 
 @dataclass

@@ -44,6 +44,7 @@ from axis.lash import Lash
 from axis.nco import Nco
 from axis.pec import Pec
 from guide.pulse import GuideEngine
+from regmap import REV_MAS
 
 try:
     from micropython import const
@@ -831,7 +832,7 @@ class Axis:
                     self.enc_ticks = 0
                     self.enc_bad = 0
                     cfg = self.cfg
-                    self.calib_sigma_mas = self.calib.sigma_pulses * 1296000000 * cfg.ppr_den // cfg.ppr_num
+                    self.calib_sigma_mas = self.calib.sigma_pulses * REV_MAS * cfg.ppr_den // cfg.ppr_num
                     x = count + self.x_offset + self.x_bias - lash.nco.count - self.pec.nco.count
                     self.x = x
                     self.obj.reset(x)

@@ -8,6 +8,7 @@ every attribute this produces is a small int.
 """
 
 from axis import brake
+from regmap import REV_MAS
 
 _MDEG_PER_REV = 360000
 _SMALL = 1 << 29
@@ -97,8 +98,8 @@ class AxisConfig:
                           "2**18 and 2**29 (raise k or lower the acceleration or the fine zone)"
                           % (self.follow_k_milli, self.follow_c_hz, 2 * a * self.fine_pulses))
             # eq (20)'s step (seed 002 eq 15: 0.01"/s), the 0.35" change limit, in mHz and pulses
-            self.follow_step_mhz = max(1, 10000 * self.ppr_num // (1296000000 * self.ppr_den))
-            self.follow_change_pulses = max(1, 350 * self.ppr_num // (1296000000 * self.ppr_den))
+            self.follow_step_mhz = max(1, 10000 * self.ppr_num // (REV_MAS * self.ppr_den))
+            self.follow_change_pulses = max(1, 350 * self.ppr_num // (REV_MAS * self.ppr_den))
         else:
             self.follow_c_hz = 0
             self.follow_step_mhz = 0

@@ -14,6 +14,7 @@ import re
 
 from host.mount import errors as E
 from host.mount.errors import check_value
+from host.units import SIDEREAL_RAD_S
 
 _NUM = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")      # a plain decimal number
 
@@ -104,7 +105,7 @@ class SkyaxisActions:
         if a == "skyaxis:fieldrotation":
             pt = self.m.state().pointing
             q0 = self.m.astro.parallactic_angle(pt.ha, pt.dec)
-            q1 = self.m.astro.parallactic_angle(pt.ha + 2 * math.pi / 86164.0905, pt.dec)   # one second on
+            q1 = self.m.astro.parallactic_angle(pt.ha + SIDEREAL_RAD_S, pt.dec)   # one second on
             rate = math.degrees(((q1 - q0 + math.pi) % (2 * math.pi)) - math.pi)
             return _json({"parallactic_angle_deg": math.degrees(q0), "rate_deg_s": rate,
                                "field_rotates": self.m.altaz})

@@ -25,6 +25,7 @@ import erfa
 import numpy as np
 
 from host.ephemeris.formats import EphemerisTable
+from host.units import SIDEREAL_PER_SOLAR
 
 AU_M = 149_597_870_700.0
 TAU = 2 * math.pi
@@ -120,7 +121,7 @@ class Ephemeris:
         r0, d0 = self.apparent(t0, site)
         r1, d1 = self.apparent(t1, site)
         dra = ((r1 - r0 + math.pi) % TAU - math.pi) / span       # rad/s
-        return math.degrees(dra) * 240 / 1.00273790935, math.degrees(d1 - d0) * 3600 / span
+        return math.degrees(dra) * 240 / SIDEREAL_PER_SOLAR, math.degrees(d1 - d0) * 3600 / span
 
     def span_utc(self) -> tuple[dt.datetime, dt.datetime]:
         """The first and last instant (UTC, to the millisecond inside) the table covers."""

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.guiding.stars import Star, centroid, detect
+from host.units import pixel_scale_arcsec
 
 WEST, EAST, NORTH, SOUTH = 3, 2, 0, 1
 
@@ -84,7 +85,7 @@ class AlpacaGuider:
         self.progress = progress
         self.clock = clock                  # monotonic(), sleep(), utc(): handed in (host/wiring.py)
         self.sleep = clock.sleep
-        self.scale = camera.PixelSizeX * 1e-3 / self.s.focal_mm * 206264.806 * camera.BinX
+        self.scale = pixel_scale_arcsec(camera.PixelSizeX, self.s.focal_mm, camera.BinX)
         self.cal: Calibration | None = None
         self.lock: tuple[float, float] | None = None
         self.rows: list[dict] = []

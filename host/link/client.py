@@ -27,6 +27,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
+from host.units import REV_MAS
+
 _FW = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "firmware")
 if _FW not in sys.path:
     sys.path.insert(0, _FW)
@@ -38,7 +40,6 @@ from host.link.errors import CommandRefused, LinkDown, ModbusExceptionError  # n
 from host.link.rtu import RtuTransport  # noqa: E402  (after the sys.path set-up above)
 
 log = logging.getLogger("skyaxis.link")
-REV_MAS = 1_296_000_000
 J2000 = dt.datetime(2000, 1, 1, tzinfo=dt.UTC)
 _CMD_BY_CODE = {c[0]: c for c in R.COMMANDS}
 
@@ -558,7 +559,7 @@ class BoardClient:
 
     def shift_clock(self, d_us: int) -> None:
         """Move the board's UT1 clock (and its sidereal time) by d_us microseconds, |d| <= 10 s."""
-        _check_range("d_us", d_us, -10_000_000, 10_000_000, "us")
+        _check_range("d_us", d_us, -R.SHIFT_CLOCK_MAX_US, R.SHIFT_CLOCK_MAX_US, "us")
         self.command(R.CMD_SHIFT_CLOCK, d_us)
 
     def set_inputs(self, st4: bool, pad: bool, pad_rate: int) -> None:

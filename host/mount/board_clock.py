@@ -17,6 +17,8 @@ import datetime as dt
 import logging
 from collections import deque
 
+import regmap as R
+
 from host.link.client import Status
 from host.link.rtu import BITS_PER_CHAR
 from host.link.timesync import BoardClockFilter
@@ -24,7 +26,7 @@ from host.mount import errors as E
 
 log = logging.getLogger("skyaxis.mount")
 
-SHIFT_CLOCK_MAX_MS = 10_000.0      # a larger clock error is set anew (set_utc), a smaller one shifted
+SHIFT_LIMIT_MS = R.SHIFT_CLOCK_MAX_US / 1000   # a larger clock error is set anew (set_utc), a smaller one shifted
 GOOD_MS = 0.5                      # the board's clock is kept within this of UTC
 
 
@@ -98,11 +100,11 @@ class BoardClock:
         off = unc = None
         if s.time_set:
             off, unc = self._measure(9)
-        if off is None or abs(off) > SHIFT_CLOCK_MAX_MS:
+        if off is None or abs(off) > SHIFT_LIMIT_MS:
             off, unc = self._set(b)
         tries = 0
         while abs(off) > GOOD_MS and tries < 6:
-            if abs(off) > SHIFT_CLOCK_MAX_MS:
+            if abs(off) > SHIFT_LIMIT_MS:
                 off, unc = self._set(b)        # the setting left after a host stall of seconds: again
             else:
                 m.command(b.shift_clock, -int(round(off * 1000)))
@@ -127,7 +129,7 @@ class BoardClock:
             return
         off, unc = est
         self.offset_ms, self.uncertainty_ms = off, unc
-        if abs(off) > SHIFT_CLOCK_MAX_MS:
+        if abs(off) > SHIFT_LIMIT_MS:
             self.sync()
         elif abs(off) > GOOD_MS and unc < GOOD_MS:
             d_us = int(round(off * 1000))

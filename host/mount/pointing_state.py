@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 from dataclasses import asdict
 
@@ -134,8 +135,8 @@ class PointingState:
     def report(self) -> dict:
         f = self.model.fit_result
         return {"points": len(self.points), "sync_mode": self.sync_mode, "needs_rezero": self.needs_rezero,
-                "point_list": [{"index": i, "ha_deg": round(p.ha * 57.29577951308232, 5),
-                                "dec_deg": round(p.dec * 57.29577951308232, 5), "when": p.when, "label": p.label}
+                "point_list": [{"index": i, "ha_deg": round(math.degrees(p.ha), 5),
+                                "dec_deg": round(math.degrees(p.dec), 5), "when": p.when, "label": p.label}
                                for i, p in enumerate(self.points)],
                 "requested_terms": self.model.requested, "fit": asdict(f) if f else None}
 

@@ -42,9 +42,9 @@ from axis import codes as C
 from caproto import AlarmSeverity, AlarmStatus, ChannelChar, ChannelDouble, ChannelEnum, ChannelInteger, ChannelString
 
 from host.mount import errors as E
+from host.units import MAS_PER_DEG
 
 log = logging.getLogger("skyaxis.epics")
-MAS_PER_DEG = 3_600_000
 TEXT = 255                # messages: char waveforms (a DBR_STRING holds only 39 characters)
 
 

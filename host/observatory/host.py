@@ -21,8 +21,7 @@ from host.mount.pulse_guiding import check_pulse, pulse_refusal
 from host.observatory.bus import AsyncBus, BoardState
 from host.observatory.plant import BusSpec
 from host.pointing import geometry as G
-
-MAS_PER_DEG = 3_600_000
+from host.units import MAS_PER_DEG
 
 
 class ObservatoryHost:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-SIDEREAL_DAY_S = 86164.0905
+from host.units import SIDEREAL_DAY_S
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ import tempfile
 import numpy as np
 
 from host.platesolve.solver import Hint, NotSolved, Solution
+from host.units import pixel_scale_arcsec
 
 
 def write_fits(path: str, img: np.ndarray, exposure_s: float, mid_utc: dt.datetime, pixel_um: float,
@@ -73,7 +74,7 @@ def solve_camera(camera, solver, focal_mm: float, exposure_s: float, near: tuple
     """Expose, write FITS, solve with the scale from the camera and focal_mm (+- scale_tolerance) and an
     optional position hint near = (RA h, Dec deg), apparent."""
     img, mid = expose(camera, exposure_s, clock=clock)
-    scale = camera.PixelSizeX * camera.BinX * 1e-3 / focal_mm * 206264.806
+    scale = pixel_scale_arcsec(camera.PixelSizeX, focal_mm, camera.BinX)
     hint = Hint(scale * (1 - scale_tolerance), scale * (1 + scale_tolerance), timeout_s=timeout_s,
                 saturation_adu=0.9 * min(camera.MaxADU, camera.FullWellCapacity / camera.ElectronsPerADU))
     ra_hint = dec_hint = None

@@ -35,6 +35,7 @@ from host.astro.astrometry import apparent_of_icrs, icrs_of_apparent
 from host.catalog.hipparcos import hipparcos
 from host.guiding.stars import detect
 from host.platesolve.solver import Solution
+from host.units import AS_PER_RAD
 
 MATCH_PX = 3.0
 MIN_PAIRS = 12
@@ -78,7 +79,7 @@ def refine(img: np.ndarray, wcs_header, sol: Solution, when: dt.datetime, satura
     h = hipparcos()
     r0, d0 = math.radians(sol.ra_icrs_deg), math.radians(sol.dec_icrs_deg)
     c = np.array([math.cos(d0) * math.cos(r0), math.cos(d0) * math.sin(r0), math.sin(d0)])
-    radius = 0.55 * math.hypot(width, height) * sol.scale_arcsec / 206264.806
+    radius = 0.55 * math.hypot(width, height) * sol.scale_arcsec / AS_PER_RAD
     sel = np.nonzero((h["xyz"] @ c >= math.cos(radius)) & (h["mag"] <= mag_limit))[0]
     if len(sel) < MIN_PAIRS:
         return dataclasses.replace(sol, extra={**sol.extra, "refined": False, "why": "too few catalogue stars"})
@@ -120,7 +121,7 @@ def refine(img: np.ndarray, wcs_header, sol: Solution, when: dt.datetime, satura
         ra0, dec0 = _inv_std(float(xi_c), float(eta_c), ra0, dec0)
     scale_rad = 1 / math.sqrt(abs(np.linalg.det(A)))          # rad per px
     n = int(keep.sum())
-    res_arcsec = sig * scale_rad * 206264.806
+    res_arcsec = sig * scale_rad * AS_PER_RAD
     # up: the direction of decreasing row index, as a position angle
     up = np.linalg.solve(A, np.array([0.0, -1.0]))
     pa = math.degrees(math.atan2(up[0], up[1]))
@@ -130,7 +131,7 @@ def refine(img: np.ndarray, wcs_header, sol: Solution, when: dt.datetime, satura
     ri, di = icrs_of_apparent(ra0, dec0, when)
     return dataclasses.replace(
         sol, ra_icrs_deg=math.degrees(ri) % 360, dec_icrs_deg=math.degrees(di), ra_app_deg=math.degrees(ra0) % 360,
-        dec_app_deg=math.degrees(dec0), pa_deg=pa, scale_arcsec=scale_rad * 206264.806, stars=n,
+        dec_app_deg=math.degrees(dec0), pa_deg=pa, scale_arcsec=scale_rad * AS_PER_RAD, stars=n,
         residual_arcsec=res_arcsec, sigma_arcsec=res_arcsec / math.sqrt(2 * n), pa_sigma_deg=pa_sigma,
         extra={**sol.extra, "refined": True, "solver_stars": sol.stars, "solver_ra_app_deg": sol.ra_app_deg,
                "solver_dec_app_deg": sol.dec_app_deg})

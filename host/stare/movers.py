@@ -21,8 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.stare.refcat import project
-
-ARCSEC = math.pi / (180 * 3600)
+from host.units import ARCSEC
 
 
 @dataclass

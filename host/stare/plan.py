@@ -22,8 +22,6 @@ from dataclasses import dataclass
 
 from host.stare.refcat import RefCat
 
-ARCSEC = math.pi / (180 * 3600)
-
 
 @dataclass
 class Slot:

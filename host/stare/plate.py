@@ -27,8 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from host.stare.refcat import deproject
-
-ARCSEC = math.pi / (180 * 3600)
+from host.units import ARCSEC
 
 
 class PlateError(ValueError):

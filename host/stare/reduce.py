@@ -23,8 +23,7 @@ from host.guiding.stars import detect
 from host.stare.movers import FrameSources, find_mover
 from host.stare.plate import Plate, PlateError, solve_plate
 from host.stare.refcat import RefCat, project
-
-ARCSEC = math.pi / (180 * 3600)
+from host.units import ARCSEC, pixel_scale_arcsec
 
 
 @dataclass
@@ -59,7 +58,7 @@ def read_frame(path: str) -> Frame:
         mid = dt.datetime.fromisoformat(str(h["DATE-OBS"])).replace(tzinfo=dt.UTC)
     except ValueError:
         raise ValueError(f"{path}: DATE-OBS {h['DATE-OBS']!r} is not an ISO time") from None
-    scale = float(h["XPIXSZ"]) * 1e-3 / float(h["FOCALLEN"]) * 206264.806
+    scale = pixel_scale_arcsec(float(h["XPIXSZ"]), float(h["FOCALLEN"]))
     when = mid
     r, d = icrs_of_apparent(math.radians(float(h["RA"])), math.radians(float(h["DEC"])), when)
     return Frame(path, mid, float(h["EXPTIME"]), data.T, scale, r, d, float(h.get("SATURATE", 0.95 * 65535)))

@@ -25,8 +25,9 @@ import math
 
 import numpy as np
 
+from host.units import SIDEREAL_PER_SOLAR
+
 AS2R = math.pi / (180 * 3600)
-SIDEREAL_PER_SOLAR = 1.00273790935
 
 PAPER_TABLE2 = [(0, 10, 3.23), (75, 10, 2.65), (150, 10, 1.34), (225, 10, 1.60), (300, 10, 2.85),
                 (0, 20, 3.08), (75, 20, 2.55), (150, 20, 1.29), (225, 20, 1.54), (300, 20, 2.74),

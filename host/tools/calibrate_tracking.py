@@ -42,9 +42,9 @@ from fractions import Fraction
 import numpy as np
 
 from host.tools import rates
+from host.units import SIDEREAL_DEG_S
 
 JK_MAX = 32765                     # the drive's gear parameter range (and the profile's egear_j/k)
-SIDEREAL_DEG_S = 360.0 / 86164.0905
 
 
 def add_arguments(p) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from host.units import SIDEREAL_ARCSEC_S
+from host.units import SIDEREAL_ARCSEC_S, pixel_scale_arcsec
 
 
 def add_arguments(p) -> None:
@@ -28,7 +28,7 @@ def run(a) -> dict:
         raise ValueError("--pixel-um, --focal-mm and --rows must be positive")
     if not -90 < a.dec < 90:
         raise ValueError("--dec must be between -90 and 90 degrees (open): at the pole nothing drifts")
-    scale = a.pixel_um * 1e-3 / a.focal_mm * 206264.806                # arcsec per pixel
+    scale = pixel_scale_arcsec(a.pixel_um, a.focal_mm)                # arcsec per pixel
     rate = a.rate if a.rate is not None else SIDEREAL_ARCSEC_S * math.cos(math.radians(a.dec))
     if rate <= 0:
         raise ValueError("the drift rate must be positive")

@@ -18,6 +18,7 @@ import math
 from host.ephemeris.ephemeris import Ephemeris
 from host.ephemeris.formats import read
 from host.tools.args import add_site_arguments, site_of, utc
+from host.units import AS_PER_RAD
 
 
 def add_arguments(p) -> None:
@@ -57,7 +58,7 @@ def run(a) -> dict:
             u1, u2 = erfa.dtf2d("UTC", w.year, w.month, w.day, w.hour, w.minute, w.second + w.microsecond * 1e-6)
             tt = sum(erfa.taitt(*erfa.utctai(u1, u2)))
             p, q = e.interpolate(tt), e.interpolate(tt, linear=True)
-            row["linear_error_arcsec"] = float(erfa.seps(p[0], p[1], q[0], q[1])) * 206264.806
+            row["linear_error_arcsec"] = float(erfa.seps(p[0], p[1], q[0], q[1])) * AS_PER_RAD
         rows.append(row)
     return {"object": t.name, "source": t.source, "kind": t.kind, "center": t.center, "rows_in_table": len(t.ra),
             "span_utc": [first.isoformat(), last.isoformat()],

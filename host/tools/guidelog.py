@@ -21,9 +21,7 @@ import os
 import numpy as np
 
 from host.tools.phd2log import parse
-
-SIDEREAL_DAY_S = 86164.0905
-
+from host.units import SIDEREAL_DAY_S
 
 PART_TOLERANCE = 0.10
 

@@ -25,7 +25,8 @@ import math
 
 import numpy as np
 
-AS_PER_RAD = 206264.806
+from host.units import AS_PER_RAD
+
 TABLE1_UM = (0.0, 0.0, 4.8, 4.8, 4.8, 9.6, 25.6, 25.6, 0.0, 4.0, 4.0, 4.0)
 
 

@@ -35,6 +35,8 @@ from __future__ import annotations
 import datetime as dt
 from dataclasses import asdict
 
+from host.units import pixel_scale_arcsec
+
 
 def add_arguments(p) -> None:
     p.add_argument("fits", nargs="?", help="a FITS frame to solve (or use --alpaca)")
@@ -79,7 +81,7 @@ def run(a) -> dict:
         raise ValueError("--exposure, --focal-mm, --timeout must be positive; --scale-tolerance 0..0.5")
     try:
         if a.fits:
-            scale = a.scale or a.pixel_um * 1e-3 / a.focal_mm * 206264.806
+            scale = a.scale or pixel_scale_arcsec(a.pixel_um, a.focal_mm)
             when = _when(a)
             hint = Hint(scale * (1 - a.scale_tolerance), scale * (1 + a.scale_tolerance), timeout_s=a.timeout)
             if a.near:

@@ -26,6 +26,7 @@ import numpy as np
 
 from host.guiding.stars import detect
 from host.tools import drift_scan as tool
+from host.units import SIDEREAL_PER_SOLAR
 
 AS2R = math.pi / (180 * 3600)
 
@@ -105,7 +106,7 @@ def run(a) -> dict:
         if drift is None:
             m.set_tracking(False)                        # the telescope stands; the sky drifts
         else:   # slower than sidereal by the drift: RightAscensionRate, s of RA per sidereal s (+: RA grows)
-            m.set_ra_rate((drift / math.cos(math.radians(a.dec))) / 15.0 / 1.00273790935)
+            m.set_ra_rate((drift / math.cos(math.radians(a.dec))) / 15.0 / SIDEREAL_PER_SOLAR)
         _poll_until(m, clock, clock.utc() + dt.timedelta(seconds=5))
         sky = Sky(site, MountErrors())
         refs = [getattr(b, f"{n}_sim").profile["ref_angle_mdeg"] * 3.6 for n in ("ra", "dec")]

@@ -30,10 +30,8 @@ import statistics
 import tempfile
 import time
 
-from host.units import SIDEREAL_ARCSEC_S
+from host.units import AS_PER_RAD, SIDEREAL_ARCSEC_S
 from sim.vstack import UTC0, vstack
-
-AS = 206264.806
 
 
 class StallingPort:
@@ -84,7 +82,7 @@ def simulate(seconds: float = 600.0, seed: int = 1, host_delay_ms: float = 0.0, 
     # a deliberate tracking error, then the guider
     m.set_ra_rate(0.02)
     m.set_dec_rate(0.1)
-    guide_rate = 15.041067 * 0.5                        # the board's default: 0.5x sidereal, arcsec/s
+    guide_rate = SIDEREAL_ARCSEC_S * 0.5                        # the board's default: 0.5x sidereal, arcsec/s
     digest = hashlib.sha256()
     errs, pulses, t_next = [], 0, clock.monotonic()
     t_end = v0 + t_land + 5.0 + seconds
@@ -169,8 +167,8 @@ def _true_axes(b) -> tuple[float, float]:
 
 def _reading_error(m, ra_h: float, dec_deg: float) -> tuple[float, float]:
     pt = m.pointing(m.status, m.status_utc)
-    e_ra = math.remainder(pt.ra_app - math.radians(ra_h * 15), 2 * math.pi) * math.cos(pt.dec_app) * AS
-    return e_ra, (pt.dec_app - math.radians(dec_deg)) * AS
+    e_ra = math.remainder(pt.ra_app - math.radians(ra_h * 15), 2 * math.pi) * math.cos(pt.dec_app) * AS_PER_RAD
+    return e_ra, (pt.dec_app - math.radians(dec_deg)) * AS_PER_RAD
 
 
 def add_arguments(p) -> None:

@@ -45,7 +45,7 @@ def test_ephemeris_tool_refuses_what_it_cannot_do(tmp_path):
 def test_drift_scan_line_rate():
     d = json.loads(tool("drift-scan", "--pixel-um", "9", "--focal-mm", "1000", "--dec", "0", "--rows", "2048",
                         "--json").stdout)
-    assert d["pixel_scale_arcsec"] == pytest.approx(9e-6 / 1.0 * 206264.806, rel=1e-9)
+    assert d["pixel_scale_arcsec"] == pytest.approx(math.degrees(9e-6) * 3600, rel=1e-9)   # 9 um at 1 m: 9e-6 rad
     assert d["line_rate_hz"] == pytest.approx(15.041067178669 / d["pixel_scale_arcsec"], rel=1e-9)
     d60 = json.loads(tool("drift-scan", "--pixel-um", "9", "--focal-mm", "1000", "--dec", "60", "--json").stdout)
     assert d60["line_rate_hz"] == pytest.approx(d["line_rate_hz"] / 2, rel=1e-9)     # cos 60 deg
