@@ -1,4 +1,4 @@
-"""Benchmark: the bridge's Alpaca server beside a peer, on the same keep-alive workload (issue 28).
+"""Benchmark: the bridge's Alpaca server beside a peer, on the same keep-alive workload.
 
 The peer is ``alpaca-simulators`` (PyPI, FastAPI on uvicorn, run as it ships); skyaxis is the
 bridge on the virtual board, the board (``python -m sim --no-bridge``, its own process, as a

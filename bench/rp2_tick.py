@@ -6,9 +6,9 @@ Boots MicroPython v1.27 (RPI_PICO) in rp2040js (tests/rp2/emu.py), puts the firm
 with `make flash`'s own code path (or starts from a saved flash image), then runs
 bench/rp2/tick_modes.py on the board: Mount.tick timed with ticks_us in every mode
 (uncalibrated, calibration, idle, slewing, tracking both axes, guiding both axes), the
-heap allocated meanwhile, and what one status read costs the loop (filling the 87
-registers, the CRC of the 179-byte reply).  Emulated time at 125 MHz, one cycle per
-flash access: a real Pico (XIP cache misses) is slower, so read these as lower bounds.
+heap allocated meanwhile, and what one status read costs the loop (filling the 101
+registers, the CRC of the 179-byte reply).  Emulated time at 125 MHz with the flash timed
+through the RP2040's XIP cache (tests/rp2/runner/xip.mjs; --no-xip: one cycle per flash access).
 The tick period is 10 ms; a tick plus a status read beyond it makes the next tick late.
 """
 
@@ -37,9 +37,12 @@ def main(argv=None) -> int:
     ap.add_argument("--native", metavar="MODULES",
                     help="flash with these modules compiled to machine code (host.tools.flash --native)")
     ap.add_argument("--boot-s", type=float, default=10.0, help="emulated seconds allowed for booting")
+    ap.add_argument("--no-xip", action="store_true",
+                    help="time flash accesses at one cycle each (stock rp2040js) instead of through the XIP "
+                         "cache model (tests/rp2/runner/xip.mjs)")
     a = ap.parse_args(argv)
     t0 = time.monotonic()
-    board = Rp2040(a.work, flash_image=a.image)
+    board = Rp2040(a.work, flash_image=a.image, xip=not a.no_xip)
     try:
         board.wait_until(lambda: board.ctl("time")["cdcConnected"], 5, what="USB enumerating")
         if not a.image:
@@ -75,6 +78,22 @@ def main(argv=None) -> int:
                 print(f"  {name:<14} {mean:>8} {worst:>8} {alloc:>7} {n:>6}")
             elif line.startswith(("status", "overruns", "heap free")):
                 print("  " + line)
+        fill = crc = worst_guiding = None
+        for line in r.stdout.splitlines():
+            if line.startswith("mode guiding:"):
+                worst_guiding = int(line.split(":")[1].split()[1])
+            elif line.startswith("status fill_us"):
+                w = line.split()
+                fill, crc = int(w[2]), int(w[4])
+        if None not in (fill, crc, worst_guiding):
+            print(f"  the worst sequence: a guiding tick (max) {worst_guiding} + fill {fill} + CRC {crc} = "
+                  f"{worst_guiding + fill + crc} us of the 10 000 us period")
+        x = board.ctl("xip")
+        if x.get("model"):
+            print(f"  XIP cache: {x['accesses']} flash accesses, hit rate {100 * x['hit_rate']:.2f} %, "
+                  f"{x['misses']} misses x {x['miss_cycles']} cycles (the whole run)")
+        else:
+            print("  flash timed at one cycle per access (--no-xip)")
         print(f"({time.monotonic() - t0:.0f} s wall, {board.emu_s():.1f} emulated s)")
         return 0
     finally:

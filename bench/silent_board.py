@@ -1,4 +1,4 @@
-"""Bounded answers while the board is silent (issue 36): a 10 Hz Alpaca client through a 20 s board pause
+"""Bounded answers while the board is silent: a 10 Hz Alpaca client through a 20 s board pause
 (SIGSTOP) and a kill -9 + restart of the board under a running bridge, and the poller's rate.
 
 Real processes on this machine: the virtual board (python -m sim --no-bridge, RTU over TCP), the bridge

@@ -1,4 +1,4 @@
-"""Soak and load (issue 9): the virtual board, the bridge, N Alpaca client processes polling,
+"""Soak and load: the virtual board, the bridge, N Alpaca client processes polling,
 a PHD2-style guider and an LX200 client, for many simulated hours.  Prints figures
 (requests, errors, each client's achieved poll rate, the object counter's error against
 the exact integral, peak RSS and the traced Python heap over the run); asserts nothing.

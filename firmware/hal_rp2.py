@@ -52,17 +52,25 @@ idle = machine.idle
 TORQUE_FULL_MNM = 3820         # drive torque-monitor full scale, mN*m (HANPOSE 60SS40: 3x rated 1.27 N*m)
 
 
+# the timer fires this much before the last stop bit: the latency of a hard timer IRQ into its
+# Python callback, measured on the emulated RP2040 with the flash timed through the XIP cache at
+# 170-270 us after the end when armed for the wire time exactly (docs/rp2.md); the callback
+# then polls the UART's busy flag through the rest
+RS485_LEAD_US = 300
+
+
 class Rs485Uart:
     """UART for Modbus RTU on an RS-485 transceiver: DE high while sending, released as soon
     as the last stop bit has left.
 
-    The release is timed by a one-shot hard timer armed for the reply's wire time (10 bits a
-    byte at 8N1) when it is written, so the bus is free within a character time of the last
-    stop bit even when the end falls inside a control tick (a master may send its next
-    request after the 3.5-character silence; a driver still on would collide with it, and on
-    a multi-drop bus with the next board's reply).  In the callback the UART's own
-    busy flag (txdone) is waited on for at most two character times; ``poll`` (a main-loop
-    service) releases it too if the timer could not."""
+    The release is timed by a one-shot hard timer armed, before the bytes are handed to the
+    UART, for the reply's wire time (10 bits a byte at 8N1) less RS485_LEAD_US, so the bus is
+    free within a few microseconds of the last stop bit even when the end falls inside a
+    control tick (a master may send its next request after the 3.5-character silence; a driver
+    still on would collide with it, and on a multi-drop bus with the next board's reply). The
+    lead is the hard IRQ's own latency into the Python callback, which then waits on the
+    UART's busy flag (txdone); ``poll`` (a main-loop service) releases it too if the timer
+    could not."""
 
     def __init__(self, uart_id, baud, tx, rx, de):
         self.uart = machine.UART(uart_id, baudrate=baud, bits=8, parity=None, stop=1,
@@ -82,15 +90,15 @@ class Rs485Uart:
 
     def write(self, buf):
         self.de.value(1)
-        n = self.uart.write(buf)
         self.sending = True
-        self.timer.init(mode=machine.Timer.ONE_SHOT, tick_hz=1_000_000, period=len(buf) * self.char_us,
+        period = len(buf) * self.char_us - RS485_LEAD_US
+        self.timer.init(mode=machine.Timer.ONE_SHOT, tick_hz=1_000_000, period=period if period > 1 else 1,
                         callback=self._cb, hard=True)
-        return n
+        return self.uart.write(buf)
 
     def _release(self, t):
         k = 0
-        while not self.uart.txdone() and k < 200:    # at most ~2 characters' polling
+        while not self.uart.txdone() and k < 3000:   # the lead and a character or two, then poll's turn
             k += 1
         if self.uart.txdone():
             self.de.value(0)

@@ -1,6 +1,6 @@
 """The host link service: Modbus RTU slave, register bank and the communications watchdog.
 
-Owns the watchdog rule (issue: a silent host stops a slew but not tracking):
+Owns the watchdog rule (a silent host stops a slew but not tracking):
 when a host has been heard but no valid frame has arrived for
 ``watchdog_ms`` (holding register, default 5000 ms, 0 = off) while an axis slews, both axes stop their slew with
 normal braking and keep tracking; the axis reason says "host silent during

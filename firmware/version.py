@@ -1,4 +1,4 @@
-"""Firmware version, reported in the boot banner and (issue 3) the status registers."""
+"""Firmware version, reported in the boot banner and the status registers."""
 
 VERSION = "0.1.0"
 VERSION_CODE = 100          # major*10000 + minor*100 + patch

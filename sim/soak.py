@@ -1,4 +1,4 @@
-"""Soak and load on the virtual observatory (issue 9): the virtual board faster than
+"""Soak and load on the virtual observatory: the virtual board faster than
 real time, the bridge on it, N Alpaca clients polling, a PHD2-style guider and an
 LX200 client, for a given simulated time.  Counts every error, checks that the
 object counter stayed exact (against an independent exact integral of the

@@ -1,4 +1,4 @@
-"""The installable application (issue 26): `make wheel` builds it, its requirements resolve from PyPI,
+"""The installable application: `make wheel` builds it, its requirements resolve from PyPI,
 a fresh virtual environment installs it from the wheel (its requirements, checked by `pip check`,
 from this test's environment), and every entry point works from there: the
 firmware ships inside (skyaxis-flash builds the board's files from the installed package), the

@@ -1,1 +1,1 @@
-"""ASCOM Alpaca telescope bridge and the LX200 server beside it (issues 4 and 5)."""
+"""ASCOM Alpaca telescope bridge and the LX200 server beside it."""

@@ -1,6 +1,6 @@
 """ASCOM Alpaca HTTP server: routing, parameters, transaction ids, errors, management API, discovery.
 
-Owns the protocol edge (house rule 7: mount errors become Alpaca error
+Owns the protocol edge (mount errors become Alpaca error
 numbers only here).  Every device request runs the same steps: parse the
 URL (lower-case, /api/v1/<type>/<number>/<member>) -> match form/query
 parameters case-insensitively -> call the device's member -> answer JSON

@@ -1,7 +1,7 @@
 """LX200 protocol face on the shared mount model (Meade LX200 command set, as INDI,
 Stellarium and SkySafari speak it).
 
-Two layers, kept apart (issue 5, house rule 6):
+Two layers, kept apart:
 
 * ``Framer`` turns a byte stream into protocol items: the ACK byte 0x06, or the
   text of one ``:…#`` command.  It knows nothing of the mount.  Noise between

@@ -1,4 +1,4 @@
-"""Tracking rates that follow the refracted, model-corrected path of the target (issue 7 item 6).
+"""Tracking rates that follow the refracted, model-corrected path of the target.
 
 A star's apparent place is fixed, but the axes must follow its *observed*
 place through the pointing model: refraction changes with altitude (the

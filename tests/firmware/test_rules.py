@@ -1,5 +1,5 @@
 # lane: cpython
-"""Firmware house rules, enforced on every file in firmware/ (CPython lane).
+"""The firmware's rules, enforced on every file in firmware/ (CPython lane).
 
 - integer only: no float literal, no true division `/` or `/=`, no `math`;
 - MicroPython-safe imports: only time, gc, struct, array, micropython, the
@@ -23,7 +23,7 @@ FW = os.path.join(ROOT, "firmware")
 ALLOWED = {"time", "gc", "struct", "array", "micropython", "sys"}
 BOARD_ONLY = {"machine", "rp2", "os"}   # os: the board HAL's urandom (boot id) only
 BOARD_FILES = re.compile(r"(^main\.py$|^hal_rp2.*\.py$)")
-BOARD_HAL = {"hal_rp2"}           # the RP2040 HAL module (issue 9), imported by main.py only
+BOARD_HAL = {"hal_rp2"}           # the RP2040 HAL module, imported by main.py only
 STAMP = re.compile(r"(^|_)(now|last|start|t0|stamp)(_us|_ms)?$")
 
 

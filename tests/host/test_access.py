@@ -1,4 +1,4 @@
-"""Who may move the telescope (issue 41), across every network face, in network namespaces.
+"""Who may move the telescope, across every network face, in network namespaces.
 
 The bridge (python -m sim, the virtual board and the bridge in one process) runs in its own namespace,
 joined by a veth link each to three others: the control room (10.78.1.0/24: may control, with the

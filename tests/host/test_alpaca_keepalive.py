@@ -1,5 +1,5 @@
 """Kept-alive Alpaca connections (PHD2, N.I.N.A.): every response leaves as one write on a
-TCP_NODELAY socket, so its body never waits for the client's delayed ACK (issue 28).
+TCP_NODELAY socket, so its body never waits for the client's delayed ACK.
 
 Structural, not timed: a timing test would pass or fail with the machine's load; the stall has
 exactly one cause (headers and body in two sends with Nagle's algorithm on), and that is what

@@ -2,9 +2,8 @@
 rates the bridge streams every second along the refracted path (seed 002 P2-7), against the true sky.
 
 Virtual time (sim/vstack.py): the board, the bridge's poller and its Alpaca telescope run on one
-clock, in-process, the same figures every run however loaded the machine is. (It ran wall-paced at
-6x over a pty before and, on a loaded machine, landed 4-22" off now and then: the harness, not the
-mount - issue 22.)"""
+clock, in-process, the same figures every run however loaded the machine is (a wall-paced run over
+a pty measures the loaded machine, not the mount)."""
 
 import json
 import math
@@ -109,7 +108,7 @@ def test_altaz_goto_and_tracking_follow_the_sky(tmp_path):
         want = 2.0 * rate
         assert abs(moved_ra - d_ra * want) < 0.1 * want and abs(moved_dec - d_dec * want) < 0.1 * want, \
             (direction, moved_ra, moved_dec, want)
-    # a guider's RA and Dec pulses overlapping in time (issue 7): each runs on its own guide
+    # a guider's RA and Dec pulses overlapping in time: each runs on its own guide
     # channel of both axes and both displacements arrive in full
     r0, d0 = tube()
     t.PulseGuide(GuideDirections.guideNorth, 3000)

@@ -2,7 +2,7 @@
 
 ``send_segments`` turns the status's object counters into a sky position and plans the next
 segment from there: the place must be the one at the tick whose counters the status holds -
-the board's own dating (issue 22) - not a tick-age earlier or the host's receive time.  The
+the board's own dating - not a tick-age earlier or the host's receive time.  The
 truth here is the simulated board's own clock at that tick."""
 
 import datetime as dt

@@ -1,4 +1,4 @@
-"""The board's clock set by a host that stalls before every request (issue 22): the setting's own
+"""The board's clock set by a host that stalls before every request: the setting's own
 instant is then off by the stall, and a second absolute setting would be off again - the offset
 measured from dated status reads is taken out by a relative shift (CMD_SHIFT_CLOCK), right however
 late it leaves. Virtual time: the truth is the simulated board's own clock against the time line."""

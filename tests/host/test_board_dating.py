@@ -1,4 +1,4 @@
-"""Every reading dated by the board's clock (issue 22 item 2): the same goto, track and guide
+"""Every reading dated by the board's clock: the same goto, track and guide
 scenario with the host made late - 0 to 300 ms of delay at random before it reads each reply, as a
 loaded telescope computer is - lands and tracks to the same 0.1", because positions are computed
 from the board's own instant of each status, not from when the host happened to receive it.

@@ -1,4 +1,4 @@
-"""Simulated cameras as Alpaca Camera devices whose images follow the simulated mount (issue 12).
+"""Simulated cameras as Alpaca Camera devices whose images follow the simulated mount.
 
 Through alpyca (the reference Alpaca client): an exposure's image by ImageBytes and by JSON,
 value for value; a guide pulse -- through the mount and through the camera's own ST-4 port --

@@ -1,5 +1,5 @@
 """A PHD2-style guiding run without PHD2: frames from the Alpaca guide camera, pulses to the Alpaca
-mount, centroids from real pixels (issue 12 item 4), and its PHD2-format log read by guidelog - in
+mount, centroids from real pixels, and its PHD2-format log read by guidelog - in
 virtual time (sim/vstack.py: board, bridge poller, camera and guider on one clock, in-process; the
 Alpaca HTTP path of the camera is tested in tests/host/test_camera.py)."""
 

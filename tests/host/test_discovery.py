@@ -1,4 +1,4 @@
-"""Alpaca discovery as ASCOM clients use it (issue 26): alpyca's own ``discovery.search_ipv4()``,
+"""Alpaca discovery as ASCOM clients use it: alpyca's own ``discovery.search_ipv4()``,
 which broadcasts on every interface, loopback included, against the bridge's responder.
 
 In private network namespaces (root, as CI runs): one with loopback only, and a pair joined by a

@@ -1,4 +1,4 @@
-"""The emergency stop through the bridge (issue 38), in virtual time: every face reports it, every
+"""The emergency stop through the bridge, in virtual time: every face reports it, every
 motion is refused with its reason, a clear needs the loop closed, and the axes must be calibrated
 again after the drives were off - which the bridge does not mistake for a board restart."""
 

@@ -1,4 +1,4 @@
-"""FAST-scale actuator plant (issue 14 item 3, seed 001): actuator boards running the firmware's
+"""FAST-scale actuator plant (seed 001): actuator boards running the firmware's
 speed-level planner behind its RTU slave on simulated 115200-baud buses, driven by the host's
 per-period function-23 transactions.  Through the link the planner must do exactly what it does
 when run directly; the wire's pace must be the real one; a late bus must count, not send stale

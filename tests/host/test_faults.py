@@ -1,4 +1,4 @@
-"""Fault injection with the bridge on the virtual board (issue 9): the board's power cut
+"""Fault injection with the bridge on the virtual board: the board's power cut
 at a random moment (in virtual time: sim/vstack.py), and the host (bridge) restarted in the middle
 of a guide pulse (over HTTP with alpyca, in real time)."""
 

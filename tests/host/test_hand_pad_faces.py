@@ -1,4 +1,4 @@
-"""The hand pad and the ST-4 port through the bridge (issue 38), in virtual time: what the pad does
+"""The hand pad and the ST-4 port through the bridge, in virtual time: what the pad does
 is visible to every face (Slewing while it moves, the position follows), its rate is set from every
 face and kept across a board restart, and the ST-4 port is off on an alt-az mount."""
 

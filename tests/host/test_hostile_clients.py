@@ -1,4 +1,4 @@
-"""The Alpaca HTTP edge against hostile and confused clients (issue 24): framing, sizes, slow and
+"""The Alpaca HTTP edge against hostile and confused clients: framing, sizes, slow and
 idle connections, the connection cap, gone clients, bad encodings and numbers.
 
 A recording device stands in for the telescope, so every test sees exactly which requests were

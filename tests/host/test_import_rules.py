@@ -1,4 +1,4 @@
-"""The host reaches a board only through a port, never by importing the simulator (issue 22).
+"""The host reaches a board only through a port, never by importing the simulator.
 
 Walks every host module's imports (the AST, imports inside functions included).  The simulated
 studies the tools once ran in-process live in sim/scenarios and hand their measurements to the host

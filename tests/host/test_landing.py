@@ -1,4 +1,4 @@
-"""A sky slew lands once (issue 22): the bridge judges the landing against the target at the instant
+"""A sky slew lands once: the bridge judges the landing against the target at the instant
 the status describes, so the hour angle's 15"/s between that tick and a command's arrival does not
 read as a miss; one touch-up for the refraction that changed during a long slew, not three.
 Virtual time (sim/vstack.py)."""

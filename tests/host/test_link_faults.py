@@ -1,4 +1,4 @@
-"""The board link under a late, lossy line (issue 23), in virtual time through a fault relay.
+"""The board link under a late, lossy line, in virtual time through a fault relay.
 
 The host's BoardClient talks to the unchanged firmware through ``sim.faulty_line.FaultyLine``
 (requests and replies lost, corrupted, cut short, held past the timeout, duplicated, preceded

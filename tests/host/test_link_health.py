@@ -1,4 +1,4 @@
-"""The bridge's poller and the board's restarts, stops and configuration (issue 23), in virtual time.
+"""The bridge's poller and the board's restarts, stops and configuration, in virtual time.
 
 The mount model runs on the in-process board through the fault relay (tests/host/vstack.py): the
 poller is driven by the test, so what it does at each virtual instant is the same every run.

@@ -1,4 +1,4 @@
-"""Observatory scale (issue 14): many boards on several RS-485 buses served by one host process
+"""Observatory scale: many boards on several RS-485 buses served by one host process
 (asyncio pymodbus, one client per bus), a failing board or bus isolated and reported, and the
 EPICS face read and written by Channel Access clients (pyepics on EPICS base's libca, and
 caproto's client)."""

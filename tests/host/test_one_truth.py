@@ -1,4 +1,4 @@
-"""One truth about the mount (issue 36): Alpaca, LX200, the console frame and EPICS report the same
+"""One truth about the mount: Alpaca, LX200, the console frame and EPICS report the same
 state at the same instants, through a scripted night - a goto, MoveAxis, a flip, a park and unpark,
 a calibration, a limit fault, a link loss - in virtual time (sim/vstack.py).
 

@@ -1,4 +1,4 @@
-"""Seed 000's own procedures P0-5 … P0-9 with real plate solves (issue 27): finder frames rendered at the
+"""Seed 000's own procedures P0-5 … P0-9 with real plate solves: finder frames rendered at the
 simulated mount's true pointing, solved by astrometry.net, through the bridge's Alpaca telescope and
 camera - in virtual time (tests/host/hostutil.py vobservatory: board, bridge and the run on one clock,
 in-process; a solve takes no simulated time, its frame is dated by its exposure).  The simulated sky has the

@@ -1,4 +1,4 @@
-"""Real plate solving in the loop (issue 11): finder frames rendered from Hipparcos 2 at the simulated
+"""Real plate solving in the loop: finder frames rendered from Hipparcos 2 at the simulated
 mount's true pointing, solved by astrometry.net's solve-field with the Tycho-2 index; the automatic
 correction of seed 000 §5.4; and every way a frame can fail to solve, leaving mount and model alone.
 In virtual time (tests/host/hostutil.py vobservatory): a solve takes no simulated time, its frame is

@@ -4,7 +4,7 @@ The virtual board's true pointing comes from sim/sky.py (the default error
 sources: polar misalignment, collimation, non-perpendicularity, flexure, air
 the bridge misjudges); a plate solver reports where the telescope really
 points.  Backlash and periodic error are switched off in the mechanics here:
-they are not pointing-model terms (issue 13 takes them up) and would add
+they are not pointing-model terms (not fitted here) and would add
 +-2" of approach-direction scatter.  The run is in virtual time (sim/vstack.py: the
 telescope's Alpaca device driven member by member), on one pier side (no flips); the
 flip and the 1' relative accuracy are asserted on the same sky in

@@ -1,5 +1,5 @@
-"""Nothing moves the mount unless a client asked: the board killed and restarted under the bridge
-(issue 36), in virtual time over the fault-injecting line (sim/vstack.py, sim/faulty_line.py).
+"""Nothing moves the mount unless a client asked: the board killed and restarted under the bridge,
+in virtual time over the fault-injecting line (sim/vstack.py, sim/faulty_line.py).
 
 What the host writes is sniffed on the wire (every command frame, FC23 or FC16 at the command
 registers): after a restart - cold or warm, with a new boot id or the old one - no command that

@@ -1,4 +1,4 @@
-"""A short soak (issue 9): 20 Alpaca clients at 10 Hz, PHD2-style guiding and an LX200 client
+"""A short soak: 20 Alpaca clients at 10 Hz, PHD2-style guiding and an LX200 client
 on the virtual board (its own process) at 8x real time for 4 simulated minutes: no error, the object
 counter exact, memory steady.  bench/soak.py runs the 12-hour version and prints figures."""
 

@@ -1,4 +1,4 @@
-"""Sync in every state, from Alpaca and LX200 alike (issue 24): refused while the mount moves,
+"""Sync in every state, from Alpaca and LX200 alike: refused while the mount moves,
 guides or is parked; a Sync far from the model's idea refused with the distance unless it is the
 first after connecting or an explicit re-zero; a point the refit refuses is not kept; a bad point
 removed by index.  The board's zero constants and counters are the judge of "nothing changed".

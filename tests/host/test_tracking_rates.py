@@ -1,4 +1,4 @@
-"""Refraction-compensated tracking (issue 7 item 6) on the virtual board against the true sky.
+"""Refraction-compensated tracking on the virtual board against the true sky.
 
 A star low in the west: its refraction grows as it sets, so an axis tracking at
 the sidereal rate drifts off it by a few hundredths of an arcsecond per second.

@@ -49,7 +49,9 @@ def _free_port() -> int:
 class Rp2040:
     """One emulated Pico: node runner, REPL pseudo-terminal, control connection."""
 
-    def __init__(self, workdir: str, flash_image: str | None = None):
+    def __init__(self, workdir: str, flash_image: str | None = None, xip: bool = True):
+        """xip: flash timed through the XIP cache model (runner/xip.mjs); False: one cycle per
+        flash access, as stock rp2040js."""
         self.workdir = workdir
         os.makedirs(workdir, exist_ok=True)
         self.log_path = os.path.join(workdir, "events.log")
@@ -62,6 +64,8 @@ class Rp2040:
                 "--low", "28"]
         if flash_image:
             argv += ["--flash-image", flash_image]
+        if not xip:
+            argv.append("--no-xip")
         self.cdc_out = bytearray()         # everything the board printed on its USB CDC
         self._lock = threading.Lock()
         self.master, self.slave = os.openpty()

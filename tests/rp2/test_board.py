@@ -267,6 +267,16 @@ def test_guide_pulses_are_exact_to_the_pulse(b):
     assert s.guide_ra - s0.guide_ra == 20 and s.guide_dec - s0.guide_dec == -20
     b.run_for(0.3)                                   # the position loop delivers them
     assert b.steps()["dec"]["net"] - dec0 == -20     # on the pin, to the pulse (Dec does not track)
+    # guiding both axes while the host reads the status at 10 Hz: no read makes a control tick late
+    s0 = _status(b)
+    b.c.pulse_axis(0, 0, 1, 2000)
+    b.c.pulse_axis(1, 0, 1, 2000)
+    reads = []
+    s = _run_until(b, lambda s: reads.append(s.ra.guiding and s.dec.guiding) or not (s.ra.guiding or s.dec.guiding),
+                   3, "the long guide pulses ending", step_s=0.1)
+    print(f"\nguiding both axes, {sum(reads)} status reads at 10 Hz while both guided: "
+          f"{s.tick_overruns - s0.tick_overruns} overruns, worst tick lateness {s.tick_late_max_us} us since boot")
+    assert sum(reads) >= 10 and s.tick_overruns == s0.tick_overruns
     _x_is_pins(b, _at_rest(b))
 
 

@@ -1,4 +1,4 @@
-"""The emergency stop and the drives' enable outputs on the simulated board (issue 38): the
+"""The emergency stop and the drives' enable outputs on the simulated board: the
 unchanged firmware on the simulated safety I/O (sim/hal.py SimSafety)."""
 
 from axis import codes as C

@@ -1,4 +1,4 @@
-"""Fault injection on the simulated board (issue 9): a dead or slipped absolute encoder."""
+"""Fault injection on the simulated board: a dead or slipped absolute encoder."""
 
 import pytest
 from axis import codes as C

@@ -1,4 +1,4 @@
-"""The ST-4 guide port and the hand pad on the simulated board (issue 38): the unchanged firmware
+"""The ST-4 guide port and the hand pad on the simulated board: the unchanged firmware
 (guide/inputs.py) sampling the simulated expander's pins (sim/hal.py SimOperatorIo) each tick."""
 
 import random

@@ -1,4 +1,4 @@
-"""Frames a real guider accepts (issue 26): the default guide camera's stars, rendered in several
+"""Frames a real guider accepts: the default guide camera's stars, rendered in several
 pixel phases, pass PHD2's star rules (host/guiding/phd2_rules.py: HFD >= 1.5 px, SNR, saturation,
 the 3x3 median that removes hot pixels); the old in-focus PSF (0.8 px) is what PHD2 rejected, and
 a hot pixel is never taken for a star."""

@@ -1,5 +1,5 @@
 """The sky renderer and its stars: geometry to a hundredth of a pixel, photometry, noise, binning,
-and a synthetic field that looks the same on every visit (issue 12 item 2)."""
+and a synthetic field that looks the same on every visit."""
 
 import datetime as dt
 import math

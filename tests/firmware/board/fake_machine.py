@@ -123,7 +123,11 @@ class UART:
         return len(buf)
 
     def txdone(self):
-        return pio_emu.current().t >= self.busy_until_t
+        """The UART's busy flag; reading it while busy takes a microsecond (a polling loop's pass)."""
+        emu = pio_emu.current()
+        if emu.t < self.busy_until_t:
+            emu.run_us(1)
+        return emu.t >= self.busy_until_t
 
 
 class SPI:

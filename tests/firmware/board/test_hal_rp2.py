@@ -264,10 +264,14 @@ def test_rs485_driver_enable(emu):
     # a one-shot hard timer for the wire time, in microseconds, not the next loop pass
     t = fake_machine.Timer.instances[-1]
     assert t.mode == fake_machine.Timer.ONE_SHOT and t.hard and t.tick_hz == 1_000_000
-    assert 20 * 86 <= t.period <= 20 * 88            # 10 bits a byte at 115200 baud
-    emu.run_us(t.period)                             # the timer fires at the last stop bit
-    t.fire()
+    lead = hal_rp2.RS485_LEAD_US                     # the IRQ's latency, allowed for
+    assert 20 * 86 - lead <= t.period <= 20 * 88 - lead   # 10 bits a byte at 115200 baud
+    emu.run_us(t.period)                             # the timer fires before the last stop bit ...
+    t0 = emu.t
+    t.fire()                                         # ... and the callback waits on the busy flag
     assert emu.level[2] == 0 and u.late_releases == 0
+    waited_us = (emu.t - t0) / emu.us_to_t(1)
+    assert lead - 10 <= waited_us <= lead + 10       # released at the end, not a character later
 
 
 def test_the_io_expander_reads_the_st4_port_and_hand_pad_active_low(emu):

@@ -26,12 +26,16 @@
 //   counted step pulses, optional (control op "encoder").
 // * Step pins: every STEP rising edge on GPIO3 (RA) and GPIO5 (Dec) is
 //   counted, signed by the DIR pin (GPIO4 / GPIO6), with emulated timestamps.
+// * Flash timing: every flash access goes through a model of the XIP cache (xip.mjs: 16 kB,
+//   two-way, 8-byte lines, a miss 56 extra cycles of QSPI transfer); --no-xip charges one cycle
+//   per flash access as stock rp2040js does. Control op 'xip' reads (and resets) its counts.
 // * A JSON-lines control server on 127.0.0.1:<ctl-port>.
 import fs from 'fs';
 import net from 'net';
 import { Simulator, USBCDC, GPIOPinState, ConsoleLogger, LogLevel } from 'rp2040js';
 import { decodeBlock } from 'uf2';
 import { bootromB1 } from './bootrom.mjs';
+import { XipCache, attachXip } from './xip.mjs';
 
 const args = {};
 for (let i = 2; i < process.argv.length; i++) {
@@ -81,6 +85,7 @@ let boots = 0;
 let rebootPending = false;
 let romErase = -1, romProgram = -1;
 function emuNanos() { return timeBase + (clock ? clock.nanos : 0); }
+const xip = args['no-xip'] ? null : new XipCache(args['xip-miss-cycles'] ? Number(args['xip-miss-cycles']) : undefined);
 
 function romFunc(c1, c2) {
   const b = new Uint8Array(bootromB1.buffer);
@@ -178,6 +183,7 @@ function boot() {
   flash = mcu.flash; // share
   mcu.logger = new ConsoleLogger(LogLevel.Error);
   mcu.clkPeri = 48e6; // MicroPython rp2: set_sys_clock_khz() puts clk_peri on PLL_USB (48 MHz)
+  if (xip) { xip.flush(); attachXip(mcu, xip); } // a reset empties the cache
   boots++;
   // PIO: no free-running JS timer; we clock it below
   for (const pio of mcu.pio) {
@@ -390,6 +396,7 @@ function romCall() {
   if (pc === romErase) {
     const addr = core.registers[0], count = core.registers[1];
     flash.fill(0xff, addr, addr + count);
+    if (xip) xip.flush(); // MicroPython flushes the XIP cache after every erase/program
     core.PC = core.LR & ~1;
     romOps.erase++;
     return true;
@@ -397,6 +404,7 @@ function romCall() {
   if (pc === romProgram) {
     const addr = core.registers[0], data = core.registers[1], count = core.registers[2];
     for (let i = 0; i < count; i++) flash[addr + i] &= mcu.readUint8(data + i);
+    if (xip) xip.flush();
     core.PC = core.LR & ~1;
     romOps.program++;
     return true;
@@ -449,7 +457,7 @@ function slice() {
       coreStats.wait_ns += dt;
     } else {
       if ((core.PC === romErase || core.PC === romProgram) && romCall()) continue;
-      const cycles = core.executeInstruction();
+      const cycles = core.executeInstruction() + (xip ? xip.take() : 0);
       if (!mcu.pio[0].stopped || !mcu.pio[1].stopped) stepPIO(cycles);
       clock.tick(cycles * CYCLE_NS);
       coreStats.run_ns += cycles * CYCLE_NS;
@@ -597,6 +605,12 @@ async function handle(req) {
     }
     case 'core_stats':
       return coreStats;
+    case 'xip': {
+      if (!xip) return { model: false };
+      const out = { model: true, miss_cycles: xip.missCycles, ...xip.stats, hit_rate: xip.hitRate() };
+      if (req.reset) xip.resetStats();
+      return out;
+    }
     case 'save_flash':
       fs.writeFileSync(req.path, flash);
       return { ok: true };

@@ -1,4 +1,4 @@
-"""The whole stack in virtual time (issue 22): board + bridge + guider give the same figures every run
+"""The whole stack in virtual time: board + bridge + guider give the same figures every run
 (a digest of them), and a host that stalls 0-300 ms before every request lands and tracks where an
 unstalled one does, to 0.1" on the simulated drives' true axis angles."""
 
