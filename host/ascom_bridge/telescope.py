@@ -16,7 +16,7 @@ import datetime as dt
 import math
 
 from host.ascom_bridge.actions import SkyaxisActions
-from host.ascom_bridge.alpaca import Params, member_function, unique_id
+from host.ascom_bridge.alpaca import DeviceCommon, Params, member_function
 from host.mount import errors as E
 from host.mount.errors import check_value
 from host.mount.model import DRIVE_RATES, MountModel
@@ -27,7 +27,10 @@ EQU_TOPOCENTRIC = 1
 STATIC = {"connected", "connecting", "description", "driverinfo", "driverversion", "interfaceversion",
           "name", "supportedactions", "connect", "disconnect", "alignmentmode", "equatorialsystem",
           "aperturearea", "aperturediameter", "focallength", "trackingrates", "doesrefraction"}
-class TelescopeDevice(SkyaxisActions):
+class TelescopeDevice(DeviceCommon, SkyaxisActions):
+    device_type = "Telescope"
+    interface_version = 4
+
     def __init__(self, mount: MountModel, name: str = "skyaxis MTM-500 mount",
                  aperture_m: float = 0.5, focal_length_m: float = 6.52, obstruction: float = 0.3):
         self.m = mount
@@ -38,10 +41,6 @@ class TelescopeDevice(SkyaxisActions):
         self.connecting = False
         self.target_ra = None
         self.target_dec = None
-
-    def info(self, dev_type: str, number: int) -> dict:
-        return {"DeviceName": self.name, "DeviceType": "Telescope", "DeviceNumber": number,
-                "UniqueID": unique_id(f"{dev_type}/{number}/{self.name}")}
 
     def handle(self, method: str, member: str, p: Params):
         fn = member_function(self, method, member, "telescope", _NOT_IMPLEMENTED)
@@ -78,16 +77,6 @@ class TelescopeDevice(SkyaxisActions):
 
     def get_driverinfo(self, p):
         return "skyaxis Alpaca bridge: ERFA astrometry on the host, exact pulse accounting on the board"
-
-    def get_driverversion(self, p):
-        from version import VERSION
-        return VERSION
-
-    def get_interfaceversion(self, p):
-        return 4
-
-    def get_name(self, p):
-        return self.name
 
     def put_commandblind(self, p):
         raise E.NotImplementedMember("CommandBlind is not implemented: use the skyaxis actions")
