@@ -118,13 +118,17 @@ def test_a_committed_configuration_survives_a_watchdog_reset(b):
     assert _drives(b) == (True, True)            # the firmware enabled both drives
     # hang the main loop as a firmware bug would: Ctrl-C to the REPL (the maintenance stop),
     # then interrupts off and a busy loop - only the hardware watchdog (2 s) gets out of that
+    # Each step waits for the board's own answer, not for a span of emulated time: on a loaded
+    # machine the bytes reach the emulated USB late, while the emulated clock runs on.
     with open(b.tty, "wb", buffering=0) as tty:
         tty.write(b"\x03")
         b.run_for(0.3)
         tty.write(b"\x03")
-        b.run_for(0.5)
-        assert _drives(b) == (False, False)      # the maintenance stop: the drives off
+        b.wait_until(lambda: _drives(b) == (False, False) and b.printed().rstrip().endswith(">>>"), 10,
+                     what="the maintenance stop's REPL prompt, the drives off")
+        shown = len(b.printed())
         tty.write(b'exec("import machine\\nmachine.disable_irq()\\nwhile True:\\n pass")\r')
+        b.wait_until(lambda: "disable_irq" in b.printed()[shown:], 10, what="the REPL taking the hanging line")
         b.wait_until(lambda: b.boots() > boots, 5, what="the watchdog resetting the hung board")
     assert _drives(b) == (False, False)          # from the reset on: not driven (the pull-down holds)
     assert "WATCHDOG/RESET trigger" in b.log()
