@@ -78,16 +78,17 @@ def main(argv=None) -> int:
                 print(f"  {name:<14} {mean:>8} {worst:>8} {alloc:>7} {n:>6}")
             elif line.startswith(("status", "overruns", "heap free")):
                 print("  " + line)
-        fill = crc = worst_guiding = None
+        read = crc = worst_guiding = None
         for line in r.stdout.splitlines():
             if line.startswith("mode guiding:"):
                 worst_guiding = int(line.split(":")[1].split()[1])
             elif line.startswith("status fill_us"):
-                w = line.split()
-                fill, crc = int(w[2]), int(w[4])
-        if None not in (fill, crc, worst_guiding):
-            print(f"  the worst sequence: a guiding tick (max) {worst_guiding} + fill {fill} + CRC {crc} = "
-                  f"{worst_guiding + fill + crc} us of the 10 000 us period")
+                crc = int(line.split()[4])
+            elif line.startswith("status read_regs_us"):
+                read = int(line.split()[2])
+        if None not in (read, crc, worst_guiding):
+            print(f"  the worst sequence: a guiding tick (max) {worst_guiding} + the status read (fill and copy) "
+                  f"{read} + its CRC {crc} = {worst_guiding + read + crc} us of the 10 000 us period")
         x = board.ctl("xip")
         if x.get("model"):
             print(f"  XIP cache: {x['accesses']} flash accesses, hit rate {100 * x['hit_rate']:.2f} %, "

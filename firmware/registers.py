@@ -25,8 +25,9 @@ except ImportError:  # CPython (simulator, tests)
     def const(x):
         return x
 
-import regmap as R
 import profiles
+import regmap as R
+from modbus.words import put_words
 from axis import codes as C
 from axis.config import AxisConfig
 
@@ -177,14 +178,19 @@ class RegisterBank:
         return p
 
     def _cache_ppr(self):
+        """K_x of both axes, written into the status image when the configuration changes (the
+        fill then skips these twelve registers: they change only here)."""
         w = self.ppr_words
-        for k, ax in ((0, self.m.ra), (6, self.m.dec)):
+        s = self.status
+        for k, ax, base in ((0, self.m.ra, _IN_AXIS_RA), (6, self.m.dec, _IN_AXIS_DEC)):
             num = ax.cfg.ppr_num
             den = ax.cfg.ppr_den
             for j in range(4):
                 w[k + j] = (num >> (16 * (3 - j))) & 0xFFFF
             w[k + 4] = (den >> 16) & 0xFFFF
             w[k + 5] = den & 0xFFFF
+            for j in range(6):
+                s[base + _AX_PPR_NUM + j] = w[k + j]
 
     def _u32(self, reg):
         h = self.hold
@@ -217,41 +223,57 @@ class RegisterBank:
             f |= _AXF_LIMIT_NEG
         if inputs & 4:
             f |= _AXF_DRIVE_ALARM
-        if ax.guiding():
+        g = ax.guide
+        g2 = ax.guide2
+        r1 = g.remaining_us
+        r2 = g2.remaining_us
+        if r1 > 0 or r2 > 0:                 # Axis.guiding()
             f |= _AXF_GUIDING
         pec = ax.pec
         if pec.playing:
             f |= _AXF_PEC_PLAYING
         if pec.applied:
             f |= _AXF_PEC_APPLIED
-        if ax.lash.pulses:
+        lash = ax.lash
+        if lash.pulses:
             f |= _AXF_BACKLASH
-        if ax.lash.taking_up:
+        if lash.taking_up:
             f |= _AXF_TAKING_UP
         if ax.drive_on:
             f |= _AXF_DRIVE_ON
         s[base + _AX_FLAGS] = f
         s[base + _AX_TORQUE_MNM] = ax.torque_mnm & 0xFFFF
-        self._put32(base + _AX_X, ax.x)
-        self._put32(base + _AX_XT, ax.obj.count)
-        self._put32(base + _AX_XD, ax.obj.count - ax.x)
-        self._put32(base + _AX_RATE_HZ, ax.out_hz)
+        x = ax.x
+        obj = ax.obj
+        xt = obj.count
+        s[base + _AX_X] = (x >> 16) & 0xFFFF
+        s[base + _AX_X + 1] = x & 0xFFFF
+        s[base + _AX_XT] = (xt >> 16) & 0xFFFF
+        s[base + _AX_XT + 1] = xt & 0xFFFF
+        v = xt - x
+        s[base + _AX_XD] = (v >> 16) & 0xFFFF
+        s[base + _AX_XD + 1] = v & 0xFFFF
+        v = ax.out_hz
+        s[base + _AX_RATE_HZ] = (v >> 16) & 0xFFFF
+        s[base + _AX_RATE_HZ + 1] = v & 0xFFFF
         s[base + _AX_RATE_FRAC] = ax.out_frac
         s[base + _AX_RATE_DEN_M1] = ax.out_den - 1
-        self._put32(base + _AX_OBJ_HZ, ax.obj.hz)
-        s[base + _AX_OBJ_FRAC] = ax.obj.frac
-        s[base + _AX_OBJ_DEN_M1] = ax.obj.den - 1
-        self._put32(base + _AX_ZERO_MAS, zero_mas)
-        self._put32(base + _AX_CALIB_SIGMA_MAS, ax.calib_sigma_mas)
-        g = ax.guide
-        g2 = ax.guide2
-        r = g.remaining_us if g.remaining_us > g2.remaining_us else g2.remaining_us
+        v = obj.hz
+        s[base + _AX_OBJ_HZ] = (v >> 16) & 0xFFFF
+        s[base + _AX_OBJ_HZ + 1] = v & 0xFFFF
+        s[base + _AX_OBJ_FRAC] = obj.frac
+        s[base + _AX_OBJ_DEN_M1] = obj.den - 1
+        v = zero_mas
+        s[base + _AX_ZERO_MAS] = (v >> 16) & 0xFFFF
+        s[base + _AX_ZERO_MAS + 1] = v & 0xFFFF
+        v = ax.calib_sigma_mas
+        s[base + _AX_CALIB_SIGMA_MAS] = (v >> 16) & 0xFFFF
+        s[base + _AX_CALIB_SIGMA_MAS + 1] = v & 0xFFFF
+        r = r1 if r1 > r2 else r2
         s[base + _AX_GUIDE_MS] = (r + 999) // 1000 if r > 0 else 0
-        s[base + _AX_GUIDE_DIR] = (g.direction if g.direction else g2.direction) & 0xFFFF
-        w = self.ppr_words
-        for j in range(6):
-            s[base + _AX_PPR_NUM + j] = w[ppr_off + j]
-        p = ax.motor_minus_x()
+        d = g.direction
+        s[base + _AX_GUIDE_DIR] = (d if d else g2.direction) & 0xFFFF
+        p = lash.nco.count + pec.nco.count - ax.x_bias      # Axis.motor_minus_x()
         if p > 32767:
             p = 32767
         elif p < -32768:
@@ -302,16 +324,28 @@ class RegisterBank:
         elif ms < 0:
             ms += 86400000
             day -= 1
-        self._put32(_IN_UT1_DAY, day)
-        self._put32(_IN_UT1_MS, ms)
+        v = day
+        s[_IN_UT1_DAY] = (v >> 16) & 0xFFFF
+        s[_IN_UT1_DAY + 1] = v & 0xFFFF
+        v = ms
+        s[_IN_UT1_MS] = (v >> 16) & 0xFFFF
+        s[_IN_UT1_MS + 1] = v & 0xFFFF
         s[_IN_UT1_US] = us
-        self._put32(_IN_LST_MS, clock.lst_ms)
-        self._put32(_IN_RT_MS, clock.rt_ms)
+        v = clock.lst_ms
+        s[_IN_LST_MS] = (v >> 16) & 0xFFFF
+        s[_IN_LST_MS + 1] = v & 0xFFFF
+        v = clock.rt_ms
+        s[_IN_RT_MS] = (v >> 16) & 0xFFFF
+        s[_IN_RT_MS + 1] = v & 0xFFFF
         s[_IN_CMD_SEQ] = self.cmd_seq
         s[_IN_FRAMES_OK] = self.frames_ok & 0xFFFF
         s[_IN_LAST_CMD_ID] = self.last_cmd_id
-        self._put32(_IN_BOOT_ID, self.boot_id)
-        self._put32(_IN_UPTIME_TICKS, m.ticks)
+        v = self.boot_id
+        s[_IN_BOOT_ID] = (v >> 16) & 0xFFFF
+        s[_IN_BOOT_ID + 1] = v & 0xFFFF
+        v = m.ticks
+        s[_IN_UPTIME_TICKS] = (v >> 16) & 0xFFFF
+        s[_IN_UPTIME_TICKS + 1] = v & 0xFFFF
         s[_IN_WATCHDOG_TRIPS] = self.watchdog_trips & 0xFFFF
         s[_IN_DUP_CMDS] = self.dup_cmds & 0xFFFF
         loop = self.runloop
@@ -321,9 +355,14 @@ class RegisterBank:
             s[_IN_TICK_LATE_MAX_US] = late if late < 65535 else 65535
         self._fill_axis(_IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
         self._fill_axis(_IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
-        self._put32(_IN_GUIDE_RA, m.ra.guide_count())
-        self._put32(_IN_GUIDE_DEC, m.dec.guide_count())
-        s[_IN_GUIDING] = (1 if m.ra.guiding() else 0) | (2 if m.dec.guiding() else 0)
+        v = m.ra.guide_count()
+        s[_IN_GUIDE_RA] = (v >> 16) & 0xFFFF
+        s[_IN_GUIDE_RA + 1] = v & 0xFFFF
+        v = m.dec.guide_count()
+        s[_IN_GUIDE_DEC] = (v >> 16) & 0xFFFF
+        s[_IN_GUIDE_DEC + 1] = v & 0xFFFF
+        s[_IN_GUIDING] = (1 if s[_IN_AXIS_RA + _AX_FLAGS] & _AXF_GUIDING else 0) | \
+            (2 if s[_IN_AXIS_DEC + _AX_FLAGS] & _AXF_GUIDING else 0)
         s[_IN_XT_FRAC_RA] = m.ra.obj.phase16()
         op = m.operator
         s[_IN_INPUTS] = op.levels
@@ -362,11 +401,7 @@ class RegisterBank:
             if not self._mapped(addr, end):
                 return 2
             src = self.hold
-        for i in range(qty):
-            v = src[addr + i]
-            tx[off] = v >> 8
-            tx[off + 1] = v & 0xFF
-            off += 2
+        put_words(src, addr, qty, tx, off)
         if is_input and addr <= R.IN_FLAGS < end:
             self.comm_timeout = False      # reported once: the host has seen it
         return 0

@@ -6,6 +6,7 @@ import time
 from array import array
 
 from config_store import ConfigStore, FileFs
+import regmap as R
 
 store = ConfigStore(FileFs())
 ra_p, dec_p = store.load()
@@ -79,6 +80,7 @@ bank = link.bank
 from modbus.crc import crc16  # noqa: E402  (after the sys.path set-up above)
 
 buf = bytearray(200)
+rbuf = bytearray(5 + 2 * R.STATUS_COUNT)
 gc.collect()
 f0 = gc.mem_free()
 t0 = T()
@@ -86,7 +88,14 @@ bank._fill_status()
 t1 = T()
 crc16(buf, 179)
 t2 = T()
-print("status fill_us %d crc179_us %d alloc %d" % (D(t1, t0), D(t2, t1), f0 - gc.mem_free()))
+a_fill = f0 - gc.mem_free()
+gc.collect()
+f0 = gc.mem_free()
+t3 = T()
+bank.read_regs(True, 0, R.STATUS_COUNT, rbuf, 3)       # the whole register read: the fill and the copy
+t4 = T()
+print("status fill_us %d crc179_us %d alloc %d" % (D(t1, t0), D(t2, t1), a_fill))
+print("status read_regs_us %d alloc %d" % (D(t4, t3), f0 - gc.mem_free()))
 print("overruns %d late_max_us %d" % (loop.overruns, loop.max_late_us))
 gc.collect()
 print("heap free %d of %d B" % (gc.mem_free(), gc.mem_free() + gc.mem_alloc()))

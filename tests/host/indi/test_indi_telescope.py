@@ -82,14 +82,16 @@ def test_the_standard_telescope_vectors_are_offered_and_connect_works(indi):
 def test_a_goto_is_busy_then_ok_and_lands_within_one_arcsec(indi):
     b, srv, mount, face, t = indi
     _connect(t)
-    ra, dec = (_lst_h(mount) - 0.7) % 24, 38.5
+    ra, dec = (_lst_h(mount) - 1.5) % 24, 38.5          # 22 deg of RA: a slew of ~25 s
     t.set(f"{DEV}.ON_COORD_SET.TRACK=On")
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Busy", 5, 0.1), "never Busy"
     # a Sync while it slews: refused with the domain's reason, the vector Alert
     t.set(f"{DEV}.ON_COORD_SET.SYNC=On")
+    assert mount.state().slewing
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Alert", 5, 0.1), "a Sync mid-slew accepted"
+    assert mount.state().slewing                                    # still the goto's
     t.set(f"{DEV}.ON_COORD_SET.TRACK=On")
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")     # asked again: accepted, the Alert goes
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Ok", 90, 0.3), "never Ok"
@@ -110,15 +112,24 @@ def test_a_timed_guide_pulse_moves_guide_rate_times_duration(indi):
     if not mount.fresh().ra.tracking:
         t.set(f"{DEV}.TELESCOPE_TRACK_STATE.TRACK_ON=On")
         assert wait(lambda: _settled(b, srv) and mount.fresh(0).ra.mode == C.MODE_TRACKING, 30)
-    with srv.lock:
-        g = b.mount.ra.guide
-        g0, rate = b.mount.ra.guide_count(), g.rate_hz + g.rate_frac / g.rate_den
-    t.set(f"{DEV}.TELESCOPE_TIMED_GUIDE_WE.TIMED_GUIDE_W;TIMED_GUIDE_E=800;0")
-    assert wait(lambda: t.get(f"{DEV}.TELESCOPE_TIMED_GUIDE_WE._STATE") == "Ok", 10, 0.1)
-    with srv.lock:
-        moved = b.mount.ra.guide_count() - g0
-    print(f"\nINDI TIMED_GUIDE_W 800 ms: guide counter {moved} pulses (want {rate * 0.8:.2f})")
-    assert abs(moved - rate * 0.8) <= 1.0
+    # each direction: its axis's guide counter moves by guide rate x duration, the sign its own
+    # (W: RA axis plus, E: minus; N: Dec axis plus, S: minus - the pier side as the mount stands)
+    flip = -1 if mount.state().pier_side == 1 else 1
+    for vec, member, ms, axis, sign in (("WE", "W", 800, "ra", 1), ("WE", "E", 600, "ra", -1),
+                                        ("NS", "N", 700, "dec", flip), ("NS", "S", 500, "dec", -flip)):
+        other = {"W": "E", "E": "W", "N": "S", "S": "N"}[member]
+        with srv.lock:
+            ax = getattr(b.mount, axis)
+            g = ax.guide
+            g0, rate = ax.guide_count(), g.rate_hz + g.rate_frac / g.rate_den
+        t.set(f"{DEV}.TELESCOPE_TIMED_GUIDE_{vec}.TIMED_GUIDE_{member};TIMED_GUIDE_{other}={ms};0")
+        assert wait(lambda: t.get(f"{DEV}.TELESCOPE_TIMED_GUIDE_{vec}._STATE") == "Ok", 10, 0.1)
+        assert wait(lambda: not mount.is_pulse_guiding(), 5, 0.05)
+        with srv.lock:
+            moved = getattr(b.mount, axis).guide_count() - g0
+        print(f"\nINDI TIMED_GUIDE_{member} {ms} ms: {axis} guide counter {moved:+d} pulses "
+              f"(want {sign * rate * ms / 1000:+.2f})")
+        assert abs(moved - sign * rate * ms / 1000) <= 1.0, member
     # a bad one: both directions at once, refused with the reason
     t.set(f"{DEV}.TELESCOPE_TIMED_GUIDE_WE.TIMED_GUIDE_W;TIMED_GUIDE_E=100;100")
     assert wait(lambda: t.get(f"{DEV}.TELESCOPE_TIMED_GUIDE_WE._STATE") == "Alert", 5, 0.1)
