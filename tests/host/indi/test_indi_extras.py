@@ -131,3 +131,23 @@ def test_the_limits_in_force_are_shown(tmp_path):
     assert lv.state == "Ok" and lv.perm == "ro"
     with pytest.raises(E.InvalidOperation, match="cannot be written"):
         tel.handle("SKYAXIS_LIMITS", {"MIN_ALT": "0"})
+
+
+def test_a_custom_park_position_survives_a_bridge_restart_and_a_new_calibration(tmp_path):
+    """The park position is kept as axis angles in the bridge's state file: a bridge started
+    again on it (the board calibrated anew meanwhile) shows it over INDI and parks there."""
+    vs, tel = _tel(tmp_path)
+    tel.handle("TELESCOPE_PARK_POSITION", {"PARK_HA": "2.25", "PARK_DEC": "30"})
+    vs.mount.disconnect()
+    vs2 = vstack(tmp_path, board=vs.board, seed=61)            # the same state file, a fresh bridge
+    tel2 = IndiTelescope(vs2.mount)
+    pp = _refresh(vs2, tel2)["TELESCOPE_PARK_POSITION"]
+    assert pp.member("PARK_HA").value == pytest.approx(2.25, abs=1e-6)
+    assert pp.member("PARK_DEC").value == pytest.approx(30.0, abs=1e-6)
+    tel2.handle("TELESCOPE_PARK", {"PARK": "On"})
+    assert vs2.until(lambda: vs2.mount.state().at_park, 600), "never parked"
+    pt = vs2.mount.state().pointing
+    ha_h = (math.degrees(pt.ha) + 180) % 360 / 15 - 12
+    print(f"\nafter the restart: parked at HA {ha_h:+.6f} h, Dec {math.degrees(pt.dec):+.6f} deg (set 2.25 h, +30)")
+    assert abs(ha_h - 2.25) * 54000 * math.cos(math.radians(30)) < 1.0
+    assert abs(math.degrees(pt.dec) - 30) * 3600 < 1.0
