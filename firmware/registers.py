@@ -281,6 +281,9 @@ class RegisterBank:
         s[base + _AX_M_MINUS_X] = p & 0xFFFF
 
     def _fill_status(self):
+        # the 32-bit registers are stored high word, low word, written out here and in _fill_axis
+        # rather than through _put32: a method call costs the board more than the two stores
+        # (bench/rp2_tick.py on the XIP cache model: the fill 2.4 -> 1.5 ms)
         s = self.status
         m = self.m
         clock = m.clock
