@@ -151,7 +151,6 @@ class RegisterBank:
         self.internal_errors = 0
         self.unlock_state = 0          # 0 locked, 1 first key seen, 2 unlocked
         self.unlock_us = 0
-        self.ppr_words = array("H", [0] * 12)    # RA num(4) den(2), Dec num(4) den(2)
         self.active = (ra_profile, dec_profile)
         self._stage(ra_profile, dec_profile)
         self._stage(ra_profile, dec_profile, R.HR_ACTIVE_RA, R.HR_ACTIVE_DEC)
@@ -180,17 +179,15 @@ class RegisterBank:
     def _cache_ppr(self):
         """K_x of both axes, written into the status image when the configuration changes (the
         fill then skips these twelve registers: they change only here)."""
-        w = self.ppr_words
         s = self.status
-        for k, ax, base in ((0, self.m.ra, _IN_AXIS_RA), (6, self.m.dec, _IN_AXIS_DEC)):
+        for ax, base in ((self.m.ra, _IN_AXIS_RA), (self.m.dec, _IN_AXIS_DEC)):
             num = ax.cfg.ppr_num
             den = ax.cfg.ppr_den
+            b = base + _AX_PPR_NUM
             for j in range(4):
-                w[k + j] = (num >> (16 * (3 - j))) & 0xFFFF
-            w[k + 4] = (den >> 16) & 0xFFFF
-            w[k + 5] = den & 0xFFFF
-            for j in range(6):
-                s[base + _AX_PPR_NUM + j] = w[k + j]
+                s[b + j] = (num >> (16 * (3 - j))) & 0xFFFF
+            s[b + 4] = (den >> 16) & 0xFFFF
+            s[b + 5] = den & 0xFFFF
 
     def _u32(self, reg):
         h = self.hold
@@ -202,12 +199,7 @@ class RegisterBank:
 
     # ---- status image (no allocation) ----
 
-    def _put32(self, reg, v):
-        s = self.status
-        s[reg] = (v >> 16) & 0xFFFF
-        s[reg + 1] = v & 0xFFFF
-
-    def _fill_axis(self, base, ax, zero_mas, ppr_off):
+    def _fill_axis(self, base, ax, zero_mas):
         s = self.status
         s[base + _AX_MODE] = ax.mode
         s[base + _AX_REASON] = ax.reason
@@ -282,7 +274,7 @@ class RegisterBank:
 
     def _fill_status(self):
         # the 32-bit registers are stored high word, low word, written out here and in _fill_axis
-        # rather than through _put32: a method call costs the board more than the two stores
+        # rather than through a helper: a method call costs the board more than the two stores
         # (bench/rp2_tick.py on the XIP cache model: the fill 2.4 -> 1.5 ms)
         s = self.status
         m = self.m
@@ -356,8 +348,8 @@ class RegisterBank:
             s[_IN_TICK_OVERRUNS] = loop.overruns & 0xFFFF
             late = loop.max_late_us
             s[_IN_TICK_LATE_MAX_US] = late if late < 65535 else 65535
-        self._fill_axis(_IN_AXIS_RA, m.ra, m.ha_zero_mas, 0)
-        self._fill_axis(_IN_AXIS_DEC, m.dec, m.dec_zero_mas, 6)
+        self._fill_axis(_IN_AXIS_RA, m.ra, m.ha_zero_mas)
+        self._fill_axis(_IN_AXIS_DEC, m.dec, m.dec_zero_mas)
         v = m.ra.guide_count()
         s[_IN_GUIDE_RA] = (v >> 16) & 0xFFFF
         s[_IN_GUIDE_RA + 1] = v & 0xFFFF
