@@ -14,6 +14,7 @@ one that sends what INDI never sends (wire.py) is told so and dropped.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import logging
 import threading
 
@@ -60,6 +61,10 @@ class IndiServer:
         self.ready = threading.Event()
         self.error: BaseException | None = None
         self._stopping: asyncio.Event | None = None
+        # every client's write runs on this one thread, in the order the writes arrived from any
+        # connection (as libindi's drivers take one message at a time): two clients, or two
+        # indi_setprop runs, setting ON_COORD_SET and then the coordinates cannot overtake
+        self._writes = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="indi-write")
 
     # ---- life ----
 
@@ -84,6 +89,7 @@ class IndiServer:
             self.loop.call_soon_threadsafe(self._stopping.set)
         if self.thread is not None:
             self.thread.join(5)
+        self._writes.shutdown(wait=False)
 
     async def _main(self) -> None:
         self.loop = asyncio.get_running_loop()
@@ -230,7 +236,7 @@ class IndiServer:
         values = {one.get("name"): (one.text or "").strip() for one in el if one.tag.startswith("one")}
         loop = asyncio.get_running_loop()
         try:
-            msg = await loop.run_in_executor(None, dev.handle, name, values)
+            msg = await loop.run_in_executor(self._writes, dev.handle, name, values)
         except E.MountError as e:
             msg = f"refused: {e}"
         except Exception as e:                   # a bug: reported, not a dead face

@@ -80,3 +80,34 @@ def test_a_refused_network_is_not_served_and_a_hostile_client_is_dropped(tmp_pat
         quiet.close()
     finally:
         face.stop()
+
+
+def test_writes_from_every_connection_run_one_at_a_time(tmp_path):
+    """Two clients writing at once: every write runs on the face's one write thread, never two at
+    a time, so one client's ON_COORD_SET cannot be overtaken by another's coordinates."""
+    import threading
+    vs = vstack(tmp_path, seed=46)
+    face = IndiServer(vs.mount, port=0).start()
+    try:
+        seen, active = [], [0]
+
+        def handle(name, values):                          # stands in for the device's own
+            active[0] += 1
+            seen.append((threading.current_thread().name, active[0]))
+            time.sleep(0.02)
+            active[0] -= 1
+        face.devices["skyaxis"].handle = handle
+        write = (b"<newSwitchVector device='skyaxis' name='TELESCOPE_TRACK_STATE'>"
+                 b"<oneSwitch name='TRACK_ON'>On</oneSwitch></newSwitchVector>")
+        socks = [socket.create_connection(("127.0.0.1", face.port), timeout=5) for _ in range(3)]
+        for s in socks:
+            s.sendall(b"<getProperties version='1.7'/>" + write * 4)
+        t_end = time.monotonic() + 10
+        while len(seen) < 12 and time.monotonic() < t_end:
+            time.sleep(0.02)
+        for s in socks:
+            s.close()
+        assert len(seen) == 12
+        assert {name.split("_")[0] for name, _ in seen} == {"indi-write"} and max(n for _, n in seen) == 1
+    finally:
+        face.stop()

@@ -86,13 +86,17 @@ def test_a_goto_is_busy_then_ok_and_lands_within_one_arcsec(indi):
     t.set(f"{DEV}.ON_COORD_SET.TRACK=On")
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Busy", 5, 0.1), "never Busy"
-    # a Sync while it slews: refused with the domain's reason, the vector Alert
+    # a Sync while it slews: refused with the domain's reason, the vector Alert (each
+    # indi_setprop is its own connection: the switch is seen set before the place is sent, as a
+    # client sees it, or the place could overtake it)
     t.set(f"{DEV}.ON_COORD_SET.SYNC=On")
+    assert wait(lambda: t.get(f"{DEV}.ON_COORD_SET.SYNC") == "On", 5, 0.1)
     assert mount.state().slewing
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Alert", 5, 0.1), "a Sync mid-slew accepted"
     assert mount.state().slewing                                    # still the goto's
     t.set(f"{DEV}.ON_COORD_SET.TRACK=On")
+    assert wait(lambda: t.get(f"{DEV}.ON_COORD_SET.TRACK") == "On", 5, 0.1)
     t.set(f"{DEV}.EQUATORIAL_EOD_COORD.RA={ra!r};DEC={dec!r}")     # asked again: accepted, the Alert goes
     assert wait(lambda: t.get(f"{DEV}.EQUATORIAL_EOD_COORD._STATE") == "Ok", 90, 0.3), "never Ok"
     assert wait(lambda: _settled(b, srv), 10)
