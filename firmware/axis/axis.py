@@ -41,7 +41,7 @@ from axis.calibration import Calibrator
 from axis.config import AxisConfig
 from axis.follow import Follow
 from axis.lash import Lash
-from axis.nco import Nco
+from axis.nco import Nco, rate_valid
 from axis.pec import Pec
 from guide.pulse import GuideEngine
 from regmap import REV_MAS
@@ -162,7 +162,7 @@ class Axis:
         err = self._can_move()
         if err:
             return err
-        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
+        if not rate_valid(hz, frac, den):
             return C.ERR_RANGE
         if x_target < self.cfg.x_min or x_target > self.cfg.x_max:
             return C.ERR_LIMIT
@@ -246,7 +246,7 @@ class Axis:
         return C.OK
 
     def set_track_rate(self, hz, frac, den):
-        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536:
+        if not rate_valid(hz, frac, den):
             return C.ERR_RANGE
         self.track_hz, self.track_frac, self.track_den = hz, frac, den
         if self.mode == _MODE_TRACKING and not self.pad_dir:   # the pad's move keeps its rate
@@ -367,8 +367,7 @@ class Axis:
             return C.ERR_NOT_TRACKING
         if self.pad_dir:
             return C.ERR_BUSY                # the hand pad steers this axis now
-        if den < 1 or den > 65536 or frac < 0 or frac >= den or hz > 65535 or hz < -65536 or \
-                xf < 0 or xf > 65535:
+        if not rate_valid(hz, frac, den) or xf < 0 or xf > 65535:
             return C.ERR_RANGE
         if x < self.cfg.x_min or x > self.cfg.x_max:
             return C.ERR_LIMIT

@@ -25,6 +25,12 @@ _STEP_MAX_US = const(12287)
 _UPULSE_PER_PULSE = const(1000000)
 
 
+def rate_valid(hz, frac, den):
+    """Is hz + frac/den pulses/s a rate the NCO runs?  The check of every commanded rate
+    (Nco.set_rate makes the same test inline: it is on the tick's path)."""
+    return not (den < 1 or den > DEN_MAX or frac < 0 or frac >= den or hz > HZ_MAX or hz < -HZ_MAX - 1)
+
+
 class Nco:
     def __init__(self):
         self.hz = 0
